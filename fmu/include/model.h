@@ -1,0 +1,63 @@
+/*
+ * The contract between the shared FMI 2.0 layer (fmu/src/fmi2_layer.c) and one model.
+ *
+ * Per FMU the build generates, from the model's declaration (fmu/models/<Name>/model.toml):
+ *   model_data.h  - MODEL_IDENTIFIER, INSTANTIATION_TOKEN, NX, the ModelData struct
+ *                   (one field per declared variable, plus the declared internal fields),
+ *                   the contiguous value-reference enum (vr_<name>) in XML order
+ *   model_data.c  - MODEL_VARIABLES[] (one row per scalar FMI variable) and
+ *                   model_set_start_values()
+ * and the hand-written fmu/models/<Name>/model.c implements the model_* functions below.
+ *
+ * ModelData holds values only (no pointers), so an FMU state is a plain copy of it.
+ */
+#ifndef WORMGEAR_MODEL_H
+#define WORMGEAR_MODEL_H
+
+#include <stddef.h>
+
+typedef enum { VT_REAL, VT_INTEGER, VT_BOOLEAN, VT_ENUMERATION } VariableType;
+typedef enum { CA_PARAMETER, CA_CALCULATED_PARAMETER, CA_INPUT, CA_OUTPUT, CA_LOCAL } Causality;
+typedef enum { VA_CONSTANT, VA_FIXED, VA_TUNABLE, VA_DISCRETE, VA_CONTINUOUS } Variability;
+
+typedef struct {
+    const char *name;       /* FMI name, e.g. "T_table[2]" */
+    unsigned int vr;        /* value reference, equals the row index */
+    VariableType type;      /* VT_REAL: double field; others: int field */
+    Causality causality;
+    Variability variability;
+    size_t offset;          /* byte offset of the scalar inside ModelData */
+    int is_state;           /* 1 for a continuous state, 0 otherwise */
+    int is_derivative;      /* 1 for der(x) of a state */
+} VariableInfo;
+
+/* Opaque handle of the FMI layer, passed to the model for error messages. */
+typedef struct ModelEnv ModelEnv;
+
+/* Implemented by the FMI layer: logs an error under category logStatusError. */
+void model_error(ModelEnv *env, const char *format, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+
+#include "model_data.h"
+
+/* Generated: the variable table (N_VARIABLES rows, row i has vr == i) and start values. */
+extern const VariableInfo MODEL_VARIABLES[];
+void model_set_start_values(ModelData *m);
+
+/*
+ * Hand-written per model. Return 0 on success; on failure call model_error (naming the
+ * parameter or the cause and the allowed range) and return nonzero.
+ */
+int model_validate(ModelEnv *env, const ModelData *m);   /* parameters, at exit init */
+int model_initialize(ModelEnv *env, ModelData *m);       /* states from start parameters */
+void model_get_states(const ModelData *m, double x[]);   /* NX values */
+void model_set_states(ModelData *m, const double x[]);
+void model_get_nominals(const ModelData *m, double nominal[]);
+/* From parameters, inputs and states: every output, local and derivative field. */
+int model_evaluate(ModelEnv *env, ModelData *m);
+void model_get_derivatives(const ModelData *m, double dx[]);  /* after model_evaluate */
+
+#endif
