@@ -5,9 +5,9 @@
  *   model_data.h  - MODEL_IDENTIFIER, INSTANTIATION_TOKEN, NX, the ModelData struct
  *                   (one field per declared variable, plus the declared internal fields),
  *                   the contiguous value-reference enum (vr_<name>) in XML order
- *   model_data.c  - MODEL_VARIABLES[] (one row per scalar FMI variable) and
- *                   model_set_start_values()
- * and the hand-written fmu/models/<Name>/model.c implements the model_* functions below.
+ *   model_data.c  - MODEL_VARIABLES[] (one row per scalar FMI variable),
+ *                   model_set_start_values() and the state accessors below
+ * and the hand-written fmu/models/<Name>/model.c implements validate, initialize, evaluate.
  *
  * ModelData holds values only (no pointers), so an FMU state is a plain copy of it.
  */
@@ -47,17 +47,19 @@ void model_error(ModelEnv *env, const char *format, ...)
 extern const VariableInfo MODEL_VARIABLES[];
 void model_set_start_values(ModelData *m);
 
+/* Generated: the NX continuous states in declaration order. */
+void model_get_states(const ModelData *m, double x[]);
+void model_set_states(ModelData *m, const double x[]);
+void model_get_nominals(const ModelData *m, double nominal[]);
+void model_get_derivatives(const ModelData *m, double dx[]);  /* valid after model_evaluate */
+
 /*
  * Hand-written per model. Return 0 on success; on failure call model_error (naming the
  * parameter or the cause and the allowed range) and return nonzero.
  */
 int model_validate(ModelEnv *env, const ModelData *m);   /* parameters, at exit init */
 int model_initialize(ModelEnv *env, ModelData *m);       /* states from start parameters */
-void model_get_states(const ModelData *m, double x[]);   /* NX values */
-void model_set_states(ModelData *m, const double x[]);
-void model_get_nominals(const ModelData *m, double nominal[]);
 /* From parameters, inputs and states: every output, local and derivative field. */
 int model_evaluate(ModelEnv *env, ModelData *m);
-void model_get_derivatives(const ModelData *m, double dx[]);  /* after model_evaluate */
 
 #endif

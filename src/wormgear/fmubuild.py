@@ -1,0 +1,506 @@
+"""Build the WormGear FMUs from their declarations.
+
+One TOML declaration per FMU (fmu/models/<Name>/model.toml, plus the shared files it
+includes) is the single source of the FMU interface. From it this module generates both
+modelDescription.xml and the C side (model_data.h/.c: the ModelData struct, the value
+reference enum, the variable table, start values and state accessors), so names and
+value references cannot drift apart. It then compiles one translation unit per FMU and
+zips binary, sources and model description into <Name>.fmu.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime
+import os
+import shutil
+import subprocess
+import sys
+import time
+import tomllib
+import zipfile
+from pathlib import Path
+from xml.sax.saxutils import quoteattr
+
+REPO = Path(__file__).resolve().parents[2]
+FMU_ROOT = REPO / "fmu"
+MODELS_DIR = FMU_ROOT / "models"
+DEFAULT_OUT = FMU_ROOT / "build" / "fmus"
+MODEL_NAMES = ("SunPlanetWormGear", "WormDrive", "TorsenT1")
+VERSION = "0.1.0"
+
+# Order of inclusion into the single translation unit all.c.
+LAYER_SOURCES = ("wormgear_physics.c", "fmi2_layer.c")
+HEADERS = ("model.h", "wormgear_physics.h")
+LOG_CATEGORIES = (
+    ("logEvents", "Log events"),
+    ("logStatusWarning", "Log messages with status fmi2Warning"),
+    ("logStatusDiscard", "Log messages with status fmi2Discard"),
+    ("logStatusError", "Log messages with status fmi2Error"),
+    ("logStatusFatal", "Log messages with status fmi2Fatal"),
+    ("logAll", "Log all messages"),
+)
+
+# SI base-unit exponents (kg, m, s, K, rad) and display units of every unit we use.
+UNITS = {
+    "rad": ({"rad": 1}, [("deg", 57.29577951308232)]),
+    "rad/s": ({"rad": 1, "s": -1}, [("rpm", 9.549296585513721)]),
+    "rad/s2": ({"rad": 1, "s": -2}, []),
+    "N.m": ({"kg": 1, "m": 2, "s": -2}, []),
+    "N.m.s/rad": ({"kg": 1, "m": 2, "s": -1, "rad": -1}, []),
+    "W": ({"kg": 1, "m": 2, "s": -3}, []),
+    "J": ({"kg": 1, "m": 2, "s": -2}, []),
+    "K": ({"K": 1}, [("degC", 1.0, -273.15)]),
+    "J/K": ({"kg": 1, "m": 2, "s": -2, "K": -1}, []),
+    "kg.m2": ({"kg": 1, "m": 2}, []),
+    "K/s": ({"K": 1, "s": -1}, []),
+}
+DERIVATIVE_UNIT = {"rad": "rad/s", "rad/s": "rad/s2", "K": "K/s", "J": "W"}
+
+C_TYPE = {"Real": "double", "Integer": "int", "Boolean": "int", "Enumeration": "int"}
+VT = {"Real": "VT_REAL", "Integer": "VT_INTEGER", "Boolean": "VT_BOOLEAN",
+      "Enumeration": "VT_ENUMERATION"}
+CAUSALITY = {"parameter": "CA_PARAMETER", "calculatedParameter": "CA_CALCULATED_PARAMETER",
+             "input": "CA_INPUT", "output": "CA_OUTPUT", "local": "CA_LOCAL"}
+VARIABILITY = {"constant": "VA_CONSTANT", "fixed": "VA_FIXED", "tunable": "VA_TUNABLE",
+               "discrete": "VA_DISCRETE", "continuous": "VA_CONTINUOUS"}
+
+
+class DeclarationError(ValueError):
+    """A model declaration is inconsistent."""
+
+
+@dataclasses.dataclass
+class Enumeration:
+    name: str            # e.g. WormGear.Types.ThreadType
+    items: list          # [(literal, description)], values 1..n
+
+    @property
+    def short(self) -> str:
+        return self.name.rsplit(".", 1)[-1]
+
+
+@dataclasses.dataclass
+class Scalar:
+    """One FMI ScalarVariable."""
+    name: str                  # FMI name, e.g. T_table[2] or der(T)
+    field: str                 # C lvalue inside ModelData, e.g. T_table[1] or der_T
+    base_type: str             # Real, Integer, Boolean, Enumeration
+    declared_type: str | None  # enumeration type name
+    causality: str
+    variability: str
+    start: float | int | None
+    unit: str | None
+    display_unit: str | None
+    description: str
+    nominal: float | None = None
+    is_state: bool = False
+    derivative_of: int | None = None   # 1-based index of the state (for der(x))
+
+    @property
+    def initial(self) -> str | None:
+        if self.causality in ("output", "local") and self.start is None:
+            return "calculated"
+        return None
+
+
+@dataclasses.dataclass
+class Declaration:
+    name: str
+    guid: str
+    description: str
+    stop_time: float
+    step_size: float
+    enumerations: dict
+    scalars: list
+    fields: list          # (c_type, field declarator, comment) of the ModelData struct
+    states: list          # Scalar of each continuous state, in order
+    derivatives: list     # matching der() Scalars
+
+    @property
+    def nx(self) -> int:
+        return len(self.states)
+
+
+def _read_toml(path: Path) -> dict:
+    with open(path, "rb") as f:
+        return tomllib.load(f)
+
+
+def load_declaration(name: str, models_dir: Path = MODELS_DIR) -> Declaration:
+    """Read fmu/models/<name>/model.toml with its includes and expand it to scalars."""
+    path = models_dir / name / "model.toml"
+    top = _read_toml(path)
+    model = top["model"]
+    raw_vars, raw_enums, internals = [], [], []
+    for inc in model.get("include", []):
+        part = _read_toml((path.parent / inc).resolve())
+        raw_enums += part.get("enumeration", [])
+        raw_vars += part.get("variable", [])
+    raw_enums += top.get("enumeration", [])
+    raw_vars += top.get("variable", [])
+    internals += top.get("internal", [])
+    overrides = dict(top.get("start_overrides", {}))
+
+    enums = {}
+    for e in raw_enums:
+        enums[e["name"]] = Enumeration(e["name"], [tuple(i) for i in e["items"]])
+
+    names = set()
+    scalars, fields, states = [], [], []
+    for v in raw_vars:
+        vname = v["name"]
+        if vname in names:
+            raise DeclarationError(f"{name}: variable {vname} declared twice")
+        names.add(vname)
+        causality = v.get("causality", "parameter")
+        vtype = v["type"]
+        declared = None
+        if vtype in enums:
+            declared, base = vtype, "Enumeration"
+        elif vtype in C_TYPE:
+            base = vtype
+        else:
+            raise DeclarationError(f"{name}: {vname} has unknown type {vtype}")
+        if causality == "parameter":
+            variability = v.get("variability", "fixed")
+        else:
+            variability = v.get("variability", "continuous" if base == "Real" else "discrete")
+        start = overrides.pop(vname, v.get("start"))
+        if causality == "input" and start is None:
+            raise DeclarationError(f"{name}: input {vname} needs a start value")
+        if causality == "parameter" and start is None:
+            raise DeclarationError(f"{name}: parameter {vname} needs a start value")
+        size = v.get("size")
+        comment = v.get("description", "")
+        if size is None:
+            fields.append((C_TYPE[base], vname, comment))
+            entries = [(vname, vname, start)]
+        else:
+            if not isinstance(start, list) or len(start) != size:
+                raise DeclarationError(f"{name}: {vname} needs {size} start values")
+            fields.append((C_TYPE[base], f"{vname}[{size}]", comment))
+            entries = [(f"{vname}[{i + 1}]", f"{vname}[{i}]", start[i]) for i in range(size)]
+        for fmi_name, field, st in entries:
+            s = Scalar(fmi_name, field, base, declared, causality, variability, st,
+                       v.get("unit") if v.get("unit") != "1" else None,
+                       v.get("displayUnit"), comment, v.get("nominal"),
+                       is_state=bool(v.get("state", False)))
+            scalars.append(s)
+            if s.is_state:
+                if base != "Real" or size is not None:
+                    raise DeclarationError(f"{name}: state {vname} must be a scalar Real")
+                states.append(s)
+    if overrides:
+        raise DeclarationError(f"{name}: start_overrides for unknown {sorted(overrides)}")
+
+    derivatives = []
+    for s in states:
+        state_index = scalars.index(s) + 1
+        unit = DERIVATIVE_UNIT.get(s.unit)
+        d = Scalar(f"der({s.name})", f"der_{s.field}", "Real", None, "local", "continuous",
+                   None, unit, None, f"Time derivative of {s.name}", derivative_of=state_index)
+        derivatives.append(d)
+        fields.append(("double", f"der_{s.field}", f"der({s.name})"))
+    scalars += derivatives
+    for iv in internals:
+        fields.append((C_TYPE[iv.get("type", "Real")], iv["name"], iv.get("description", "")))
+
+    for s in scalars:
+        if s.unit and s.unit not in UNITS:
+            raise DeclarationError(f"{name}: {s.name} has unit {s.unit} with no definition")
+    return Declaration(name, model["guid"], model.get("description", ""),
+                       float(model.get("stop_time", 1.0)), float(model.get("step_size", 1e-3)),
+                       enums, scalars, fields, states, derivatives)
+
+
+# --------------------------------------------------------------------------- XML
+
+def _fmt(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+def model_description_xml(d: Declaration) -> str:
+    now = datetime.datetime.now(datetime.timezone.utc).replace(microsecond=0)
+    out = ['<?xml version="1.0" encoding="UTF-8"?>']
+    out.append(
+        f'<fmiModelDescription fmiVersion="2.0" modelName="{d.name}" guid="{d.guid}"'
+        f' description={quoteattr(d.description)} version="{VERSION}"'
+        f' generationTool="WormGear fmubuild" generationDateAndTime="{now.isoformat().replace("+00:00", "Z")}"'
+        ' variableNamingConvention="structured" numberOfEventIndicators="0">')
+    common = ('canGetAndSetFMUstate="true" canSerializeFMUstate="true"'
+              ' providesDirectionalDerivative="false"')
+    sources = '<SourceFiles><File name="all.c"/></SourceFiles>'
+    out.append(f'  <ModelExchange modelIdentifier="{d.name}" {common}>{sources}</ModelExchange>')
+    out.append(f'  <CoSimulation modelIdentifier="{d.name}" {common}'
+               ' canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false"'
+               f' maxOutputDerivativeOrder="0">{sources}</CoSimulation>')
+    used_units = sorted({s.unit for s in d.scalars if s.unit})
+    out.append("  <UnitDefinitions>")
+    for u in used_units:
+        base, displays = UNITS[u]
+        attrs = " ".join(f'{k}="{v}"' for k, v in base.items())
+        out.append(f'    <Unit name="{u}">')
+        out.append(f"      <BaseUnit {attrs}/>")
+        for disp in displays:
+            offset = f' offset="{disp[2]!r}"' if len(disp) > 2 else ""
+            out.append(f'      <DisplayUnit name="{disp[0]}" factor="{disp[1]!r}"{offset}/>')
+        out.append("    </Unit>")
+    out.append("  </UnitDefinitions>")
+    out.append("  <TypeDefinitions>")
+    for e in d.enumerations.values():
+        out.append(f'    <SimpleType name="{e.name}">')
+        out.append("      <Enumeration>")
+        for i, (lit, desc) in enumerate(e.items, start=1):
+            out.append(f'        <Item name="{lit}" value="{i}" description={quoteattr(desc)}/>')
+        out.append("      </Enumeration>")
+        out.append("    </SimpleType>")
+    out.append("  </TypeDefinitions>")
+    out.append("  <LogCategories>")
+    for cat, desc in LOG_CATEGORIES:
+        out.append(f'    <Category name="{cat}" description="{desc}"/>')
+    out.append("  </LogCategories>")
+    out.append(f'  <DefaultExperiment startTime="0.0" stopTime="{d.stop_time!r}"'
+               f' stepSize="{d.step_size!r}"/>')
+    out.append("  <ModelVariables>")
+    for vr, s in enumerate(d.scalars):
+        attrs = (f'name={quoteattr(s.name)} valueReference="{vr}" causality="{s.causality}"'
+                 f' variability="{s.variability}"')
+        if s.initial:
+            attrs += f' initial="{s.initial}"'
+        attrs += f" description={quoteattr(s.description)}"
+        out.append(f"    <!-- index {vr + 1} -->")
+        out.append(f"    <ScalarVariable {attrs}>")
+        inner = []
+        if s.declared_type:
+            inner.append(f'declaredType="{s.declared_type}"')
+        if s.unit:
+            inner.append(f'unit="{s.unit}"')
+        if s.display_unit:
+            inner.append(f'displayUnit="{s.display_unit}"')
+        if s.nominal is not None:
+            inner.append(f'nominal="{s.nominal!r}"')
+        if s.derivative_of is not None:
+            inner.append(f'derivative="{s.derivative_of}"')
+        if s.start is not None:
+            inner.append(f'start="{_fmt(float(s.start) if s.base_type == "Real" else s.start)}"')
+        out.append(f"      <{s.base_type} {' '.join(inner)}/>")
+        out.append("    </ScalarVariable>")
+    out.append("  </ModelVariables>")
+    out.append("  <ModelStructure>")
+    idx = {id(s): i + 1 for i, s in enumerate(d.scalars)}
+    outputs = [s for s in d.scalars if s.causality == "output"]
+    out.append("    <Outputs>")
+    out += [f'      <Unknown index="{idx[id(s)]}"/>' for s in outputs]
+    out.append("    </Outputs>")
+    out.append("    <Derivatives>")
+    out += [f'      <Unknown index="{idx[id(s)]}"/>' for s in d.derivatives]
+    out.append("    </Derivatives>")
+    initial = [s for s in d.scalars
+               if (s.causality == "output" and s.initial == "calculated")
+               or s.causality == "calculatedParameter"
+               or (s.is_state and s.initial == "calculated") or s.derivative_of is not None]
+    out.append("    <InitialUnknowns>")
+    out += [f'      <Unknown index="{idx[id(s)]}"/>' for s in initial]
+    out.append("    </InitialUnknowns>")
+    out.append("  </ModelStructure>")
+    out.append("</fmiModelDescription>")
+    return "\n".join(out) + "\n"
+
+
+# --------------------------------------------------------------------------- C side
+
+def _c_ident(s: Scalar) -> str:
+    return "vr_" + s.field.replace("[", "_").replace("]", "").replace("(", "_").replace(")", "")
+
+
+def _c_literal(value, base: str) -> str:
+    if base == "Real":
+        return repr(float(value))
+    if base == "Boolean":
+        return "1" if value else "0"
+    return str(int(value))
+
+
+def model_data_h(d: Declaration) -> str:
+    out = [f"/* Generated from fmu/models/{d.name}/model.toml by wormgear.fmubuild: do not edit. */",
+           "#ifndef WORMGEAR_MODEL_DATA_H", "#define WORMGEAR_MODEL_DATA_H", "",
+           f'#define MODEL_IDENTIFIER_STRING "{d.name}"',
+           f'#define INSTANTIATION_TOKEN "{d.guid}"',
+           f"#define NX {d.nx}",
+           f"#define N_VARIABLES {len(d.scalars)}", ""]
+    for e in d.enumerations.values():
+        lits = ", ".join(f"{e.short}_{lit} = {i}" for i, (lit, _) in enumerate(e.items, start=1))
+        out.append(f"enum {{ {lits} }};  /* {e.name} */")
+    out += ["", "typedef struct {"]
+    for ctype, decl, comment in d.fields:
+        out.append(f"    {ctype} {decl};  /* {comment} */".replace("*/ */", "*/"))
+    out += ["} ModelData;", "", "enum ValueReference {"]
+    out += [f"    {_c_ident(s)} = {vr}," for vr, s in enumerate(d.scalars)]
+    out += ["};", "", "#endif", ""]
+    return "\n".join(out)
+
+
+def model_data_c(d: Declaration) -> str:
+    out = [f"/* Generated from fmu/models/{d.name}/model.toml by wormgear.fmubuild: do not edit. */",
+           "#include <string.h>", '#include "model.h"', "",
+           "const VariableInfo MODEL_VARIABLES[N_VARIABLES] = {"]
+    for vr, s in enumerate(d.scalars):
+        field = s.field
+        if "[" in field:
+            base, index = field[:-1].split("[")
+            offset = f"offsetof(ModelData, {base}) + {index} * sizeof(double)"
+        else:
+            offset = f"offsetof(ModelData, {field})"
+        out.append(f'    {{"{s.name}", {vr}, {VT[s.base_type]}, {CAUSALITY[s.causality]}, '
+                   f"{VARIABILITY[s.variability]}, {offset}, {int(s.is_state)}, "
+                   f"{int(s.derivative_of is not None)}}},")
+    out += ["};", "", "void model_set_start_values(ModelData *m)", "{",
+            "    memset(m, 0, sizeof(*m));"]
+    for s in d.scalars:
+        if s.start is not None:
+            out.append(f"    m->{s.field} = {_c_literal(s.start, s.base_type)};")
+    out += ["}", ""]
+    out += ["void model_get_states(const ModelData *m, double x[])", "{"]
+    out += [f"    x[{i}] = m->{s.field};" for i, s in enumerate(d.states)]
+    out += ["}", "", "void model_set_states(ModelData *m, const double x[])", "{"]
+    out += [f"    m->{s.field} = x[{i}];" for i, s in enumerate(d.states)]
+    out += ["}", "", "void model_get_nominals(const ModelData *m, double nominal[])", "{",
+            "    (void)m;"]
+    out += [f"    nominal[{i}] = {float(s.nominal or 1.0)!r};" for i, s in enumerate(d.states)]
+    out += ["}", "", "void model_get_derivatives(const ModelData *m, double dx[])", "{"]
+    out += [f"    dx[{i}] = m->der_{s.field};" for i, s in enumerate(d.states)]
+    out += ["}", ""]
+    return "\n".join(out)
+
+
+def all_c(d: Declaration) -> str:
+    lines = [f"/* {d.name}: the whole FMU as one translation unit, so that any host can"
+             " compile it with no defines. */", '#include "model_data.c"', '#include "model.c"']
+    lines += [f'#include "{src}"' for src in LAYER_SOURCES]
+    return "\n".join(lines) + "\n"
+
+
+# --------------------------------------------------------------------------- build
+
+def fmi_headers_dir() -> Path:
+    import fmpy
+    return Path(fmpy.__file__).parent / "c-code"
+
+
+def platform_dir() -> str:
+    import fmpy  # fmpy knows the FMI 2.0 platform folder name (linux64, win64, darwin64)
+    return fmpy.platform
+
+
+def shared_library_suffix() -> str:
+    return {"win32": ".dll", "darwin": ".dylib"}.get(sys.platform, ".so")
+
+
+VARIANT_FLAGS = {
+    "release": ["-O2"],
+    "debug": ["-O0", "-g"],
+    "sanitize": ["-O1", "-g", "-fno-omit-frame-pointer",
+                 "-fsanitize=address,undefined", "-fno-sanitize-recover=all"],
+}
+
+
+def write_sources(d: Declaration, src_dir: Path) -> None:
+    """Everything needed to rebuild the FMU: generated, model, physics, layer, headers."""
+    src_dir.mkdir(parents=True, exist_ok=True)
+    (src_dir / "model_data.h").write_text(model_data_h(d))
+    (src_dir / "model_data.c").write_text(model_data_c(d))
+    (src_dir / "all.c").write_text(all_c(d))
+    shutil.copy(MODELS_DIR / d.name / "model.c", src_dir / "model.c")
+    for h in HEADERS:
+        shutil.copy(FMU_ROOT / "include" / h, src_dir / h)
+    for c in LAYER_SOURCES:
+        shutil.copy(FMU_ROOT / "src" / c, src_dir / c)
+    for extra in sorted((FMU_ROOT / "src").glob("*.h")):
+        shutil.copy(extra, src_dir / extra.name)
+    for h in ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"):
+        shutil.copy(fmi_headers_dir() / h, src_dir / h)
+
+
+def compile_binary(src_dir: Path, output: Path, variant: str = "release",
+                   cc: str | None = None) -> None:
+    cc = cc or os.environ.get("CC", "cc")
+    output.parent.mkdir(parents=True, exist_ok=True)
+    cmd = [cc, "-std=c99", "-shared", "-fPIC", "-fvisibility=hidden",
+           "-Wall", "-Wextra", "-Wpedantic", "-Werror", *VARIANT_FLAGS[variant],
+           "-I", str(src_dir), str(src_dir / "all.c"), "-o", str(output), "-lm"]
+    result = subprocess.run(cmd, capture_output=True, text=True)
+    if result.returncode != 0:
+        raise RuntimeError(f"compiling {src_dir.parent.name} failed:\n{' '.join(cmd)}\n"
+                           f"{result.stdout}{result.stderr}")
+
+
+@dataclasses.dataclass
+class BuildResult:
+    name: str
+    path: Path
+    size: int
+    seconds: float
+
+
+def build_fmu(name: str, out_dir: Path = DEFAULT_OUT, variant: str = "release",
+              work_root: Path | None = None) -> BuildResult:
+    t0 = time.perf_counter()
+    d = load_declaration(name)
+    work = (work_root or out_dir.parent / f"work-{variant}") / name
+    if work.exists():
+        shutil.rmtree(work)
+    (work / "documentation").mkdir(parents=True)
+    write_sources(d, work / "sources")
+    (work / "modelDescription.xml").write_text(model_description_xml(d))
+    binary = work / "binaries" / platform_dir() / (name + shared_library_suffix())
+    compile_binary(work / "sources", binary, variant)
+    (work / "documentation" / "index.html").write_text(
+        f"<html><body><h1>{d.name}</h1><p>{d.description}</p>"
+        "<p>See WormGear's README and docs/ for variables, units and examples.</p>"
+        "</body></html>\n")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    fmu_path = out_dir / f"{name}.fmu"
+    with zipfile.ZipFile(fmu_path, "w", zipfile.ZIP_DEFLATED) as z:
+        for f in sorted(work.rglob("*")):
+            if f.is_file():
+                z.write(f, f.relative_to(work).as_posix())
+    return BuildResult(name, fmu_path, fmu_path.stat().st_size, time.perf_counter() - t0)
+
+
+def build_all(out_dir: Path = DEFAULT_OUT, variant: str = "release",
+              names=MODEL_NAMES) -> list[BuildResult]:
+    return [build_fmu(n, out_dir, variant) for n in names]
+
+
+def openmodelica_script(names, out_dir: Path) -> str:
+    mo = (REPO / "WormGear.mo").as_posix()
+    lines = [f'cd("{out_dir.as_posix()}");', f'if not loadFile("{mo}") then',
+             '  print(getErrorString()); exit(1);', "end if;"]
+    for n in names:
+        lines += [f'r := buildModelFMU(WormGear.FMU.{n}, version="2.0", fmuType="me_cs",'
+                  f' fileNamePrefix="{n}");',
+                  'if r == "" then print(getErrorString()); exit(1); end if;']
+    return "\n".join(lines) + "\n"
+
+
+def build_with_openmodelica(out_dir: Path, names=MODEL_NAMES) -> list[BuildResult]:
+    omc = shutil.which("omc")
+    if omc is None:
+        raise RuntimeError("OpenModelica's compiler 'omc' is not on PATH: install OpenModelica "
+                           "(it is not available from this project's package sources) or use "
+                           "the native build (--tool native).")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    script = out_dir / "export_fmus.mos"
+    script.write_text(openmodelica_script(names, out_dir))
+    t0 = time.perf_counter()
+    result = subprocess.run([omc, str(script)], capture_output=True, text=True, cwd=out_dir)
+    if result.returncode != 0 or "error" in result.stdout.lower():
+        raise RuntimeError(f"omc failed:\n{result.stdout}{result.stderr}")
+    seconds = (time.perf_counter() - t0) / max(len(names), 1)
+    return [BuildResult(n, out_dir / f"{n}.fmu", (out_dir / f"{n}.fmu").stat().st_size, seconds)
+            for n in names]
