@@ -1,0 +1,80 @@
+/*
+ * The sun-planet worm gear of physics.md, once, for every FMU.
+ *
+ * Sign convention (as the Modelica Standard Library): every flange torque acts on the gear
+ * from outside; power into the gear through a flange is tau*w.
+ */
+#ifndef WORMGEAR_PHYSICS_H
+#define WORMGEAR_PHYSICS_H
+
+#include "model.h"
+
+#define WG_TABLE_CAPACITY 8
+
+/* The gear parameters as declared in fmu/models/gear_parameters.toml. */
+typedef struct {
+    double ratio;
+    int threadType;
+    int frictionModel;
+    int frictionParameterization;
+    double alpha, lambda, k;
+    double eta_WG, eta_GW;
+    int nTable;
+    const double *T_table, *eta_WG_table, *eta_GW_table;  /* WG_TABLE_CAPACITY each */
+    double p_th, mu_WC, mu_SC, C_th, T_start;
+} WgParameters;
+
+/* Every model's ModelData has the gear parameter fields under the same names. */
+#define WG_PARAMETERS_OF(m)                                                            \
+    { (m)->ratio, (m)->threadType, (m)->frictionModel, (m)->frictionParameterization, \
+      (m)->alpha, (m)->lambda, (m)->k, (m)->eta_WG, (m)->eta_GW, (m)->nTable,          \
+      (m)->T_table, (m)->eta_WG_table, (m)->eta_GW_table,                              \
+      (m)->p_th, (m)->mu_WC, (m)->mu_SC, (m)->C_th, (m)->T_start }
+
+/* What the mesh law needs at one temperature. */
+typedef struct {
+    double R_WG;    /* signed ratio: +R right-hand, -R left-hand */
+    double eta_WG;  /* worm-to-sun efficiency in effect */
+    double eta_GW;  /* sun-to-worm efficiency in effect (< 0: self-locking) */
+    double p_th, mu_WC, mu_SC;
+} WgMesh;
+
+/* One gear's flange torques and losses. */
+typedef struct {
+    double w_rel;   /* sun speed relative to the carrier, w_S - w_C = w_P/R_WG */
+    double tau_Sm, tau_Pm;  /* mesh parts of the sun and worm torques */
+    double tau_S, tau_P, tau_C;
+    double p, f;    /* mesh power indicator and smooth efficiency factor */
+    double P_loss;  /* p*(f - 1) + viscous, >= 0 */
+} WgGear;
+
+/* 0 if the parameters in effect are valid; otherwise logs each problem, returns nonzero. */
+int wg_validate(ModelEnv *env, const WgParameters *g);
+int wg_thermal(const WgParameters *g);  /* 1 if the thermal model is on */
+double wg_signed_ratio(const WgParameters *g);
+void wg_geometry_efficiencies(double alpha, double lambda, double k,
+                              double *eta_WG, double *eta_GW);
+double wg_interpolate_held(const double *x, const double *y, int n, double xq);
+WgMesh wg_mesh(const WgParameters *g, double T);
+
+/* Smooth efficiency factor f(p) and its derivative df/dp. */
+double wg_mesh_factor(const WgMesh *mesh, double p, double *df_dp);
+/* Smallest value f takes over all p (the worst sun-drives factor). */
+double wg_mesh_factor_min(const WgMesh *mesh);
+
+/* The gear with worm speed, carrier speed and sun torque given (explicit). */
+void wg_gear_from_sun_torque(const WgMesh *mesh, double w_P, double w_C, double tau_S,
+                             WgGear *out);
+/* The gear with the relative sun speed and the sun mesh torque given. */
+void wg_gear_from_mesh_torque(const WgMesh *mesh, double w_rel, double tau_Sm, WgGear *out);
+
+/* Scalar equation g(x) = 0 with its derivative, for wg_solve. */
+typedef double (*WgResidual)(void *context, double x, double *dg_dx);
+/*
+ * Safeguarded Newton: brackets a root starting from x0 (scale: a typical |x|), then
+ * Newton steps kept inside the bracket, bisection where Newton fails. Converged when the
+ * step is below 1e-12 relative. Returns 0 and sets *x on success.
+ */
+int wg_solve(WgResidual g, void *context, double x0, double scale, double *x);
+
+#endif

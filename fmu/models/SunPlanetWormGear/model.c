@@ -1,0 +1,40 @@
+/* SunPlanetWormGear: the massless gear with worm and carrier speeds and sun torque given. */
+#include <math.h>
+#include "wormgear_physics.h"
+
+int model_validate(ModelEnv *env, const ModelData *m)
+{
+    const WgParameters g = WG_PARAMETERS_OF(m);
+    return wg_validate(env, &g);
+}
+
+int model_initialize(ModelEnv *env, ModelData *m)
+{
+    (void)env;
+    m->T = m->T_start;
+    m->E_loss = 0.0;
+    m->E_heat = 0.0;
+    return 0;
+}
+
+int model_evaluate(ModelEnv *env, ModelData *m)
+{
+    const WgParameters g = WG_PARAMETERS_OF(m);
+    const int thermal = wg_thermal(&g);
+    const WgMesh mesh = wg_mesh(&g, m->T);
+    WgGear gear;
+    (void)env;
+    wg_gear_from_sun_torque(&mesh, m->w_P, m->w_C, m->tau_S, &gear);
+    m->w_S = m->w_C + gear.w_rel;
+    m->tau_P = gear.tau_P;
+    m->tau_C = gear.tau_C;
+    m->P_loss = gear.P_loss;
+    m->p_mesh = gear.p;
+    m->f_mesh = gear.f;
+    m->eta_WG_eff = mesh.eta_WG;
+    m->eta_GW_eff = mesh.eta_GW;
+    m->der_T = thermal ? (gear.P_loss + m->Q_flow) / m->C_th : 0.0;
+    m->der_E_loss = gear.P_loss;
+    m->der_E_heat = thermal ? m->Q_flow : 0.0;
+    return 0;
+}

@@ -1,0 +1,107 @@
+/*
+ * WormDrive: worm inertia J_P and sun inertia J_S on the gear, carrier fixed.
+ * One mechanical degree of freedom (w_P = R_WG*w_S); the sun mesh torque x solves
+ *   x*(J_S*f(p(x)) + J_P*R^2) = J_P*R^2*(tau_sun - mu_SC*w_S) - J_S*R_WG*(tau_worm - mu_WC*w_P)
+ * with p(x) = -x*w_S, obtained by eliminating the acceleration from both inertias.
+ */
+#include <math.h>
+#include "wormgear_physics.h"
+
+typedef struct {
+    const WgMesh *mesh;
+    double w_S, J_S, JR2, b;
+} DriveEquation;
+
+static double drive_residual(void *context, double x, double *dg_dx)
+{
+    const DriveEquation *e = (const DriveEquation *)context;
+    const double p = -x * e->w_S;
+    double df_dp;
+    const double f = wg_mesh_factor(e->mesh, p, &df_dp);
+    if (dg_dx) *dg_dx = e->J_S * (f + p * df_dp) + e->JR2;
+    return x * (e->J_S * f + e->JR2) - e->b;
+}
+
+int model_validate(ModelEnv *env, const ModelData *m)
+{
+    const WgParameters g = WG_PARAMETERS_OF(m);
+    int bad = wg_validate(env, &g);
+    if (!(m->J_P > 0.0 && isfinite(m->J_P))) {
+        model_error(env, "Parameter J_P = %g is out of range: the worm inertia must be > 0.", m->J_P);
+        bad++;
+    }
+    if (!(m->J_S > 0.0 && isfinite(m->J_S))) {
+        model_error(env, "Parameter J_S = %g is out of range: the sun inertia must be > 0.", m->J_S);
+        bad++;
+    }
+    if (bad == 0) {
+        /* The reduced inertia J_S*f + J_P*R^2 must stay positive for every f the mesh law
+         * takes, or a self-locking gear would have no unique motion. */
+        const WgMesh mesh = wg_mesh(&g, g.T_start);
+        const double reduced = m->J_S * wg_mesh_factor_min(&mesh) + m->J_P * m->ratio * m->ratio;
+        if (!(reduced > 0.0)) {
+            model_error(env, "Parameters J_S = %g, J_P = %g, ratio = %g with eta_GW = %g give a "
+                        "non-positive reduced inertia J_S*f_min + J_P*ratio^2 = %g: it must be > 0 "
+                        "(raise J_P or lower J_S).", m->J_S, m->J_P, m->ratio, mesh.eta_GW, reduced);
+            bad++;
+        }
+    }
+    return bad;
+}
+
+int model_initialize(ModelEnv *env, ModelData *m)
+{
+    (void)env;
+    m->phi_S = m->phi_S_start;
+    m->w_S = m->w_S_start;
+    m->T = m->T_start;
+    m->E_loss = 0.0;
+    m->E_heat = 0.0;
+    m->W_in = 0.0;
+    m->tau_Sm_guess = 0.0;
+    return 0;
+}
+
+int model_evaluate(ModelEnv *env, ModelData *m)
+{
+    const WgParameters g = WG_PARAMETERS_OF(m);
+    const int thermal = wg_thermal(&g);
+    const WgMesh mesh = wg_mesh(&g, m->T);
+    const double R = mesh.R_WG, w_P = R * m->w_S;
+    DriveEquation e;
+    WgGear gear;
+    double x;
+
+    e.mesh = &mesh;
+    e.w_S = m->w_S;
+    e.J_S = m->J_S;
+    e.JR2 = m->J_P * R * R;
+    e.b = e.JR2 * (m->tau_sun - mesh.mu_SC * m->w_S) - m->J_S * R * (m->tau_worm - mesh.mu_WC * w_P);
+    if (wg_solve(drive_residual, &e, m->tau_Sm_guess,
+                 fabs(m->tau_sun) + fabs(R * m->tau_worm) + 1.0, &x) != 0) {
+        model_error(env, "The mesh torque equation has no solution at w_S = %g rad/s, "
+                    "tau_worm = %g N.m, tau_sun = %g N.m.", m->w_S, m->tau_worm, m->tau_sun);
+        return 1;
+    }
+    m->tau_Sm_guess = x;
+    wg_gear_from_mesh_torque(&mesh, m->w_S, x, &gear);
+    m->w_P = w_P;
+    m->phi_P = R * (m->phi_S - m->phi_S_start);
+    m->tau_S = gear.tau_S;
+    m->tau_P = gear.tau_P;
+    m->tau_C = gear.tau_C;
+    m->a_S = (m->tau_sun - gear.tau_S) / m->J_S;
+    m->P_loss = gear.P_loss;
+    m->p_mesh = gear.p;
+    m->f_mesh = gear.f;
+    m->eta_WG_eff = mesh.eta_WG;
+    m->eta_GW_eff = mesh.eta_GW;
+    m->E_kin = 0.5 * (m->J_S * m->w_S * m->w_S + m->J_P * w_P * w_P);
+    m->der_phi_S = m->w_S;
+    m->der_w_S = m->a_S;
+    m->der_T = thermal ? (gear.P_loss + m->Q_flow) / m->C_th : 0.0;
+    m->der_E_loss = gear.P_loss;
+    m->der_E_heat = thermal ? m->Q_flow : 0.0;
+    m->der_W_in = m->tau_worm * w_P + m->tau_sun * m->w_S;
+    return 0;
+}

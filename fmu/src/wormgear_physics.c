@@ -1,0 +1,259 @@
+/* The sun-planet worm gear of physics.md: efficiencies, the smooth mesh law, validation. */
+#include <math.h>
+#include "wormgear_physics.h"
+
+#define WG_HALF_PI 1.5707963267948966
+#define WG_DEG(x) ((x) * 57.29577951308232)
+
+int wg_thermal(const WgParameters *g)
+{
+    return g->frictionModel == FrictionModel_TemperatureDependentEfficiency;
+}
+
+double wg_signed_ratio(const WgParameters *g)
+{
+    return g->threadType == ThreadType_LeftHand ? -g->ratio : g->ratio;
+}
+
+void wg_geometry_efficiencies(double alpha, double lambda, double k,
+                              double *eta_WG, double *eta_GW)
+{
+    const double c = cos(alpha), t = tan(lambda);
+    *eta_WG = (c - k * t) / (c + k / t);
+    *eta_GW = (c - k / t) / (c + k * t);
+}
+
+double wg_interpolate_held(const double *x, const double *y, int n, double xq)
+{
+    int i;
+    if (xq <= x[0]) return y[0];
+    if (xq >= x[n - 1]) return y[n - 1];
+    for (i = 1; i < n - 1 && xq > x[i]; i++) {
+    }
+    return y[i - 1] + (y[i] - y[i - 1]) * (xq - x[i - 1]) / (x[i] - x[i - 1]);
+}
+
+WgMesh wg_mesh(const WgParameters *g, double T)
+{
+    WgMesh mesh;
+    mesh.R_WG = wg_signed_ratio(g);
+    mesh.p_th = g->p_th;
+    mesh.mu_WC = g->mu_WC;
+    mesh.mu_SC = g->mu_SC;
+    mesh.eta_WG = 1.0;
+    mesh.eta_GW = 1.0;
+    if (g->frictionModel == FrictionModel_ConstantEfficiency) {
+        if (g->frictionParameterization == FrictionParameterization_FrictionCoefficientAndGeometry) {
+            wg_geometry_efficiencies(g->alpha, g->lambda, g->k, &mesh.eta_WG, &mesh.eta_GW);
+        } else {
+            mesh.eta_WG = g->eta_WG;
+            mesh.eta_GW = g->eta_GW;
+        }
+    } else if (wg_thermal(g)) {
+        mesh.eta_WG = wg_interpolate_held(g->T_table, g->eta_WG_table, g->nTable, T);
+        mesh.eta_GW = wg_interpolate_held(g->T_table, g->eta_GW_table, g->nTable, T);
+    }
+    return mesh;
+}
+
+/* f = 1 + ((A + B)*h + (A - B)*h^2)/2, h = tanh(4*p/p_th): f(0) = 1, f(+inf) = 1/eta_WG,
+ * f(-inf) = eta_GW, and p*(f - 1) >= 0 for every p. */
+double wg_mesh_factor(const WgMesh *mesh, double p, double *df_dp)
+{
+    const double A = 1.0 / mesh->eta_WG - 1.0, B = 1.0 - mesh->eta_GW;
+    const double h = tanh(4.0 * p / mesh->p_th);
+    if (df_dp) {
+        *df_dp = 0.5 * ((A + B) + 2.0 * (A - B) * h) * (4.0 / mesh->p_th) * (1.0 - h * h);
+    }
+    return 1.0 + 0.5 * ((A + B) * h + (A - B) * h * h);
+}
+
+double wg_mesh_factor_min(const WgMesh *mesh)
+{
+    const double A = 1.0 / mesh->eta_WG - 1.0, B = 1.0 - mesh->eta_GW;
+    double f_min = mesh->eta_GW;  /* h = -1 */
+    if (A > B) {                  /* convex in h: the vertex may lie inside (-1, 1) */
+        const double h = -(A + B) / (2.0 * (A - B));
+        if (h > -1.0) {
+            const double f = 1.0 + 0.5 * ((A + B) * h + (A - B) * h * h);
+            if (f < f_min) f_min = f;
+        }
+    }
+    return f_min;
+}
+
+void wg_gear_from_mesh_torque(const WgMesh *mesh, double w_rel, double tau_Sm, WgGear *out)
+{
+    const double w_P = mesh->R_WG * w_rel;
+    out->w_rel = w_rel;
+    out->tau_Sm = tau_Sm;
+    out->p = -tau_Sm * w_rel;
+    out->f = wg_mesh_factor(mesh, out->p, NULL);
+    out->tau_Pm = -tau_Sm * out->f / mesh->R_WG;
+    out->tau_S = tau_Sm + mesh->mu_SC * w_rel;
+    out->tau_P = out->tau_Pm + mesh->mu_WC * w_P;
+    out->tau_C = -out->tau_S;
+    out->P_loss = out->p * (out->f - 1.0) + mesh->mu_SC * w_rel * w_rel + mesh->mu_WC * w_P * w_P;
+}
+
+void wg_gear_from_sun_torque(const WgMesh *mesh, double w_P, double w_C, double tau_S,
+                             WgGear *out)
+{
+    const double w_rel = w_P / mesh->R_WG;
+    (void)w_C;  /* the mesh sees only the motion relative to the carrier */
+    wg_gear_from_mesh_torque(mesh, w_rel, tau_S - mesh->mu_SC * w_rel, out);
+}
+
+/* ------------------------------------------------------------------ validation */
+
+#define WG_CHECK(cond, ...)                    \
+    do {                                       \
+        if (!(cond)) {                         \
+            model_error(env, __VA_ARGS__);     \
+            bad++;                             \
+        }                                      \
+    } while (0)
+
+int wg_validate(ModelEnv *env, const WgParameters *g)
+{
+    int bad = 0, i;
+    WG_CHECK(isfinite(g->ratio) && g->ratio > 0.0,
+             "Parameter ratio = %g is out of range: the gear ratio must be > 0.", g->ratio);
+    WG_CHECK(g->threadType == ThreadType_RightHand || g->threadType == ThreadType_LeftHand,
+             "Parameter threadType = %d is out of range: it must be 1 (RightHand) or 2 (LeftHand).",
+             g->threadType);
+    WG_CHECK(g->frictionModel >= FrictionModel_NoMeshingLosses &&
+                 g->frictionModel <= FrictionModel_TemperatureDependentEfficiency,
+             "Parameter frictionModel = %d is out of range: it must be 1 (NoMeshingLosses), "
+             "2 (ConstantEfficiency) or 3 (TemperatureDependentEfficiency).", g->frictionModel);
+    WG_CHECK(g->mu_WC >= 0.0 && isfinite(g->mu_WC),
+             "Parameter mu_WC = %g is out of range: the viscous coefficient must be >= 0.", g->mu_WC);
+    WG_CHECK(g->mu_SC >= 0.0 && isfinite(g->mu_SC),
+             "Parameter mu_SC = %g is out of range: the viscous coefficient must be >= 0.", g->mu_SC);
+    if (g->frictionModel != FrictionModel_NoMeshingLosses) {
+        WG_CHECK(g->p_th > 0.0 && isfinite(g->p_th),
+                 "Parameter p_th = %g is out of range: the power threshold must be > 0.", g->p_th);
+    }
+    if (g->frictionModel == FrictionModel_ConstantEfficiency) {
+        WG_CHECK(g->frictionParameterization == FrictionParameterization_FrictionCoefficientAndGeometry ||
+                     g->frictionParameterization == FrictionParameterization_Efficiencies,
+                 "Parameter frictionParameterization = %d is out of range: it must be 1 "
+                 "(FrictionCoefficientAndGeometry) or 2 (Efficiencies).", g->frictionParameterization);
+        if (g->frictionParameterization == FrictionParameterization_FrictionCoefficientAndGeometry) {
+            int geometry_ok = 1;
+            if (!(g->alpha > 0.0 && g->alpha < WG_HALF_PI)) {
+                model_error(env, "Parameter alpha = %g rad (%g deg) is out of range: the normal "
+                            "pressure angle must be in (0, 90) deg.", g->alpha, WG_DEG(g->alpha));
+                bad++, geometry_ok = 0;
+            }
+            if (!(g->lambda > 0.0 && g->lambda < WG_HALF_PI)) {
+                model_error(env, "Parameter lambda = %g rad (%g deg) is out of range: the lead "
+                            "angle must be in (0, 90) deg.", g->lambda, WG_DEG(g->lambda));
+                bad++, geometry_ok = 0;
+            }
+            if (!(g->k > 0.0 && isfinite(g->k))) {
+                model_error(env, "Parameter k = %g is out of range: the friction coefficient "
+                            "must be > 0.", g->k);
+                bad++, geometry_ok = 0;
+            }
+            if (geometry_ok) {
+                double eta_WG, eta_GW;
+                wg_geometry_efficiencies(g->alpha, g->lambda, g->k, &eta_WG, &eta_GW);
+                WG_CHECK(eta_WG > 0.0,
+                         "Parameters k = %g, lambda = %g deg, alpha = %g deg give eta_WG = %g <= 0: "
+                         "the worm cannot drive the sun; k*tan(lambda) must be < cos(alpha).",
+                         g->k, WG_DEG(g->lambda), WG_DEG(g->alpha), eta_WG);
+            }
+        } else if (g->frictionParameterization == FrictionParameterization_Efficiencies) {
+            WG_CHECK(g->eta_WG > 0.0 && g->eta_WG <= 1.0,
+                     "Parameter eta_WG = %g is out of range: it must be in (0, 1].", g->eta_WG);
+            WG_CHECK(g->eta_GW >= -1.0 && g->eta_GW <= 1.0,
+                     "Parameter eta_GW = %g is out of range: it must be in [-1, 1] "
+                     "(negative: self-locking).", g->eta_GW);
+        }
+    }
+    if (wg_thermal(g)) {
+        if (g->nTable < 2 || g->nTable > WG_TABLE_CAPACITY) {
+            model_error(env, "Parameter nTable = %d is out of range: the temperature tables "
+                        "need 2 to %d points.", g->nTable, WG_TABLE_CAPACITY);
+            bad++;
+        } else {
+            for (i = 0; i < g->nTable; i++) {
+                WG_CHECK(isfinite(g->T_table[i]) && g->T_table[i] > 0.0,
+                         "Parameter T_table[%d] = %g is out of range: temperatures must be > 0 K.",
+                         i + 1, g->T_table[i]);
+                WG_CHECK(i == 0 || g->T_table[i] > g->T_table[i - 1],
+                         "Parameter T_table must be strictly increasing: T_table[%d] = %g is not "
+                         "greater than T_table[%d] = %g.", i + 1, g->T_table[i], i, g->T_table[i - 1]);
+                WG_CHECK(g->eta_WG_table[i] > 0.0 && g->eta_WG_table[i] <= 1.0,
+                         "Parameter eta_WG_table[%d] = %g is out of range: it must be in (0, 1].",
+                         i + 1, g->eta_WG_table[i]);
+                WG_CHECK(g->eta_GW_table[i] > 0.0 && g->eta_GW_table[i] <= 1.0,
+                         "Parameter eta_GW_table[%d] = %g is out of range: it must be in (0, 1].",
+                         i + 1, g->eta_GW_table[i]);
+            }
+        }
+        WG_CHECK(g->C_th > 0.0 && isfinite(g->C_th),
+                 "Parameter C_th = %g is out of range: the thermal mass must be > 0.", g->C_th);
+        WG_CHECK(g->T_start > 0.0 && isfinite(g->T_start),
+                 "Parameter T_start = %g is out of range: the temperature must be > 0 K.", g->T_start);
+    }
+    return bad;
+}
+
+/* ------------------------------------------------------------------ solver */
+
+int wg_solve(WgResidual g, void *context, double x0, double scale, double *x)
+{
+    const double tol = 1e-12;
+    double a = x0, b = x0, g_a, g_b = 0.0, xn, gx, dg, step;
+    int i, bracketed = 0;
+
+    if (!(scale > 0.0) || !isfinite(scale)) scale = 1.0;
+    g_a = g(context, x0, &dg);
+    if (!isfinite(g_a)) return 1;
+    if (g_a == 0.0) {
+        *x = x0;
+        return 0;
+    }
+    /* Bracket a sign change: first along the Newton step, then both ways, widening. */
+    step = (dg != 0.0 && isfinite(dg)) ? -g_a / dg : scale;
+    if (fabs(step) < 1e-9 * scale) step = (step < 0.0 ? -1e-9 : 1e-9) * scale;
+    for (i = 0; i < 400 && !bracketed; i++) {
+        const double sides[2] = {x0 + step, x0 - step};
+        int s;
+        for (s = 0; s < 2 && !bracketed; s++) {
+            const double gt = g(context, sides[s], NULL);
+            if (!isfinite(gt)) return 1;
+            if (gt == 0.0) {
+                *x = sides[s];
+                return 0;
+            }
+            if ((gt > 0.0) != (g_a > 0.0)) {
+                b = sides[s], g_b = gt, bracketed = 1;
+            }
+        }
+        step *= 1.6;
+    }
+    if (!bracketed) return 1;
+    /* Newton from the end nearer the root, kept inside the bracket; bisect otherwise. */
+    xn = fabs(g_a) < fabs(g_b) ? a : b;
+    for (i = 0; i < 300; i++) {
+        double xnew;
+        gx = g(context, xn, &dg);
+        if (!isfinite(gx)) return 1;
+        if (gx == 0.0) break;
+        if ((gx > 0.0) == (g_a > 0.0)) a = xn, g_a = gx; else b = xn, g_b = gx;
+        xnew = (dg != 0.0 && isfinite(dg)) ? xn - gx / dg : 0.5 * (a + b);
+        if (!(xnew > fmin(a, b) && xnew < fmax(a, b))) xnew = 0.5 * (a + b);
+        if (fabs(xnew - xn) <= tol * fmax(fabs(xnew), scale) ||
+            fabs(b - a) <= tol * fmax(fabs(xnew), scale)) {
+            xn = xnew;
+            break;
+        }
+        xn = xnew;
+    }
+    if (i == 300) return 1;
+    *x = xn;
+    return 0;
+}

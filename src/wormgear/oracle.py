@@ -1,0 +1,285 @@
+"""The Python oracle: physics.md written once more, in numpy, sharing no code with the C
+physics or the Modelica package. The tests measure both against it.
+
+Conventions of physics.md: every flange torque acts on the gear from outside, power into
+the gear is tau*w, w_P is the worm speed relative to the carrier.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+RIGHT_HAND, LEFT_HAND = 1, 2
+NO_MESHING_LOSSES, CONSTANT_EFFICIENCY, TEMPERATURE_DEPENDENT = 1, 2, 3
+GEOMETRY, EFFICIENCIES = 1, 2
+CASE_TORQUE, CASE_SPEED = 1, 2
+
+
+@dataclasses.dataclass
+class GearParameters:
+    """The gear parameters of the FMUs and of WormGear.Components.SunPlanetWormGear."""
+    ratio: float = 25.0
+    threadType: int = RIGHT_HAND
+    frictionModel: int = CONSTANT_EFFICIENCY
+    frictionParameterization: int = EFFICIENCIES
+    alpha: float = math.radians(20.0)
+    lambda_: float = math.radians(10.0)   # 'lambda' in the FMUs and in Modelica
+    k: float = 0.08
+    eta_WG: float = 0.9
+    eta_GW: float = 0.7
+    T_table: tuple = (253.15, 293.15, 373.15)
+    eta_WG_table: tuple = (0.8, 0.9, 0.92)
+    eta_GW_table: tuple = (0.6, 0.75, 0.8)
+    p_th: float = 1.0
+    mu_WC: float = 0.0
+    mu_SC: float = 0.0
+    C_th: float = 500.0
+    T_start: float = 293.15
+
+    def fmu_start_values(self) -> dict:
+        """The same parameters as FMU start values (names as in the model descriptions)."""
+        values = {name: getattr(self, name) for name in (
+            "ratio", "threadType", "frictionModel", "frictionParameterization", "alpha", "k",
+            "eta_WG", "eta_GW", "p_th", "mu_WC", "mu_SC", "C_th", "T_start")}
+        values["lambda"] = self.lambda_
+        values["nTable"] = len(self.T_table)
+        for name in ("T_table", "eta_WG_table", "eta_GW_table"):
+            for i, v in enumerate(getattr(self, name), start=1):
+                values[f"{name}[{i}]"] = v
+        return values
+
+    @property
+    def thermal(self) -> bool:
+        return self.frictionModel == TEMPERATURE_DEPENDENT
+
+
+def r_wg(p: GearParameters) -> float:
+    """Signed ratio: +R for a right-hand worm, -R for a left-hand one."""
+    return p.ratio if p.threadType == RIGHT_HAND else -p.ratio
+
+
+def geometry_efficiencies(alpha, lam, k):
+    """Worm-to-gear and gear-to-worm efficiencies of a thread with friction k."""
+    ca, tl = np.cos(alpha), np.tan(lam)
+    return (ca - k * tl) / (ca + k / tl), (ca - k / tl) / (ca + k * tl)
+
+
+def efficiencies(p: GearParameters, T=None):
+    """(eta_WG, eta_GW) in effect at temperature T."""
+    if p.frictionModel == NO_MESHING_LOSSES:
+        return 1.0, 1.0
+    if p.frictionModel == CONSTANT_EFFICIENCY:
+        if p.frictionParameterization == GEOMETRY:
+            return tuple(float(v) for v in geometry_efficiencies(p.alpha, p.lambda_, p.k))
+        return p.eta_WG, p.eta_GW
+    T = p.T_start if T is None else T
+    # np.interp holds the end values beyond the table, as physics.md asks.
+    return (np.interp(T, p.T_table, p.eta_WG_table), np.interp(T, p.T_table, p.eta_GW_table))
+
+
+def mesh_factor(p_mesh, eta_WG, eta_GW, p_th):
+    """f(p) of the smooth efficiency law; R_WG*tau_Pm = -tau_Sm*f."""
+    A = 1.0 / eta_WG - 1.0
+    B = 1.0 - eta_GW
+    h = np.tanh(4.0 * np.asarray(p_mesh, dtype=float) / p_th)
+    return 1.0 + 0.5 * ((A + B) * h + (A - B) * h * h)
+
+
+def creep_power(eta_WG, eta_GW, p_th):
+    """p* < 0 with f(p*) = 0 for a self-locking gear (eta_GW < 0), else None."""
+    if eta_GW >= 0:
+        return None
+    A, B = 1.0 / eta_WG - 1.0, 1.0 - eta_GW
+    # (A - B) h^2 + (A + B) h + 2 = 0, root in (-1, 0)
+    roots = np.roots([0.5 * (A - B), 0.5 * (A + B), 1.0])
+    h = [r.real for r in roots if abs(r.imag) < 1e-12 and -1.0 < r.real < 0.0]
+    return p_th / 4.0 * math.atanh(max(h))
+
+
+def gear_state(p: GearParameters, w_P, w_C, tau_S, T=None) -> dict:
+    """The massless gear with worm speed, carrier speed and sun torque given."""
+    R = r_wg(p)
+    eta_WG, eta_GW = efficiencies(p, T)
+    w_P, w_C, tau_S = (np.asarray(v, dtype=float) for v in (w_P, w_C, tau_S))
+    w_rel = w_P / R
+    w_S = w_C + w_rel
+    tau_Sm = tau_S - p.mu_SC * w_rel
+    pm = -tau_Sm * w_rel
+    f = mesh_factor(pm, eta_WG, eta_GW, p.p_th) if p.frictionModel != NO_MESHING_LOSSES else 1.0 + 0 * pm
+    tau_Pm = -tau_Sm * f / R
+    tau_P = tau_Pm + p.mu_WC * w_P
+    tau_C = -tau_S
+    P_loss = tau_S * w_S + tau_P * w_P + tau_C * w_C
+    return dict(w_S=w_S, tau_P=tau_P, tau_C=tau_C, P_loss=P_loss, p_mesh=pm, f_mesh=f,
+                tau_Sm=tau_Sm, tau_Pm=tau_Pm, eta_WG=eta_WG, eta_GW=eta_GW)
+
+
+# ---------------------------------------------------------------- closed forms
+
+def worm_drive_acceleration(p: GearParameters, J_P, J_S, tau_0, T=None):
+    """Sun acceleration when tau_0 on the worm drives (|p| >> p_th, carrier fixed, mu = 0)."""
+    eta_WG, _ = efficiencies(p, T)
+    return eta_WG * r_wg(p) * tau_0 / (J_S + eta_WG * p.ratio ** 2 * J_P)
+
+
+def back_drive_acceleration(p: GearParameters, J_P, J_S, tau_0, T=None):
+    """Sun acceleration when tau_0 on the sun back-drives the worm inertia (eta_GW > 0)."""
+    _, eta_GW = efficiencies(p, T)
+    return tau_0 / (J_S + p.ratio ** 2 * J_P / eta_GW)
+
+
+def creep_speed(p: GearParameters, tau_0, T=None):
+    """|w_S| of the self-locking creep under sun torque tau_0 (mu = 0)."""
+    eta_WG, eta_GW = efficiencies(p, T)
+    return abs(creep_power(eta_WG, eta_GW, p.p_th)) / abs(tau_0)
+
+
+def torsen_bias_ratio(p: GearParameters, T=None):
+    """T_slow/T_fast of a Torsen T-1 slipping with power >> p_th."""
+    eta_WG, eta_GW = efficiencies(p, T)
+    return 1.0 / (eta_WG * eta_GW)
+
+
+# ---------------------------------------------------------------- time simulation
+
+def _bisect_newton(fun, x0, scale):
+    """Root of a scalar function by secant-safeguarded bisection (independent of the C)."""
+    x0 = float(x0)
+    g0 = fun(x0)
+    if g0 == 0.0:
+        return x0
+    step = max(abs(scale), 1e-12) * 1e-6
+    a, ga = x0, g0
+    for _ in range(400):
+        for b in (x0 + step, x0 - step):
+            gb = fun(b)
+            if np.sign(gb) != np.sign(ga):
+                break
+        else:
+            step *= 2.0
+            continue
+        break
+    else:
+        raise RuntimeError("no sign change found")
+    for _ in range(200):  # Illinois regula falsi: converges superlinearly, never leaves [a, b]
+        c = b - gb * (b - a) / (gb - ga)
+        gc = fun(c)
+        if gc == 0.0 or abs(b - a) <= 1e-13 * max(abs(c), scale):
+            return c
+        if np.sign(gc) == np.sign(gb):
+            ga *= 0.5
+        else:
+            a, ga = b, gb
+        b, gb = c, gc
+    return b
+
+
+def _rk4(rhs, x0, t_end, dt):
+    n = int(round(t_end / dt))
+    xs = np.empty((n + 1, len(x0)))
+    xs[0] = x0
+    x = np.array(x0, dtype=float)
+    for i in range(n):
+        k1 = rhs(x)
+        k2 = rhs(x + 0.5 * dt * k1)
+        k3 = rhs(x + 0.5 * dt * k2)
+        k4 = rhs(x + dt * k3)
+        x = x + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        xs[i + 1] = x
+    return np.linspace(0.0, n * dt, n + 1), xs
+
+
+def worm_drive_forces(p: GearParameters, J_P, J_S, tau_worm, tau_sun, w_S, T=None):
+    """Sun and worm flange torques and the sun acceleration of the WormDrive bench.
+
+    Unknowns: the sun mesh torque and the acceleration; both inertia equations and the
+    mesh law are solved together (by a root search on the mesh torque)."""
+    R = r_wg(p)
+    eta_WG, eta_GW = efficiencies(p, T)
+    w_P = R * w_S
+
+    def accel_mismatch(tau_Sm):
+        f = float(mesh_factor(-tau_Sm * w_S, eta_WG, eta_GW, p.p_th))
+        tau_S = tau_Sm + p.mu_SC * w_S
+        tau_P = -tau_Sm * f / R + p.mu_WC * w_P
+        a_from_sun = (tau_sun - tau_S) / J_S
+        a_from_worm = (tau_worm - tau_P) / (J_P * R)
+        return (a_from_worm - a_from_sun) * J_S * J_P * R * R
+
+    tau_Sm = _bisect_newton(accel_mismatch, 0.0, abs(tau_sun) + abs(R * tau_worm) + 1.0)
+    f = float(mesh_factor(-tau_Sm * w_S, eta_WG, eta_GW, p.p_th))
+    tau_S = tau_Sm + p.mu_SC * w_S
+    tau_P = -tau_Sm * f / R + p.mu_WC * w_P
+    return dict(tau_S=tau_S, tau_P=tau_P, a_S=(tau_sun - tau_S) / J_S, f=f, p=-tau_Sm * w_S,
+                P_loss=tau_S * w_S + tau_P * w_P)
+
+
+def simulate_worm_drive(p: GearParameters, J_P, J_S, tau_worm, tau_sun, t_end, dt,
+                        w_S_start=0.0) -> dict:
+    """WormDrive bench with constant torques, RK4 with step dt (non-thermal friction)."""
+    def rhs(x):
+        return np.array([worm_drive_forces(p, J_P, J_S, tau_worm, tau_sun, x[0])["a_S"]])
+
+    t, xs = _rk4(rhs, [w_S_start], t_end, dt)
+    w_S = xs[:, 0]
+    forces = [worm_drive_forces(p, J_P, J_S, tau_worm, tau_sun, w) for w in w_S]
+    out = {k: np.array([fo[k] for fo in forces]) for k in forces[0]}
+    out.update(time=t, w_S=w_S, w_P=r_wg(p) * w_S)
+    return out
+
+
+def torsen_forces(p: GearParameters, x, inputs: dict, J_C, J_L, J_R, case_drive=CASE_TORQUE,
+                  T=None) -> dict:
+    """Accelerations and torques of the Torsen T-1 at state x = (w_C, w_d)."""
+    R = r_wg(p)
+    eta_WG, eta_GW = efficiencies(p, T)
+    w_C, d = float(x[0]), float(x[1])
+    if case_drive == CASE_SPEED:
+        w_C = inputs.get("w_case", 0.0)
+    tau_left, tau_right = inputs.get("tau_left", 0.0), inputs.get("tau_right", 0.0)
+
+    def sun_torques(tau_W):
+        # With the common worm torque tau_W known, each sun torque follows from its gear:
+        # R*tau_Pm = -tau_Sm*f(p) with p = -tau_Sm*w_rel; solve each by root search.
+        out = []
+        for w_rel, w_P in ((d, R * d), (-d, -R * d)):
+            tau_Pm = tau_W - p.mu_WC * w_P
+
+            def mesh(tau_Sm):
+                return R * tau_Pm + tau_Sm * float(mesh_factor(-tau_Sm * w_rel, eta_WG, eta_GW, p.p_th))
+            tau_Sm = _bisect_newton(mesh, -R * tau_Pm, abs(R * tau_Pm) + 1.0)
+            out.append(tau_Sm + p.mu_SC * w_rel)
+        return out
+
+    def case_balance(tau_W):
+        tau_SL, tau_SR = sun_torques(tau_W)
+        aL = (tau_left - tau_SL) / J_L  # left axle acceleration
+        aR = (tau_right - tau_SR) / J_R
+        if case_drive == CASE_SPEED:
+            return 0.5 * (aL + aR) - inputs.get("a_case", 0.0)
+        return 0.5 * (aL + aR) - (inputs.get("tau_case", 0.0) + tau_SL + tau_SR) / J_C
+
+    scale = abs(inputs.get("tau_case", 0.0)) + abs(tau_left) + abs(tau_right) + 1.0
+    tau_W = _bisect_newton(case_balance, 0.0, scale / abs(R))
+    tau_SL, tau_SR = sun_torques(tau_W)
+    a_L, a_R = (tau_left - tau_SL) / J_L, (tau_right - tau_SR) / J_R
+    return dict(a_C=0.5 * (a_L + a_R), a_d=0.5 * (a_L - a_R), tau_axle_L=-tau_SL,
+                tau_axle_R=-tau_SR, tau_W=tau_W, w_C=w_C, w_L=w_C + d, w_R=w_C - d)
+
+
+def simulate_torsen(p: GearParameters, inputs: dict, t_end, dt, J_C=0.05, J_L=1.0, J_R=1.0,
+                    w_C_start=0.0, w_d_start=0.0, case_drive=CASE_TORQUE) -> dict:
+    """Torsen T-1 with constant inputs, RK4 with step dt (non-thermal friction)."""
+    def rhs(x):
+        fo = torsen_forces(p, x, inputs, J_C, J_L, J_R, case_drive)
+        return np.array([0.0 if case_drive == CASE_SPEED else fo["a_C"], fo["a_d"]])
+
+    w0 = inputs.get("w_case", 0.0) if case_drive == CASE_SPEED else w_C_start
+    t, xs = _rk4(rhs, [w0, w_d_start], t_end, dt)
+    forces = [torsen_forces(p, x, inputs, J_C, J_L, J_R, case_drive) for x in xs]
+    out = {k: np.array([fo[k] for fo in forces]) for k in forces[0]}
+    out.update(time=t, w_d=xs[:, 1])
+    return out
