@@ -1,0 +1,25 @@
+# The two commands of a fresh machine: `make run` (main job) and `make test` (all tests).
+PYTHON ?= python3.11
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+
+.PHONY: run test fmus bench clean
+
+$(STAMP): requirements.txt pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet -r requirements.txt
+	$(PY) -m pip install --quiet --no-deps -e .
+	touch $(STAMP)
+
+fmus: $(STAMP)
+	$(PY) scripts/build_fmus.py
+
+run: fmus
+	$(PY) scripts/main_job.py
+
+test: $(STAMP)
+	$(PY) -m pytest $(PYTEST_ARGS)
+
+clean:
+	rm -rf fmu/build out .pytest_cache

@@ -1,0 +1,129 @@
+"""Driving the FMUs step by step through fmpy, with the FMU's log captured."""
+from __future__ import annotations
+
+import shutil
+import tempfile
+from ctypes import byref
+
+import numpy as np
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE,
+                       fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+from fmpy.fmi1 import calloc, free
+from fmpy.logging import addLoggerProxy
+
+
+class LogCapture:
+    """FMI callbacks whose logger keeps (status, category, message) of every call."""
+
+    def __init__(self):
+        self.records = []
+        self._logger = fmi2CallbackLoggerTYPE(self._log)
+        self.callbacks = fmi2CallbackFunctions()
+        self.callbacks.logger = self._logger
+        self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        addLoggerProxy(byref(self.callbacks))
+
+    def _log(self, env, instance, status, category, message):
+        self.records.append((status, category.decode(), message.decode()))
+
+    @property
+    def text(self) -> str:
+        return "\n".join(r[2] for r in self.records)
+
+
+class Instance:
+    """One instantiated FMU (CS or ME), with start values set by name."""
+
+    _unzipped: dict = {}
+
+    def __init__(self, fmu_path: str, kind: str = "CS", start_values: dict | None = None,
+                 logging_on: bool = False, instance_name: str = "instance"):
+        if fmu_path not in Instance._unzipped:
+            Instance._unzipped[fmu_path] = (extract(fmu_path, tempfile.mkdtemp()),
+                                            read_model_description(fmu_path))
+        unzipdir, md = Instance._unzipped[fmu_path]
+        self.md = md
+        self.variables = {v.name: v for v in md.modelVariables}
+        cls = FMU2Slave if kind == "CS" else FMU2Model
+        ident = (md.coSimulation if kind == "CS" else md.modelExchange).modelIdentifier
+        self.fmu = cls(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=ident,
+                       instanceName=instance_name)
+        self.log = LogCapture()
+        self.fmu.instantiate(callbacks=self.log.callbacks, loggingOn=logging_on)
+        self.kind = kind
+        if start_values:
+            self.set(start_values)
+
+    def vr(self, name: str) -> int:
+        return self.variables[name].valueReference
+
+    def set(self, values: dict) -> None:
+        for name, value in values.items():
+            v = self.variables[name]
+            if v.type == "Real":
+                self.fmu.setReal([v.valueReference], [float(value)])
+            elif v.type in ("Integer", "Enumeration"):
+                self.fmu.setInteger([v.valueReference], [int(value)])
+            elif v.type == "Boolean":
+                self.fmu.setBoolean([v.valueReference], [bool(value)])
+            else:
+                raise TypeError(name)
+
+    def get(self, *names: str):
+        out = []
+        for name in names:
+            v = self.variables[name]
+            if v.type == "Real":
+                out.append(self.fmu.getReal([v.valueReference])[0])
+            else:
+                out.append(self.fmu.getInteger([v.valueReference])[0])
+        return out[0] if len(out) == 1 else out
+
+    def initialize(self, start_time: float = 0.0) -> None:
+        self.fmu.setupExperiment(startTime=start_time)
+        self.fmu.enterInitializationMode()
+        self.fmu.exitInitializationMode()
+        if self.kind == "ME":
+            self.fmu.enterContinuousTimeMode()
+        self.time = start_time
+
+    def free(self) -> None:
+        try:
+            self.fmu.terminate()
+        except Exception:
+            pass
+        self.fmu.freeInstance()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.free()
+
+
+def co_simulate(fmu_path: str, start_values: dict, inputs, stop_time: float, step: float,
+                outputs: list[str]) -> dict:
+    """CS run with inputs given as a dict of constants or a function t -> dict."""
+    with Instance(fmu_path, "CS", start_values) as inst:
+        get_inputs = inputs if callable(inputs) else (lambda t: inputs)
+        inst.set(get_inputs(0.0))
+        inst.initialize()
+        n = int(round(stop_time / step))
+        rows = [[0.0, *np.atleast_1d(inst.get(*outputs))]]
+        for i in range(n):
+            t = i * step
+            inst.set(get_inputs(t))
+            inst.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=step)
+            rows.append([(i + 1) * step, *np.atleast_1d(inst.get(*outputs))])
+    a = np.array(rows)
+    res = {"time": a[:, 0]}
+    res.update({name: a[:, i + 1] for i, name in enumerate(outputs)})
+    return res
+
+
+def cleanup() -> None:
+    for unzipdir, _ in Instance._unzipped.values():
+        shutil.rmtree(unzipdir, ignore_errors=True)
+    Instance._unzipped.clear()
