@@ -1,0 +1,63 @@
+/*
+ * The co-simulation integrator of the FMI layer: an adaptive embedded Runge-Kutta method
+ * (Dormand-Prince 5(4)) that advances the continuous states of one model over one
+ * communication step, with the inputs held constant.
+ *
+ * Private to fmu/src: used by fmi2_layer.c only. Depends on the model contract (model.h)
+ * and on nothing else, so it can be read and tested on its own.
+ */
+#ifndef WORMGEAR_COSIM_SOLVER_H
+#define WORMGEAR_COSIM_SOLVER_H
+
+#include "model.h"
+
+/* Tolerances of the error control: |error_i| <= ATOL*nominal_i + RTOL*|x_i|. */
+#define COSIM_RTOL 1.0e-10
+#define COSIM_ATOL 1.0e-10
+
+/* Upper bound on internal steps (accepted + rejected) within one communication step. */
+#define COSIM_MAX_STEPS 1000000L
+
+/* Outcome of cosim_integrate(). */
+typedef enum {
+    COSIM_OK = 0,          /* reached t_end */
+    COSIM_MODEL_FAILED,    /* model_evaluate failed and a smaller step did not help */
+    COSIM_STEP_UNDERFLOW,  /* the step size fell below what the time resolution allows */
+    COSIM_TOO_MANY_STEPS,  /* COSIM_MAX_STEPS internal steps without reaching t_end */
+    COSIM_NOT_FINITE       /* derivatives not finite at the start point */
+} CosimResult;
+
+/* Scratch memory of one instance (values only; not part of an FMU state). */
+typedef struct {
+    double k[7][NX];      /* stage derivatives; k[0] at the step start, k[6] at its end */
+    double y0[NX];        /* states at the start of the current internal step */
+    double y1[NX];        /* 5th-order solution of the current internal step */
+    double ys[NX];        /* stage states */
+    double nominal[NX];   /* nominal values, for the absolute tolerance */
+} CosimWork;
+
+/* Diagnostics of a call, for the layer's log messages. */
+typedef struct {
+    double t_reached;     /* time of the last accepted internal step (t_end on success) */
+    double h_last;        /* last internal step size tried */
+    long n_accepted;
+    long n_rejected;
+    int bad_state;        /* COSIM_NOT_FINITE: index of the offending derivative */
+} CosimReport;
+
+/*
+ * Advance the states of m from t0 to t_end (> t0).
+ *
+ * Precondition: m has been evaluated (model_evaluate) at its current states and its
+ * parameters are valid. On COSIM_OK, m holds the states at t_end and has been evaluated
+ * there. On failure m holds the states at report->t_reached, evaluated there when possible
+ * (then *consistent is set to 1, else 0).
+ *
+ * *h_hint: on entry the step size proposed by the previous call (<= 0: none, the first
+ * trial is the whole interval); on return the proposal for the next call.
+ */
+CosimResult cosim_integrate(ModelEnv *env, ModelData *m, double t0, double t_end,
+                            double *h_hint, CosimWork *w, CosimReport *report,
+                            int *consistent);
+
+#endif
