@@ -30,7 +30,7 @@ MODEL_NAMES = ("SunPlanetWormGear", "WormDrive", "TorsenT1")
 VERSION = "0.1.0"
 
 # Order of inclusion into the single translation unit all.c.
-LAYER_SOURCES = ("wormgear_physics.c", "fmi2_layer.c")
+LAYER_SOURCES = ("wormgear_physics.c", "cosim_solver.c", "fmi2_layer.c")
 HEADERS = ("model.h", "wormgear_physics.h")
 LOG_CATEGORIES = (
     ("logEvents", "Log events"),
