@@ -1,0 +1,689 @@
+/*
+ * memcheck_driver: drives every FMI 2.0 function of one or more unzipped FMUs through the
+ * paths a host can take, for valgrind memcheck (and the sanitizers) to watch:
+ *   - Co-Simulation and Model Exchange runs, with every friction model;
+ *   - FMU state get/set/free and serialize/deserialize, with bit-exact replay checks;
+ *   - fmi2Reset and re-initialization; fmi2Terminate; logging on and off;
+ *   - bad parameters (the instance enters the error state, then is reset or freed);
+ *   - bad calls (NULL pointers, value references out of range, wrong types, illegal call
+ *     sequence, bad step sizes, non-finite values, corrupt serialized states);
+ *   - many instances alive at once, freed in a scrambled order.
+ * It counts the FMU's allocations through the callbacks and fails if any block is left,
+ * and fails on every broken expectation (exit code 1).
+ *
+ * Usage: memcheck_driver [--quick] UNZIPPED_FMU_DIR...
+ * Build: cc -std=c11 -g -O1 -I<fmi2 headers> memcheck_driver.c -ldl -lm
+ */
+#include <math.h>
+
+#include "fmu_host.h"
+#include "driver_util.h"
+
+#define MAX_VARS 512
+#define MAX_NX 64
+
+typedef struct {
+    const char *dir;
+    char id[128];
+    char guid[128];
+    FmuApi api;
+    FmuVariable *vars;
+    size_t nvars;
+    fmi2ValueReference reals[MAX_VARS], ints[MAX_VARS], bools[MAX_VARS], inputs[MAX_VARS];
+    size_t n_reals, n_ints, n_bools, n_inputs;
+    size_t nx;
+    long instances;
+} Fmu;
+
+static int quick;
+
+#define EXPECT_NOT_OK(call)                                                               \
+    do {                                                                                  \
+        fmi2Status du_s_ = (call);                                                        \
+        CHECK(du_s_ == fmi2Error || du_s_ == fmi2Discard, "%s returned %s, expected "     \
+              "fmi2Error (or fmi2Discard)", #call, du_status_name(du_s_));                \
+    } while (0)
+
+static int fmu_open(Fmu *f, const char *dir)
+{
+    size_t i;
+    memset(f, 0, sizeof(*f));
+    f->dir = dir;
+    if (fmu_host_attribute(dir, "modelIdentifier", f->id, sizeof(f->id))
+        || fmu_host_guid(dir, f->guid, sizeof(f->guid))
+        || fmu_host_variables(dir, &f->vars, &f->nvars) || fmu_api_load(&f->api, dir, f->id)) {
+        fprintf(stderr, "memcheck: cannot open the FMU in %s\n", dir);
+        return 1;
+    }
+    f->n_reals = fmu_host_select(f->vars, f->nvars, 'R', NULL, f->reals, MAX_VARS);
+    f->n_ints = fmu_host_select(f->vars, f->nvars, 'I', NULL, f->ints, MAX_VARS);
+    f->n_bools = fmu_host_select(f->vars, f->nvars, 'B', NULL, f->bools, MAX_VARS);
+    f->n_inputs = fmu_host_select(f->vars, f->nvars, 'R', "input", f->inputs, MAX_VARS);
+    for (i = 0; i < f->nvars; i++) f->nx += f->vars[i].is_state ? 1u : 0u;
+    if (f->nx > MAX_NX) {
+        fprintf(stderr, "memcheck: %s has more than %d states\n", f->id, MAX_NX);
+        return 1;
+    }
+    return 0;
+}
+
+static void fmu_close(Fmu *f)
+{
+    fmu_api_unload(&f->api);
+    free(f->vars);
+}
+
+static fmi2Component instantiate(Fmu *f, fmi2Type type, const char *name, int logging)
+{
+    fmi2Component c = f->api.Instantiate(name, type, f->guid, "file:///nonexistent", &DU_CALLBACKS,
+                                         fmi2False, logging ? fmi2True : fmi2False);
+    CHECK(c != NULL, "%s: fmi2Instantiate(%s) returned NULL", f->id, name);
+    f->instances++;
+    return c;
+}
+
+static const FmuVariable *var(const Fmu *f, const char *name)
+{
+    return fmu_host_find(f->vars, f->nvars, name);
+}
+
+/* Sets a variable by name if the FMU has it; returns the status (fmi2OK if absent). */
+static fmi2Status set_value(Fmu *f, fmi2Component c, const char *name, double value)
+{
+    const FmuVariable *v = var(f, name);
+    if (!v) return fmi2OK;
+    if (v->type == 'R') return f->api.SetReal(c, &v->vr, 1, &value);
+    if (v->type == 'B') {
+        fmi2Boolean b = value != 0.0;
+        return f->api.SetBoolean(c, &v->vr, 1, &b);
+    }
+    {
+        fmi2Integer i = (fmi2Integer)value;
+        return f->api.SetInteger(c, &v->vr, 1, &i);
+    }
+}
+
+/* Smooth, bounded input signals, different per input and per seed. */
+static void set_inputs(Fmu *f, fmi2Component c, double t, int seed)
+{
+    double u[MAX_VARS];
+    size_t j;
+    for (j = 0; j < f->n_inputs; j++) {
+        u[j] = 8.0 * sin(0.7 * (double)(j + 1) * t + 0.3 * seed + (double)j)
+               + 2.0 * cos(2.3 * t + (double)seed);
+    }
+    if (f->n_inputs) EXPECT_OK(f->api.SetReal(c, f->inputs, f->n_inputs, u));
+}
+
+/* Every Real (and Integer, Boolean) value; returns the number of doubles written. */
+static size_t read_all(Fmu *f, fmi2Component c, double *out)
+{
+    fmi2Integer iv[MAX_VARS];
+    fmi2Boolean bv[MAX_VARS];
+    size_t k, n = f->n_reals;
+    EXPECT_OK(f->api.GetReal(c, f->reals, f->n_reals, out));
+    if (f->n_ints) {
+        EXPECT_OK(f->api.GetInteger(c, f->ints, f->n_ints, iv));
+        for (k = 0; k < f->n_ints; k++) out[n++] = iv[k];
+    }
+    if (f->n_bools) {
+        EXPECT_OK(f->api.GetBoolean(c, f->bools, f->n_bools, bv));
+        for (k = 0; k < f->n_bools; k++) out[n++] = bv[k];
+    }
+    return n;
+}
+
+/* The friction variants every scenario runs with (names absent from an FMU are skipped). */
+typedef struct {
+    const char *label;
+    int frictionModel, frictionParameterization, threadType;
+} Variant;
+
+static const Variant VARIANTS[] = {
+    {"constant efficiencies", 2, 2, 1},
+    {"geometry, left-hand", 2, 1, 2},
+    {"no meshing losses", 1, 2, 1},
+    {"temperature-dependent", 3, 2, 1},
+};
+#define N_VARIANTS (sizeof(VARIANTS) / sizeof(VARIANTS[0]))
+
+static void set_variant(Fmu *f, fmi2Component c, const Variant *v)
+{
+    EXPECT_OK(set_value(f, c, "frictionModel", v->frictionModel));
+    EXPECT_OK(set_value(f, c, "frictionParameterization", v->frictionParameterization));
+    EXPECT_OK(set_value(f, c, "threadType", v->threadType));
+    EXPECT_OK(set_value(f, c, "mu_WC", 0.01));
+    EXPECT_OK(set_value(f, c, "mu_SC", 0.02));
+}
+
+/* n CS steps of size h from time t (inputs set before each); hashes every output. */
+static unsigned long long cs_run(Fmu *f, fmi2Component c, double *t, double h, int n, int seed)
+{
+    double values[3 * MAX_VARS];
+    unsigned long long hash = DU_HASH_SEED;
+    int k;
+    for (k = 0; k < n; k++) {
+        size_t m;
+        set_inputs(f, c, *t, seed);
+        EXPECT_OK(f->api.DoStep(c, *t, h, fmi2True));
+        *t += h;
+        m = read_all(f, c, values);
+        hash = du_hash(hash, values, m * sizeof(double));
+    }
+    return hash;
+}
+
+static void cs_scenario(Fmu *f, const Variant *variant, int seed)
+{
+    const char *categories[] = {"logStatusError", "logEvents"};
+    const int n = quick ? 20 : 100;
+    const double h = 1e-3;
+    fmi2FMUstate s = NULL, s2 = NULL, s3 = NULL;
+    fmi2Byte *buffer;
+    size_t size = 0;
+    double t = 0.0, t_mid;
+    unsigned long long h1, h2;
+    fmi2Component c = instantiate(f, fmi2CoSimulation, "memcheck CS", seed % 2);
+    if (!c) return;
+
+    EXPECT_OK(f->api.SetDebugLogging(c, fmi2True, 2, categories));
+    EXPECT_OK(f->api.SetDebugLogging(c, fmi2True, 0, NULL));
+    set_variant(f, c, variant);
+    EXPECT_OK(f->api.SetupExperiment(c, fmi2True, 1e-6, 0.0, fmi2True, 100.0));
+    EXPECT_OK(f->api.EnterInitializationMode(c));
+    set_inputs(f, c, 0.0, seed);
+    EXPECT_OK(f->api.ExitInitializationMode(c));
+
+    cs_run(f, c, &t, h, n, seed);
+
+    /* state at t_mid, kept three ways: in memory, and serialized into a fresh object and
+     * into an existing one */
+    EXPECT_OK(f->api.GetFMUstate(c, &s));
+    EXPECT_OK(f->api.GetFMUstate(c, &s));  /* reuses the same object */
+    EXPECT_OK(f->api.SerializedFMUstateSize(c, s, &size));
+    CHECK(size > 0 && size < (1u << 24), "%s: serialized size %lu", f->id, (unsigned long)size);
+    buffer = (fmi2Byte *)malloc(size);
+    EXPECT_OK(f->api.SerializeFMUstate(c, s, buffer, size));
+    t_mid = t;
+    h1 = cs_run(f, c, &t, h, n, seed);
+    EXPECT_OK(f->api.GetFMUstate(c, &s3));
+
+    t = t_mid;
+    EXPECT_OK(f->api.SetFMUstate(c, s));
+    h2 = cs_run(f, c, &t, h, n, seed);
+    CHECK(h1 == h2, "%s (%s): CS replay after fmi2SetFMUstate differs", f->id, variant->label);
+
+    EXPECT_OK(f->api.DeSerializeFMUstate(c, buffer, size, &s2));
+    t = t_mid;
+    EXPECT_OK(f->api.SetFMUstate(c, s2));
+    h2 = cs_run(f, c, &t, h, n, seed);
+    CHECK(h1 == h2, "%s (%s): CS replay after deserialization differs", f->id, variant->label);
+
+    EXPECT_OK(f->api.DeSerializeFMUstate(c, buffer, size, &s3));  /* into an existing one */
+    t = t_mid;
+    EXPECT_OK(f->api.SetFMUstate(c, s3));
+    h2 = cs_run(f, c, &t, h, n, seed);
+    CHECK(h1 == h2, "%s (%s): replay after deserializing into a used state object differs",
+          f->id, variant->label);
+
+    EXPECT_OK(f->api.FreeFMUstate(c, &s));
+    CHECK(s == NULL, "%s: fmi2FreeFMUstate did not clear the pointer", f->id);
+    EXPECT_OK(f->api.FreeFMUstate(c, &s2));
+    EXPECT_OK(f->api.FreeFMUstate(c, &s)); /* NULL: nothing to do */
+    free(buffer);
+
+    {
+        fmi2Status st;
+        fmi2Real r;
+        fmi2Boolean b;
+        fmi2Integer i;
+        f->api.GetStatus(c, fmi2DoStepStatus, &st);  /* only meaningful after fmi2Pending */
+        EXPECT_OK(f->api.GetRealStatus(c, fmi2LastSuccessfulTime, &r));
+        CHECK(fabs(r - t) < 1e-9, "%s: last successful time %g, expected %g", f->id, r, t);
+        f->api.GetBooleanStatus(c, fmi2Terminated, &b);
+        EXPECT_NOT_OK(f->api.GetIntegerStatus(c, fmi2DoStepStatus, &i));
+    }
+    EXPECT_OK(f->api.Terminate(c));
+    EXPECT_OK(f->api.Reset(c));
+
+    /* after reset: a fresh run, with the state captured before the reset left to free */
+    set_variant(f, c, variant);
+    EXPECT_OK(f->api.SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0));
+    EXPECT_OK(f->api.EnterInitializationMode(c));
+    EXPECT_OK(f->api.ExitInitializationMode(c));
+    t = 0.0;
+    cs_run(f, c, &t, 2e-3, n / 2, seed + 1);
+    EXPECT_OK(f->api.SetFMUstate(c, s3));  /* a state taken before the reset */
+    EXPECT_OK(f->api.FreeFMUstate(c, &s3));
+    EXPECT_OK(f->api.Terminate(c));
+    f->api.FreeInstance(c);
+}
+
+/* Explicit Euler through the Model Exchange interface; hashes states and outputs. */
+static unsigned long long me_run(Fmu *f, fmi2Component c, double *t, double h, int n, int seed)
+{
+    double x[MAX_NX], dx[MAX_NX], values[3 * MAX_VARS];
+    unsigned long long hash = DU_HASH_SEED;
+    int k;
+    size_t i;
+    for (k = 0; k < n; k++) {
+        fmi2Boolean enter_event = fmi2True, terminate = fmi2True;
+        size_t m;
+        EXPECT_OK(f->api.SetTime(c, *t));
+        set_inputs(f, c, *t, seed);
+        EXPECT_OK(f->api.GetContinuousStates(c, x, f->nx));
+        EXPECT_OK(f->api.GetDerivatives(c, dx, f->nx));
+        for (i = 0; i < f->nx; i++) x[i] += h * dx[i];
+        *t += h;
+        EXPECT_OK(f->api.SetTime(c, *t));
+        EXPECT_OK(f->api.SetContinuousStates(c, x, f->nx));
+        EXPECT_OK(f->api.CompletedIntegratorStep(c, fmi2True, &enter_event, &terminate));
+        CHECK(!enter_event && !terminate, "%s: CompletedIntegratorStep asks for an event", f->id);
+        m = read_all(f, c, values);
+        hash = du_hash(hash, values, m * sizeof(double));
+        hash = du_hash(hash, x, f->nx * sizeof(double));
+    }
+    return hash;
+}
+
+static void me_scenario(Fmu *f, const Variant *variant, int seed)
+{
+    const int n = quick ? 20 : 100;
+    const double h = 1e-4;
+    fmi2EventInfo info;
+    fmi2FMUstate s = NULL, s2 = NULL;
+    fmi2Byte *buffer;
+    size_t size = 0;
+    double t = 0.0, t_mid, nominal[MAX_NX];
+    unsigned long long h1, h2;
+    size_t i;
+    fmi2Component c = instantiate(f, fmi2ModelExchange, "memcheck ME", seed % 2);
+    if (!c) return;
+
+    set_variant(f, c, variant);
+    EXPECT_OK(f->api.SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0));
+    EXPECT_OK(f->api.EnterInitializationMode(c));
+    set_inputs(f, c, 0.0, seed);
+    EXPECT_OK(f->api.ExitInitializationMode(c));
+    memset(&info, 0, sizeof(info));
+    info.newDiscreteStatesNeeded = fmi2True;
+    while (info.newDiscreteStatesNeeded) {
+        EXPECT_OK(f->api.NewDiscreteStates(c, &info));
+        if (info.terminateSimulation) break;
+    }
+    EXPECT_OK(f->api.EnterContinuousTimeMode(c));
+    EXPECT_OK(f->api.GetNominalsOfContinuousStates(c, nominal, f->nx));
+    for (i = 0; i < f->nx; i++) {
+        CHECK(nominal[i] > 0.0 && isfinite(nominal[i]), "%s: nominal %lu = %g", f->id,
+              (unsigned long)i, nominal[i]);
+    }
+    EXPECT_OK(f->api.GetEventIndicators(c, NULL, 0));
+
+    me_run(f, c, &t, h, n, seed);
+    EXPECT_OK(f->api.GetFMUstate(c, &s));
+    EXPECT_OK(f->api.SerializedFMUstateSize(c, s, &size));
+    buffer = (fmi2Byte *)malloc(size);
+    EXPECT_OK(f->api.SerializeFMUstate(c, s, buffer, size));
+    t_mid = t;
+    h1 = me_run(f, c, &t, h, n, seed);
+
+    t = t_mid;
+    EXPECT_OK(f->api.SetFMUstate(c, s));
+    h2 = me_run(f, c, &t, h, n, seed);
+    CHECK(h1 == h2, "%s (%s): ME replay after fmi2SetFMUstate differs", f->id, variant->label);
+
+    EXPECT_OK(f->api.DeSerializeFMUstate(c, buffer, size, &s2));
+    t = t_mid;
+    EXPECT_OK(f->api.SetFMUstate(c, s2));
+    h2 = me_run(f, c, &t, h, n, seed);
+    CHECK(h1 == h2, "%s (%s): ME replay after deserialization differs", f->id, variant->label);
+    EXPECT_OK(f->api.FreeFMUstate(c, &s));
+    EXPECT_OK(f->api.FreeFMUstate(c, &s2));
+    free(buffer);
+
+    /* an event iteration in the middle of the run */
+    EXPECT_OK(f->api.EnterEventMode(c));
+    EXPECT_OK(f->api.NewDiscreteStates(c, &info));
+    EXPECT_OK(f->api.EnterContinuousTimeMode(c));
+    me_run(f, c, &t, h, 5, seed);
+
+    EXPECT_OK(f->api.Terminate(c));
+    EXPECT_OK(f->api.Reset(c));
+    EXPECT_OK(f->api.EnterInitializationMode(c));
+    EXPECT_OK(f->api.ExitInitializationMode(c));
+    EXPECT_OK(f->api.EnterContinuousTimeMode(c));
+    t = 0.0;
+    me_run(f, c, &t, h, 5, seed);
+    /* freed without fmi2Terminate: must release everything as well */
+    f->api.FreeInstance(c);
+}
+
+/* Parameter values every FMU must reject (those of parameters it lacks are skipped). */
+typedef struct {
+    const char *name;
+    double value;
+    int frictionModel, frictionParameterization;  /* 0: default */
+} BadParameter;
+
+static const BadParameter BAD[] = {
+    {"ratio", 0.0, 0, 0},
+    {"ratio", -2.0, 0, 0},
+    {"threadType", 3, 0, 0},
+    {"frictionModel", 0, 0, 0},
+    {"frictionModel", 4, 0, 0},
+    {"frictionParameterization", 7, 2, 0},
+    {"alpha", 0.0, 2, 1},
+    {"lambda", 2.0, 2, 1},
+    {"k", -0.1, 2, 1},
+    {"eta_WG", 1.5, 2, 2},
+    {"eta_GW", -2.0, 2, 2},
+    {"p_th", 0.0, 2, 2},
+    {"mu_WC", -1.0, 0, 0},
+    {"nTable", 1, 3, 0},
+    {"nTable", 1000000, 3, 0},
+    {"nTable", -5, 3, 0},
+    {"T_table[2]", 1.0, 3, 0},
+    {"eta_WG_table[1]", 0.0, 3, 0},
+    {"C_th", 0.0, 3, 0},
+    {"T_start", -1.0, 3, 0},
+    {"J_P", 0.0, 0, 0},
+    {"J_S", -1.0, 0, 0},
+    {"caseDrive", 9, 0, 0},
+    {"J_C", 0.0, 0, 0},
+    {"J_L", -1.0, 0, 0},
+    {"J_R", 0.0, 0, 0},
+};
+#define N_BAD (sizeof(BAD) / sizeof(BAD[0]))
+
+static void bad_parameter_scenario(Fmu *f)
+{
+    size_t b;
+    int count = 0;
+    for (b = 0; b < N_BAD; b++) {
+        const BadParameter *p = &BAD[b];
+        int kind;
+        if (!var(f, p->name)) continue;
+        count++;
+        for (kind = 0; kind < 2; kind++) {
+            const fmi2Type type = kind ? fmi2ModelExchange : fmi2CoSimulation;
+            fmi2Component c = instantiate(f, type, "bad parameter", (int)(b % 2));
+            double values[3 * MAX_VARS];
+            if (!c) continue;
+            if (p->frictionModel) EXPECT_OK(set_value(f, c, "frictionModel", p->frictionModel));
+            if (p->frictionParameterization) {
+                EXPECT_OK(set_value(f, c, "frictionParameterization",
+                                    p->frictionParameterization));
+            }
+            EXPECT_OK(set_value(f, c, p->name, p->value));
+            EXPECT_OK(f->api.SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0));
+            EXPECT_OK(f->api.EnterInitializationMode(c));
+            {
+                fmi2Status st = f->api.ExitInitializationMode(c);
+                CHECK(st == fmi2Error, "%s: %s = %g accepted by fmi2ExitInitializationMode (%s)",
+                      f->id, p->name, p->value, du_status_name(st));
+            }
+            /* in the error state: reads answer (with whatever status), no step is allowed */
+            f->api.GetReal(c, f->reals, f->n_reals, values);
+            if (kind == 0) EXPECT_NOT_OK(f->api.DoStep(c, 0.0, 1e-3, fmi2True));
+            if (b % 3 == 0) {
+                f->api.FreeInstance(c);  /* straight from the error state */
+                continue;
+            }
+            EXPECT_OK(f->api.Reset(c));
+            EXPECT_OK(f->api.EnterInitializationMode(c));
+            EXPECT_OK(f->api.ExitInitializationMode(c));
+            if (kind == 0) {
+                EXPECT_OK(f->api.DoStep(c, 0.0, 1e-3, fmi2True));
+                EXPECT_OK(f->api.Terminate(c));
+            }
+            f->api.FreeInstance(c);
+        }
+    }
+    CHECK(count >= 10, "%s: only %d of the bad-parameter cases apply", f->id, count);
+}
+
+static void bad_call_scenario(Fmu *f)
+{
+    fmi2CallbackFunctions no_alloc = DU_CALLBACKS;
+    fmi2Component cs, me;
+    fmi2ValueReference vr_bad[2] = {0, 1u << 30}, vr_param = 0;
+    fmi2Real r[4] = {0}, nan = NAN;
+    fmi2Integer iv[4] = {0};
+    fmi2Boolean bv[4] = {0};
+    fmi2String sv[2] = {"x", NULL};
+    fmi2FMUstate s = NULL, s_me = NULL, junk = NULL;
+    fmi2Byte *buffer, garbage[64];
+    size_t size = 0, k;
+    char long_name[3000];
+    double x[MAX_NX];
+    fmi2Boolean e1, e2;
+
+    /* fmi2Instantiate refuses */
+    no_alloc.allocateMemory = NULL;
+    CHECK(f->api.Instantiate("x", fmi2CoSimulation, "{wrong-guid}", NULL, &DU_CALLBACKS,
+                             fmi2False, fmi2False) == NULL, "%s: accepted a wrong GUID", f->id);
+    CHECK(f->api.Instantiate("x", fmi2CoSimulation, NULL, NULL, &DU_CALLBACKS, fmi2False,
+                             fmi2True) == NULL, "%s: accepted a NULL GUID", f->id);
+    CHECK(f->api.Instantiate(NULL, fmi2CoSimulation, f->guid, NULL, &DU_CALLBACKS, fmi2False,
+                             fmi2False) == NULL, "%s: accepted a NULL name", f->id);
+    CHECK(f->api.Instantiate("x", (fmi2Type)7, f->guid, NULL, &DU_CALLBACKS, fmi2False,
+                             fmi2False) == NULL, "%s: accepted fmuType 7", f->id);
+    CHECK(f->api.Instantiate("x", fmi2CoSimulation, f->guid, NULL, NULL, fmi2False,
+                             fmi2False) == NULL, "%s: accepted NULL callbacks", f->id);
+    CHECK(f->api.Instantiate("x", fmi2CoSimulation, f->guid, NULL, &no_alloc, fmi2False,
+                             fmi2False) == NULL, "%s: accepted a NULL allocator", f->id);
+    f->api.FreeInstance(NULL);
+
+    /* a long instance name with printf directives in it */
+    for (k = 0; k + 1 < sizeof(long_name); k++) long_name[k] = "%s%n%d "[k % 7];
+    long_name[sizeof(long_name) - 1] = '\0';
+    cs = instantiate(f, fmi2CoSimulation, long_name, 1);
+    me = instantiate(f, fmi2ModelExchange, "bad calls ME", 1);
+    if (!cs || !me) return;
+
+    /* before initialization */
+    EXPECT_NOT_OK(f->api.DoStep(cs, 0.0, 1e-3, fmi2True));
+    EXPECT_NOT_OK(f->api.GetDerivatives(cs, x, f->nx));
+    EXPECT_NOT_OK(f->api.GetReal(cs, f->reals, 1, r));
+    EXPECT_NOT_OK(f->api.ExitInitializationMode(cs));
+    EXPECT_NOT_OK(f->api.SetReal(cs, vr_bad, 2, r));
+    EXPECT_NOT_OK(f->api.SetReal(cs, NULL, 1, r));
+    EXPECT_NOT_OK(f->api.SetReal(cs, &vr_param, 1, NULL));
+    EXPECT_NOT_OK(f->api.SetReal(cs, &vr_param, 1, &nan));
+    EXPECT_OK(f->api.SetReal(cs, NULL, 0, NULL));
+    if (f->n_ints) {
+        EXPECT_NOT_OK(f->api.SetReal(cs, f->ints, 1, r));        /* wrong type */
+        EXPECT_NOT_OK(f->api.SetBoolean(cs, f->ints, 1, bv));
+    }
+    EXPECT_NOT_OK(f->api.SetInteger(cs, f->reals, 1, iv));
+    EXPECT_NOT_OK(f->api.SetString(cs, &vr_param, 1, sv));
+    EXPECT_NOT_OK(f->api.SetDebugLogging(cs, fmi2True, 1, sv + 1));  /* NULL category */
+    sv[0] = "noSuchCategory";
+    EXPECT_NOT_OK(f->api.SetDebugLogging(cs, fmi2True, 1, sv));
+    EXPECT_NOT_OK(f->api.SetDebugLogging(cs, fmi2True, 3, NULL));
+    EXPECT_NOT_OK(f->api.Terminate(cs));
+
+    EXPECT_OK(f->api.SetupExperiment(cs, fmi2False, 0.0, 0.0, fmi2False, 0.0));
+    EXPECT_OK(f->api.EnterInitializationMode(cs));
+    EXPECT_NOT_OK(f->api.EnterInitializationMode(cs));
+    EXPECT_OK(f->api.ExitInitializationMode(cs));
+    EXPECT_OK(f->api.SetupExperiment(me, fmi2False, 0.0, 0.0, fmi2False, 0.0));
+    EXPECT_OK(f->api.EnterInitializationMode(me));
+    EXPECT_OK(f->api.ExitInitializationMode(me));
+
+    /* after initialization */
+    EXPECT_NOT_OK(f->api.SetReal(cs, &vr_param, 1, r));           /* fixed parameter */
+    EXPECT_NOT_OK(f->api.DoStep(cs, 0.0, 0.0, fmi2True));
+    EXPECT_NOT_OK(f->api.DoStep(cs, 0.0, -1.0, fmi2True));
+    EXPECT_NOT_OK(f->api.DoStep(cs, 0.0, NAN, fmi2True));
+    EXPECT_NOT_OK(f->api.DoStep(cs, 0.0, INFINITY, fmi2True));
+    EXPECT_NOT_OK(f->api.DoStep(cs, 5.0, 1e-3, fmi2True));        /* not the FMU's time */
+    EXPECT_NOT_OK(f->api.DoStep(cs, NAN, 1e-3, fmi2True));
+    EXPECT_NOT_OK(f->api.GetReal(cs, vr_bad, 2, r));
+    EXPECT_NOT_OK(f->api.GetInteger(cs, f->reals, 1, iv));
+    EXPECT_NOT_OK(f->api.GetReal(cs, f->reals, 1, NULL));
+    EXPECT_NOT_OK(f->api.GetString(cs, &vr_param, 1, sv));
+    EXPECT_NOT_OK(f->api.GetDirectionalDerivative(cs, &vr_param, 1, &vr_param, 1, r, r));
+    EXPECT_NOT_OK(f->api.SetRealInputDerivatives(cs, f->inputs, 1, iv, r));
+    EXPECT_NOT_OK(f->api.GetRealOutputDerivatives(cs, f->reals, 1, iv, r));
+    EXPECT_NOT_OK(f->api.CancelStep(cs));
+    EXPECT_NOT_OK(f->api.GetDerivatives(cs, x, f->nx));
+    EXPECT_NOT_OK(f->api.SetTime(cs, 1.0));
+    EXPECT_NOT_OK(f->api.DoStep(me, 0.0, 1e-3, fmi2True));
+    EXPECT_NOT_OK(f->api.SetContinuousStates(me, x, f->nx + 1));
+    EXPECT_NOT_OK(f->api.GetContinuousStates(me, NULL, f->nx));
+    EXPECT_NOT_OK(f->api.CompletedIntegratorStep(me, fmi2True, NULL, &e2));
+    EXPECT_OK(f->api.EnterContinuousTimeMode(me));
+    EXPECT_NOT_OK(f->api.SetTime(me, NAN));
+    EXPECT_NOT_OK(f->api.CompletedIntegratorStep(me, fmi2True, &e1, NULL));
+    for (k = 0; k < f->nx; k++) x[k] = NAN;
+    EXPECT_NOT_OK(f->api.SetContinuousStates(me, x, f->nx));
+    EXPECT_NOT_OK(f->api.GetDerivatives(me, x, f->nx + 3));
+
+    /* FMU states that are not, or not of this instance's kind */
+    EXPECT_NOT_OK(f->api.SetFMUstate(cs, NULL));
+    EXPECT_NOT_OK(f->api.GetFMUstate(cs, NULL));
+    EXPECT_OK(f->api.GetFMUstate(cs, &s));
+    EXPECT_OK(f->api.GetFMUstate(me, &s_me));
+    EXPECT_NOT_OK(f->api.SetFMUstate(cs, s_me));
+    EXPECT_NOT_OK(f->api.SetFMUstate(me, s));
+    EXPECT_NOT_OK(f->api.GetFMUstate(cs, &s_me));  /* an existing ME state, into CS */
+    memset(garbage, 0x5a, sizeof(garbage));
+    junk = garbage;
+    EXPECT_NOT_OK(f->api.SetFMUstate(cs, junk));
+    EXPECT_NOT_OK(f->api.SerializedFMUstateSize(cs, junk, &size));
+    EXPECT_NOT_OK(f->api.SerializedFMUstateSize(cs, s, NULL));
+    EXPECT_OK(f->api.SerializedFMUstateSize(cs, s, &size));
+    buffer = (fmi2Byte *)malloc(size + 16);
+    EXPECT_NOT_OK(f->api.SerializeFMUstate(cs, s, buffer, size - 1));
+    EXPECT_NOT_OK(f->api.SerializeFMUstate(cs, s, NULL, size));
+    EXPECT_OK(f->api.SerializeFMUstate(cs, s, buffer, size));
+    junk = NULL;
+    EXPECT_NOT_OK(f->api.DeSerializeFMUstate(me, buffer, size, &junk)); /* CS state into ME */
+    CHECK(junk == NULL, "%s: a refused deserialization returned a state", f->id);
+    EXPECT_NOT_OK(f->api.DeSerializeFMUstate(cs, buffer, size - 1, &junk));
+    EXPECT_NOT_OK(f->api.DeSerializeFMUstate(cs, buffer, size + 16, &junk));
+    EXPECT_NOT_OK(f->api.DeSerializeFMUstate(cs, buffer, 3, &junk));
+    EXPECT_NOT_OK(f->api.DeSerializeFMUstate(cs, NULL, size, &junk));
+    EXPECT_NOT_OK(f->api.DeSerializeFMUstate(cs, buffer, size, NULL));
+    EXPECT_NOT_OK(f->api.DeSerializeFMUstate(cs, garbage, sizeof(garbage), &junk));
+    /* corrupt value bytes: NaN in every double-aligned slot after the header */
+    {
+        fmi2Byte *bad = (fmi2Byte *)malloc(size);
+        memcpy(bad, buffer, size);
+        for (k = size - 64; k + sizeof(double) <= size; k += sizeof(double)) {
+            memcpy(bad + k, &nan, sizeof(double));
+        }
+        EXPECT_NOT_OK(f->api.DeSerializeFMUstate(cs, bad, size, &junk));
+        CHECK(junk == NULL, "%s: a corrupt deserialization returned a state", f->id);
+        memset(bad + size / 2, 0xff, size - size / 2);  /* NaN payloads in the second half */
+        EXPECT_NOT_OK(f->api.DeSerializeFMUstate(cs, bad, size, &junk));
+        EXPECT_NOT_OK(f->api.DeSerializeFMUstate(cs, bad, size, &s));  /* s must survive */
+        free(bad);
+    }
+    EXPECT_OK(f->api.SetFMUstate(cs, s));
+    EXPECT_OK(f->api.DoStep(cs, 0.0, 1e-3, fmi2True));
+    free(buffer);
+
+    /* a step the integrator cannot take (non-finite derivatives from huge inputs) */
+    if (f->n_inputs) {
+        double huge[MAX_VARS];
+        fmi2Status st;
+        for (k = 0; k < f->n_inputs; k++) huge[k] = 1e300;
+        EXPECT_OK(f->api.SetReal(cs, f->inputs, f->n_inputs, huge));
+        st = f->api.DoStep(cs, 1e-3, 1e-3, fmi2True);
+        f->api.GetReal(cs, f->reals, 1, r);
+        if (st == fmi2Discard) {
+            EXPECT_NOT_OK(f->api.DoStep(cs, 1e-3, 1e-3, fmi2True));
+            EXPECT_OK(f->api.SetFMUstate(cs, s));  /* rollback */
+            EXPECT_OK(f->api.DoStep(cs, 0.0, 1e-3, fmi2True));
+        }
+    }
+    EXPECT_OK(f->api.FreeFMUstate(cs, &s));
+    EXPECT_OK(f->api.FreeFMUstate(me, &s_me));
+    EXPECT_OK(f->api.Terminate(cs));
+    EXPECT_NOT_OK(f->api.DoStep(cs, 0.0, 1e-3, fmi2True));
+    EXPECT_NOT_OK(f->api.Terminate(cs));
+    f->api.FreeInstance(cs);
+    f->api.FreeInstance(me);
+}
+
+/* Many instances alive together (both interfaces), stepped interleaved, freed scrambled. */
+static void many_instances_scenario(Fmu *f)
+{
+    enum { N = 96 };
+    fmi2Component c[N];
+    fmi2FMUstate states[N];
+    double t[N];
+    int i, k;
+    char name[64];
+    for (i = 0; i < N; i++) {
+        snprintf(name, sizeof(name), "instance %d", i);
+        c[i] = instantiate(f, i % 3 == 0 ? fmi2ModelExchange : fmi2CoSimulation, name, i % 5 == 0);
+        states[i] = NULL;
+        t[i] = 0.0;
+        if (!c[i]) return;
+        set_variant(f, c[i], &VARIANTS[i % N_VARIANTS]);
+        EXPECT_OK(f->api.EnterInitializationMode(c[i]));
+        EXPECT_OK(f->api.ExitInitializationMode(c[i]));
+        if (i % 3 == 0) EXPECT_OK(f->api.EnterContinuousTimeMode(c[i]));
+    }
+    for (k = 0; k < (quick ? 3 : 10); k++) {
+        for (i = 0; i < N; i++) {
+            if (i % 3 == 0) {
+                me_run(f, c[i], &t[i], 1e-4, 1, i);
+            } else {
+                cs_run(f, c[i], &t[i], 1e-3, 1, i);
+            }
+            if (k == 2 && i % 4 == 1) EXPECT_OK(f->api.GetFMUstate(c[i], &states[i]));
+        }
+    }
+    for (k = 0; k < N; k++) {
+        i = (k * 37) % N;  /* 37 is prime to N: every instance once */
+        if (states[i]) EXPECT_OK(f->api.FreeFMUstate(c[i], &states[i]));
+        if (k % 2) EXPECT_OK(f->api.Terminate(c[i]));
+        f->api.FreeInstance(c[i]);
+    }
+}
+
+int main(int argc, char **argv)
+{
+    int a, first = 1, rc = 0;
+    du_init();
+    if (argc > 1 && !strcmp(argv[1], "--quick")) {
+        quick = 1;
+        first = 2;
+    }
+    if (argc <= first) {
+        fprintf(stderr, "usage: %s [--quick] UNZIPPED_FMU_DIR...\n", argv[0]);
+        return 2;
+    }
+    for (a = first; a < argc; a++) {
+        Fmu f;
+        size_t v;
+        long failures_before = atomic_load(&du_failures);
+        if (fmu_open(&f, argv[a])) {
+            rc = 1;
+            continue;
+        }
+        for (v = 0; v < N_VARIANTS; v++) {
+            cs_scenario(&f, &VARIANTS[v], (int)v);
+            me_scenario(&f, &VARIANTS[v], (int)v);
+        }
+        bad_parameter_scenario(&f);
+        bad_call_scenario(&f);
+        many_instances_scenario(&f);
+        CHECK(atomic_load(&du_live_blocks) == 0, "%s: %ld blocks allocated through the "
+              "callbacks were never freed", f.id, atomic_load(&du_live_blocks));
+        printf("memcheck: %s: %ld instances, %ld allocations, %ld messages (%ld errors), "
+               "%ld failed checks\n", f.id, f.instances, atomic_load(&du_total_blocks),
+               atomic_load(&du_log_count[0]) + atomic_load(&du_log_count[1])
+                   + atomic_load(&du_log_count[2]) + atomic_load(&du_log_count[3])
+                   + atomic_load(&du_log_count[4]),
+               atomic_load(&du_log_count[3]), atomic_load(&du_failures) - failures_before);
+        fmu_close(&f);
+    }
+    if (atomic_load(&du_failures)) rc = 1;
+    printf("memcheck: %s\n", rc ? "FAILED" : "all checks passed");
+    return rc;
+}
