@@ -1,0 +1,1447 @@
+package WormGear "Sun-planet worm gear with direction-dependent meshing efficiency, viscous bearing losses and an optional thermal model"
+  extends WormGear.Icons.Package;
+
+  package UsersGuide "User's Guide"
+    extends WormGear.Icons.Information;
+
+    class SignConventions "Ports, signs and units"
+      extends WormGear.Icons.Information;
+      annotation (Documentation(info="<html>
+<p>Every rotational port is a flange with an absolute angle <code>phi</code> [rad] and a
+cut torque <code>tau</code> [N.m] declared as a flow variable, exactly as in
+<code>Modelica.Mechanics.Rotational.Interfaces</code>. The torque of a flange acts
+<em>on the gear from outside</em>, so the power entering the gear through a port is
+<code>tau*w</code> with <code>w = der(phi)</code>.</p>
+<p><img src=\"modelica://WormGear/Resources/Images/sign_convention.png\" alt=\"Ports and positive directions\"/></p>
+<table border=\"1\" cellspacing=\"0\" cellpadding=\"3\">
+<tr><th>Port</th><th>Angle</th><th>Meaning</th></tr>
+<tr><td><code>carrier</code></td><td>phi_C</td><td>planet carrier; in a differential, the case</td></tr>
+<tr><td><code>worm</code></td><td>phi_P</td><td>worm (planet) shaft, measured <em>relative to the carrier</em> it is mounted on</td></tr>
+<tr><td><code>sun</code></td><td>phi_S</td><td>sun (worm wheel) shaft</td></tr>
+<tr><td><code>heatPort</code></td><td>T</td><td>gear temperature; <code>Q_flow</code> &gt; 0 flows into the gear (temperature-dependent efficiency only)</td></tr>
+</table>
+<p>With a right-hand worm (<code>R_WG = +ratio</code>) a positive worm rotation turns the sun
+positive; a left-hand worm (<code>R_WG = -ratio</code>) turns it negative. Sun and carrier
+share the positive direction.</p>
+</html>"));
+    end SignConventions;
+
+    class SeedCorrections "Corrections to the block description this package reproduces"
+      extends WormGear.Icons.Information;
+      annotation (Documentation(info="<html>
+<p>The package follows the published description of a planetary sun-planet worm gear block,
+whose printed equations lost their minus signs and fraction bars. The formulation implemented
+here is the corrected one:</p>
+<ul>
+<li>Carrier torque: <code>tau_C = -tau_S</code>, not <code>tau_C = tau_S</code>. With the worm
+held, the gear turns rigidly with the carrier and must transmit no power; only the minus
+sign achieves that.</li>
+<li>Ideal torque transfer: <code>tau_S + R_WG*tau_P = 0</code> (power conservation for
+every admissible motion).</li>
+<li>Gear-to-worm efficiency from geometry: the denominator is
+<code>cos(alpha) + k*tan(lambda)</code> (lead angle), as in standard worm gear theory,
+not <code>tan(alpha)</code>.</li>
+<li>The power-flow indicator is measured on the sun side in the carrier frame,
+<code>p = -tau_Sm*(w_S - w_C)</code>: a self-locking gear driven from the sun also takes in
+power at the worm, so the worm-side power would point the wrong way.</li>
+<li>The mesh law is smooth and event-free and exactly ideal at zero power: it does not
+carry a friction torque at <code>p = 0</code>.</li>
+</ul>
+</html>"));
+    end SeedCorrections;
+
+    class ReleaseNotes "Release notes"
+      extends WormGear.Icons.Information;
+      annotation (Documentation(info="<html>
+<h4>Version 0.1.0</h4>
+<ul>
+<li>First release: the gear, a Torsen T-1 differential built from two gears, examples,
+FMU interface twins, reference results.</li>
+</ul>
+</html>"));
+    end ReleaseNotes;
+    annotation (Documentation(info="<html>
+<p>This package is self-contained: it needs no other library. Its flanges and heat ports are
+plug-compatible with those of the Modelica Standard Library, so inertias, sources, sensors
+and thermal components of <code>Modelica.Mechanics.Rotational</code> and
+<code>Modelica.Thermal.HeatTransfer</code> connect directly to the gear.</p>
+<ul>
+<li><a href=\"modelica://WormGear.UsersGuide.SignConventions\">Sign conventions</a></li>
+<li><a href=\"modelica://WormGear.UsersGuide.SeedCorrections\">Corrections to the seed description</a></li>
+<li><a href=\"modelica://WormGear.Components.SunPlanetWormGear\">The gear: equations and parameters</a></li>
+</ul>
+</html>"));
+  end UsersGuide;
+
+  package Examples "Complete models that show and check the gear"
+    extends WormGear.Icons.ExamplesPackage;
+
+    model WormDrivesSun "A constant worm torque accelerates worm and sun inertias (carrier fixed)"
+      extends WormGear.Icons.Example;
+      parameter Types.Torque tau_0 = 2 "Torque applied to the worm";
+      parameter Types.Inertia J_P = 0.001 "Worm inertia";
+      parameter Types.Inertia J_S = 0.5 "Sun inertia";
+      Components.SunPlanetWormGear gear(ratio=25, eta_WG=0.9, eta_GW=0.7, p_th=1)
+        annotation (Placement(transformation(extent={{-10,-10},{10,10}})));
+      Components.Fixed fixed annotation (Placement(transformation(extent={{-50,-30},{-30,-10}})));
+      Components.Inertia wormInertia(J=J_P) annotation (Placement(transformation(extent={{-10,30},{10,50}})));
+      Components.Inertia sunInertia(J=J_S, phi(start=0, fixed=true), w(start=0, fixed=true))
+        annotation (Placement(transformation(extent={{30,-10},{50,10}})));
+      Sources.ConstantTorque wormTorque(tau_constant=tau_0)
+        annotation (Placement(transformation(extent={{-50,30},{-30,50}})));
+      Types.AngularAcceleration a_S = sunInertia.a "Sun acceleration";
+      Types.Power P_loss = gear.P_loss "Dissipated power";
+      Types.Energy E_kin = 0.5*J_P*wormInertia.w^2 + 0.5*J_S*sunInertia.w^2 "Kinetic energy";
+      Types.Energy W_in(start=0, fixed=true) "Work of the worm torque";
+      Types.Energy E_loss(start=0, fixed=true) "Dissipated energy";
+      Types.Energy energyError = W_in - E_kin - E_loss "Energy balance residual (zero)";
+    equation
+      der(W_in) = tau_0*wormInertia.w;
+      der(E_loss) = P_loss;
+      connect(fixed.flange, gear.carrier) annotation (Line(points={{-40,-20},{-10,0}}));
+      connect(wormTorque.flange, wormInertia.flange_a) annotation (Line(points={{-30,40},{-10,40}}));
+      connect(wormInertia.flange_b, gear.worm) annotation (Line(points={{10,40},{0,10}}));
+      connect(gear.sun, sunInertia.flange_a) annotation (Line(points={{10,0},{30,0}}));
+      annotation (experiment(StopTime=1, Interval=0.002, Tolerance=1e-10), Documentation(info="<html>
+<p>The worm drives: once the mesh power exceeds a few <code>p_th</code>, the sun accelerates
+at the constant rate</p>
+<pre>  (J_S + eta_WG*R^2*J_P)*der(w_S) = eta_WG*R_WG*tau_0</pre>
+<p><code>energyError</code> checks that the work of the worm torque equals kinetic energy
+plus dissipated energy.</p>
+</html>"));
+    end WormDrivesSun;
+
+    model SunBackDrivesWorm "A constant sun torque back-drives the worm inertia (carrier fixed, eta_GW > 0)"
+      extends WormGear.Icons.Example;
+      parameter Types.Torque tau_0 = 20 "Torque applied to the sun";
+      parameter Types.Inertia J_P = 0.001 "Worm inertia";
+      parameter Types.Inertia J_S = 0.5 "Sun inertia";
+      Components.SunPlanetWormGear gear(ratio=25, eta_WG=0.9, eta_GW=0.7, p_th=1)
+        annotation (Placement(transformation(extent={{-10,-10},{10,10}})));
+      Components.Fixed fixed annotation (Placement(transformation(extent={{-50,-30},{-30,-10}})));
+      Components.Inertia wormInertia(J=J_P) annotation (Placement(transformation(extent={{-10,30},{10,50}})));
+      Components.Inertia sunInertia(J=J_S, phi(start=0, fixed=true), w(start=0, fixed=true))
+        annotation (Placement(transformation(extent={{30,-10},{50,10}})));
+      Sources.ConstantTorque sunTorque(tau_constant=tau_0)
+        annotation (Placement(transformation(extent={{80,-10},{60,10}})));
+      Types.AngularAcceleration a_S = sunInertia.a "Sun acceleration";
+      Types.Power P_loss = gear.P_loss "Dissipated power";
+      Types.Energy E_kin = 0.5*J_P*wormInertia.w^2 + 0.5*J_S*sunInertia.w^2 "Kinetic energy";
+      Types.Energy W_in(start=0, fixed=true) "Work of the sun torque";
+      Types.Energy E_loss(start=0, fixed=true) "Dissipated energy";
+      Types.Energy energyError = W_in - E_kin - E_loss "Energy balance residual (zero)";
+    equation
+      der(W_in) = tau_0*sunInertia.w;
+      der(E_loss) = P_loss;
+      connect(fixed.flange, gear.carrier) annotation (Line(points={{-40,-20},{-10,0}}));
+      connect(wormInertia.flange_b, gear.worm) annotation (Line(points={{10,40},{0,10}}));
+      connect(gear.sun, sunInertia.flange_a) annotation (Line(points={{10,0},{30,0}}));
+      connect(sunTorque.flange, sunInertia.flange_b) annotation (Line(points={{60,0},{50,0}}));
+      annotation (experiment(StopTime=1, Interval=0.002, Tolerance=1e-10), Documentation(info="<html>
+<p>The sun drives the worm. With <code>0 &lt; eta_GW</code> and mesh power beyond a few
+<code>p_th</code> the sun accelerates at the constant rate</p>
+<pre>  (J_S + R^2*J_P/eta_GW)*der(w_S) = tau_0</pre>
+</html>"));
+    end SunBackDrivesWorm;
+
+    model SelfLockingCreep "A self-locking gear (eta_GW < 0) under constant sun torque only creeps"
+      extends WormGear.Icons.Example;
+      parameter Types.Torque tau_0 = 10 "Torque applied to the sun";
+      parameter Types.Inertia J_P = 0.001 "Worm inertia";
+      parameter Types.Inertia J_S = 0.5 "Sun inertia";
+      Components.SunPlanetWormGear gear(ratio=25, eta_WG=0.45, eta_GW=-0.2, p_th=1)
+        annotation (Placement(transformation(extent={{-10,-10},{10,10}})));
+      Components.Fixed fixed annotation (Placement(transformation(extent={{-50,-30},{-30,-10}})));
+      Components.Inertia wormInertia(J=J_P) annotation (Placement(transformation(extent={{-10,30},{10,50}})));
+      Components.Inertia sunInertia(J=J_S, phi(start=0, fixed=true), w(start=0, fixed=true))
+        annotation (Placement(transformation(extent={{30,-10},{50,10}})));
+      Sources.ConstantTorque sunTorque(tau_constant=tau_0)
+        annotation (Placement(transformation(extent={{80,-10},{60,10}})));
+      final parameter Types.Power p_star = Functions.lockingPower(gear.eta_WG, gear.eta_GW, gear.p_th)
+        "Mesh power at which the mesh factor vanishes";
+      final parameter Types.AngularVelocity w_creep = abs(p_star)/abs(tau_0)
+        "Creep speed of the sun";
+      Types.AngularVelocity w_S = sunInertia.w "Sun speed";
+      Real f_mesh = gear.f_mesh "Mesh factor (tends to 0)";
+    equation
+      connect(fixed.flange, gear.carrier) annotation (Line(points={{-40,-20},{-10,0}}));
+      connect(wormInertia.flange_b, gear.worm) annotation (Line(points={{10,40},{0,10}}));
+      connect(gear.sun, sunInertia.flange_a) annotation (Line(points={{10,0},{30,0}}));
+      connect(sunTorque.flange, sunInertia.flange_b) annotation (Line(points={{60,0},{50,0}}));
+      annotation (experiment(StopTime=2, Interval=0.004, Tolerance=1e-10), Documentation(info="<html>
+<p>With a negative gear-to-worm efficiency the sun cannot drive the worm. Under a constant
+sun torque <code>tau_0</code> the gear settles where the mesh factor <code>f</code> vanishes,
+at the creep speed <code>|w_S| = |p*|/|tau_0|</code>, where <code>p*</code>
+(<a href=\"modelica://WormGear.Functions.lockingPower\">lockingPower</a>) is proportional to
+<code>p_th</code>. It never runs away; as <code>p_th</code> tends to zero the creep stops.</p>
+</html>"));
+    end SelfLockingCreep;
+
+    model LeftHandThread "The worm drive with a left-hand worm: worm speed and torque change sign"
+      extends WormGear.Icons.Example;
+      parameter Types.Torque tau_0 = 2 "Magnitude of the worm torque (applied negative)";
+      parameter Types.Inertia J_P = 0.001 "Worm inertia";
+      parameter Types.Inertia J_S = 0.5 "Sun inertia";
+      Components.SunPlanetWormGear gear(ratio=25, threadType=Types.ThreadType.LeftHand,
+        eta_WG=0.9, eta_GW=0.7, p_th=1) annotation (Placement(transformation(extent={{-10,-10},{10,10}})));
+      Components.Fixed fixed annotation (Placement(transformation(extent={{-50,-30},{-30,-10}})));
+      Components.Inertia wormInertia(J=J_P) annotation (Placement(transformation(extent={{-10,30},{10,50}})));
+      Components.Inertia sunInertia(J=J_S, phi(start=0, fixed=true), w(start=0, fixed=true))
+        annotation (Placement(transformation(extent={{30,-10},{50,10}})));
+      Sources.ConstantTorque wormTorque(tau_constant=-tau_0)
+        annotation (Placement(transformation(extent={{-50,30},{-30,50}})));
+      Types.AngularAcceleration a_S = sunInertia.a "Sun acceleration";
+      Types.AngularVelocity w_P = wormInertia.w "Worm speed (negative)";
+    equation
+      connect(fixed.flange, gear.carrier) annotation (Line(points={{-40,-20},{-10,0}}));
+      connect(wormTorque.flange, wormInertia.flange_a) annotation (Line(points={{-30,40},{-10,40}}));
+      connect(wormInertia.flange_b, gear.worm) annotation (Line(points={{10,40},{0,10}}));
+      connect(gear.sun, sunInertia.flange_a) annotation (Line(points={{10,0},{30,0}}));
+      annotation (experiment(StopTime=1, Interval=0.002, Tolerance=1e-10), Documentation(info="<html>
+<p>Mirror image of <a href=\"modelica://WormGear.Examples.WormDrivesSun\">WormDrivesSun</a>:
+a left-hand worm driven by <code>-tau_0</code> turns the sun exactly as a right-hand worm
+driven by <code>+tau_0</code>, with worm speed and worm torque negated.</p>
+</html>"));
+    end LeftHandThread;
+
+    model ViscousLossesOnly "Spin-down of worm and sun inertias through ideal meshing and viscous bearings"
+      extends WormGear.Icons.Example;
+      parameter Types.Inertia J_P = 0.001 "Worm inertia";
+      parameter Types.Inertia J_S = 0.5 "Sun inertia";
+      parameter Types.AngularVelocity w_S0 = 10 "Initial sun speed";
+      Components.SunPlanetWormGear gear(ratio=25, frictionModel=Types.FrictionModel.NoMeshingLosses,
+        mu_WC=2e-4, mu_SC=0.05) annotation (Placement(transformation(extent={{-10,-10},{10,10}})));
+      Components.Fixed fixed annotation (Placement(transformation(extent={{-50,-30},{-30,-10}})));
+      Components.Inertia wormInertia(J=J_P) annotation (Placement(transformation(extent={{-10,30},{10,50}})));
+      Components.Inertia sunInertia(J=J_S, phi(start=0, fixed=true), w(start=w_S0, fixed=true))
+        annotation (Placement(transformation(extent={{30,-10},{50,10}})));
+      Types.AngularVelocity w_S = sunInertia.w "Sun speed";
+      Types.Power P_loss = gear.P_loss "Dissipated power";
+      Types.Energy E_kin = 0.5*J_P*wormInertia.w^2 + 0.5*J_S*sunInertia.w^2 "Kinetic energy";
+      Types.Energy E_loss(start=0, fixed=true) "Dissipated energy";
+    equation
+      der(E_loss) = P_loss;
+      connect(fixed.flange, gear.carrier) annotation (Line(points={{-40,-20},{-10,0}}));
+      connect(wormInertia.flange_b, gear.worm) annotation (Line(points={{10,40},{0,10}}));
+      connect(gear.sun, sunInertia.flange_a) annotation (Line(points={{10,0},{30,0}}));
+      annotation (experiment(StopTime=10, Interval=0.02, Tolerance=1e-10), Documentation(info="<html>
+<p>No meshing losses, only the viscous bearing terms: the speeds decay exponentially,</p>
+<pre>  (J_S + R^2*J_P)*der(w_S) = -(mu_SC + R^2*mu_WC)*w_S</pre>
+<p>and the kinetic energy lost equals the dissipated energy.</p>
+</html>"));
+    end ViscousLossesOnly;
+
+    model ThermalWarmUp "Temperature-dependent efficiency: the gear warms up at a constant operating point and cools to ambient"
+      extends WormGear.Icons.Example;
+      parameter Types.AngularVelocity w_worm = 100 "Worm speed";
+      parameter Types.Torque tau_load = -100 "Torque applied to the sun (a load: negative)";
+      parameter Types.ThermalConductance G = 0.5 "Convective conductance to ambient";
+      parameter Types.Temperature T_ambient = 293.15 "Ambient temperature";
+      Components.SunPlanetWormGear gear(ratio=25,
+        frictionModel=Types.FrictionModel.TemperatureDependentEfficiency,
+        T_table={253.15, 293.15, 373.15}, eta_WG_table={0.8, 0.9, 0.92},
+        eta_GW_table={0.6, 0.75, 0.8}, p_th=1, C_th=500, T_start=293.15)
+        annotation (Placement(transformation(extent={{-10,-10},{10,10}})));
+      Components.Fixed fixed annotation (Placement(transformation(extent={{-50,-30},{-30,-10}})));
+      Sources.ConstantSpeed wormSpeed(w_fixed=w_worm) annotation (Placement(transformation(extent={{-40,30},{-20,50}})));
+      Sources.ConstantTorque load(tau_constant=tau_load) annotation (Placement(transformation(extent={{50,-10},{30,10}})));
+      Thermal.ThermalConductor convection(G=G) annotation (Placement(transformation(extent={{10,-50},{30,-30}})));
+      Thermal.FixedTemperature ambient(T=T_ambient) annotation (Placement(transformation(extent={{60,-50},{40,-30}})));
+      Types.Temperature T = gear.T "Gear temperature";
+      Types.Power P_loss = gear.P_loss "Dissipated power";
+      Types.HeatFlowRate Q_flow = gear.Q_flow "Heat flowing into the gear from ambient";
+      Types.Energy E_loss(start=0, fixed=true) "Dissipated energy";
+      Types.Energy E_heat(start=0, fixed=true) "Heat received from ambient";
+      Types.Energy energyError = gear.C_th*(gear.T - gear.T_start) - E_loss - E_heat
+        "Thermal energy balance residual (zero)";
+    equation
+      der(E_loss) = P_loss;
+      der(E_heat) = Q_flow;
+      connect(fixed.flange, gear.carrier) annotation (Line(points={{-40,-20},{-10,0}}));
+      connect(wormSpeed.flange, gear.worm) annotation (Line(points={{-20,40},{0,10}}));
+      connect(load.flange, gear.sun) annotation (Line(points={{30,0},{10,0}}));
+      connect(gear.heatPort, convection.port_a) annotation (Line(points={{0,-10},{10,-40}}));
+      connect(convection.port_b, ambient.port) annotation (Line(points={{30,-40},{40,-40}}));
+      annotation (experiment(StopTime=3000, Interval=5, Tolerance=1e-10), Documentation(info="<html>
+<p>The worm turns at constant speed against a constant sun load. The dissipated power
+heats the thermal mass <code>C_th</code>; the efficiencies follow the temperature tables
+and the convective link returns heat to ambient:</p>
+<pre>  C_th*der(T) = P_loss + Q_flow</pre>
+<p>At the start (<code>T = T_ambient</code>, no heat exchange yet) the temperature rises at
+<code>P_loss/C_th</code>. <code>energyError</code> checks the energy balance.</p>
+</html>"));
+    end ThermalWarmUp;
+
+    model TorsenBiasRatio "Torsen T-1 differential: one wheel on ice, the other loaded; torque bias while the axles slip"
+      extends WormGear.Icons.Example;
+      parameter Types.Torque tau_case = 200 "Torque driving the case";
+      parameter Types.Torque tau_left = -10 "Load torque on the left axle (low grip)";
+      parameter Types.Torque tau_right = -120 "Load torque on the right axle";
+      Components.TorsenT1 differential(ratio=4, eta_WG=0.75, eta_GW=0.5, p_th=1)
+        annotation (Placement(transformation(extent={{-10,-10},{10,10}})));
+      Components.Inertia caseInertia(J=0.05, phi(start=0, fixed=true), w(start=0, fixed=true))
+        annotation (Placement(transformation(extent={{-10,30},{10,50}})));
+      Components.Inertia leftAxle(J=1, phi(start=0, fixed=true), w(start=0, fixed=true))
+        annotation (Placement(transformation(extent={{-50,-10},{-30,10}})));
+      Components.Inertia rightAxle(J=1) annotation (Placement(transformation(extent={{30,-10},{50,10}})));
+      Sources.ConstantTorque caseTorque(tau_constant=tau_case) annotation (Placement(transformation(extent={{-50,30},{-30,50}})));
+      Sources.ConstantTorque leftLoad(tau_constant=tau_left) annotation (Placement(transformation(extent={{-90,-10},{-70,10}})));
+      Sources.ConstantTorque rightLoad(tau_constant=tau_right) annotation (Placement(transformation(extent={{90,-10},{70,10}})));
+      Types.AngularVelocity w_d = differential.w_d "Half speed difference (w_L - w_R)/2";
+      Real bias_ratio = differential.bias_ratio "Axle torque of the slower axle over the faster";
+      final parameter Real bias_ratio_slip = 1/(differential.eta_WG*differential.eta_GW)
+        "Bias ratio expected while slipping";
+      Types.Power P_loss = differential.P_loss "Dissipated power";
+      Types.Energy E_kin = 0.5*(caseInertia.J*caseInertia.w^2 + leftAxle.J*leftAxle.w^2 + rightAxle.J*rightAxle.w^2)
+        "Kinetic energy";
+      Types.Energy W_in(start=0, fixed=true) "Work of the external torques";
+      Types.Energy E_loss(start=0, fixed=true) "Dissipated energy";
+      Types.Energy energyError = W_in - E_kin - E_loss "Energy balance residual (zero)";
+    equation
+      der(W_in) = tau_case*caseInertia.w + tau_left*leftAxle.w + tau_right*rightAxle.w;
+      der(E_loss) = P_loss;
+      connect(caseTorque.flange, caseInertia.flange_a) annotation (Line(points={{-30,40},{-10,40}}));
+      connect(caseInertia.flange_b, differential.housing) annotation (Line(points={{10,40},{0,10}}));
+      connect(leftLoad.flange, leftAxle.flange_a) annotation (Line(points={{-70,0},{-50,0}}));
+      connect(leftAxle.flange_b, differential.left) annotation (Line(points={{-30,0},{-10,0}}));
+      connect(differential.right, rightAxle.flange_a) annotation (Line(points={{10,0},{30,0}}));
+      connect(rightLoad.flange, rightAxle.flange_b) annotation (Line(points={{70,0},{50,0}}));
+      annotation (experiment(StopTime=2, Interval=0.004, Tolerance=1e-10), Documentation(info="<html>
+<p>The case is driven by a constant torque; the left wheel has little grip, the right one a
+large load. The left axle runs faster, the worms turn and the mesh power flows from the
+slow side to the fast side. Once the slip power is well above <code>p_th</code>, the axle
+torques settle at the bias ratio</p>
+<pre>  T_slow/T_fast = 1/(eta_WG*eta_GW)</pre>
+<p>With <code>eta_GW &lt;= 0</code> the same differential locks.</p>
+</html>"));
+    end TorsenBiasRatio;
+
+    model PowerFlowRegimes "Prescribed worm and carrier motion and sun torque sweep the gear through every power-flow regime"
+      extends WormGear.Icons.Example;
+      Components.SunPlanetWormGear gear(ratio=25, eta_WG=0.9, eta_GW=0.7, p_th=1,
+        mu_WC=1e-3, mu_SC=0.02) annotation (Placement(transformation(extent={{-10,-10},{10,10}})));
+      Sources.Speed wormSpeed(w_ref=80*sin(0.5*time)) annotation (Placement(transformation(extent={{-40,30},{-20,50}})));
+      Sources.Speed carrierSpeed(w_ref=2 + cos(0.3*time)) annotation (Placement(transformation(extent={{-50,-10},{-30,10}})));
+      Sources.Torque sunTorque(tau=30*cos(0.7*time)) annotation (Placement(transformation(extent={{50,-10},{30,10}})));
+      Types.Power P_ports = gear.tau_S*gear.w_S + gear.tau_P*gear.w_P + gear.tau_C*gear.w_C
+        "Sum of the port powers";
+      Types.Power P_loss = gear.P_loss "Dissipated power";
+      Types.Power powerError = P_ports - P_loss "Power balance residual (zero)";
+      Types.AngularVelocity kinematicError = gear.w_S - gear.w_C - gear.w_P/gear.R_WG
+        "Kinematic residual (zero)";
+    equation
+      connect(wormSpeed.flange, gear.worm) annotation (Line(points={{-20,40},{0,10}}));
+      connect(carrierSpeed.flange, gear.carrier) annotation (Line(points={{-30,0},{-10,0}}));
+      connect(sunTorque.flange, gear.sun) annotation (Line(points={{30,0},{10,0}}));
+      annotation (experiment(StopTime=20, Interval=0.02, Tolerance=1e-10), Documentation(info="<html>
+<p>The worm speed, the carrier speed and the sun torque are prescribed; the mesh power
+changes sign several times, so the worm drives, the sun drives and the carrier drives in
+turn. The sun speed, the worm and carrier torques and the loss follow in closed form, and
+<code>powerError</code> and <code>kinematicError</code> stay at round-off.</p>
+</html>"));
+    end PowerFlowRegimes;
+  end Examples;
+
+  package Components "The gear, a Torsen T-1 differential, and the few mechanical parts the examples need"
+    extends WormGear.Icons.Package;
+
+    model SunPlanetWormGear "Sun-planet worm gear: carrier, worm (planet) and sun, with meshing and viscous losses and an optional thermal model"
+      extends WormGear.Interfaces.PartialSunPlanetGear;
+      extends WormGear.Interfaces.PartialGearParameters;
+      Interfaces.HeatPort_a heatPort(final T=T, final Q_flow=Q_flow) if useHeatPort
+        "Thermal port at the gear temperature (temperature-dependent efficiency only)"
+        annotation (Placement(transformation(extent={{-10,-110},{10,-90}})));
+
+      Types.AngularVelocity w_P "Worm speed relative to the carrier";
+      Types.AngularVelocity w_C "Carrier speed";
+      Types.AngularVelocity w_S "Sun speed";
+      Types.Torque tau_P "Torque acting on the gear at the worm flange";
+      Types.Torque tau_C "Torque acting on the gear at the carrier flange";
+      Types.Torque tau_S "Torque acting on the gear at the sun flange";
+      Types.Torque tau_Pm "Mesh part of the worm torque";
+      Types.Torque tau_Sm "Mesh part of the sun torque";
+      Types.Power p_mesh "Mesh power flow indicator p (> 0: the worm drives the sun)";
+      Real f_mesh(final unit="1") "Smooth efficiency factor f of the mesh law";
+      Types.Efficiency eta_WG_eff "Worm-to-sun efficiency in effect";
+      Types.Efficiency eta_GW_eff "Sun-to-worm efficiency in effect";
+      Types.Power P_loss "Dissipated power: meshing plus viscous (>= 0)";
+      Types.Temperature T(start=T_start, fixed=true)
+        "Gear temperature (stays T_start unless the efficiency depends on temperature)";
+      Types.HeatFlowRate Q_flow "Heat flowing into the gear through the heat port";
+
+    protected
+      final parameter Types.Efficiency eta_WG_geometry = Functions.wormToSunEfficiency(alpha, lambda, k)
+        "Worm-to-sun efficiency from thread geometry and friction";
+      final parameter Types.Efficiency eta_GW_geometry = Functions.sunToWormEfficiency(alpha, lambda, k)
+        "Sun-to-worm efficiency from thread geometry and friction";
+      final parameter Types.Angle rightAngle = asin(1.0) "90 deg";
+      final parameter Boolean fromGeometry = frictionModel == Types.FrictionModel.ConstantEfficiency
+        and frictionParameterization == Types.FrictionParameterization.FrictionCoefficientAndGeometry
+        annotation (Evaluate=true);
+      final parameter Boolean givenEfficiencies = frictionModel == Types.FrictionModel.ConstantEfficiency
+        and frictionParameterization == Types.FrictionParameterization.Efficiencies
+        annotation (Evaluate=true);
+
+    equation
+      // parameter validation: each message names the instance, the parameter and its range
+      assert(ratio > 0, getInstanceName() + ": parameter ratio = " + String(ratio)
+        + " is out of range: the gear ratio must be > 0.");
+      assert(mu_WC >= 0, getInstanceName() + ": parameter mu_WC = " + String(mu_WC)
+        + " is out of range: the viscous coefficient must be >= 0.");
+      assert(mu_SC >= 0, getInstanceName() + ": parameter mu_SC = " + String(mu_SC)
+        + " is out of range: the viscous coefficient must be >= 0.");
+      assert(frictionModel == Types.FrictionModel.NoMeshingLosses or p_th > 0, getInstanceName()
+        + ": parameter p_th = " + String(p_th) + " is out of range: the power threshold must be > 0.");
+      assert(not fromGeometry or alpha > 0 and alpha < rightAngle, getInstanceName()
+        + ": parameter alpha = " + String(alpha) + " rad is out of range: the normal pressure angle must be in (0, 90) deg.");
+      assert(not fromGeometry or lambda > 0 and lambda < rightAngle, getInstanceName()
+        + ": parameter lambda = " + String(lambda) + " rad is out of range: the lead angle must be in (0, 90) deg.");
+      assert(not fromGeometry or k > 0, getInstanceName() + ": parameter k = " + String(k)
+        + " is out of range: the friction coefficient must be > 0.");
+      assert(not fromGeometry or not (alpha > 0 and alpha < rightAngle and lambda > 0
+        and lambda < rightAngle and k > 0) or eta_WG_geometry > 0, getInstanceName()
+        + ": parameters k, lambda, alpha give eta_WG = " + String(eta_WG_geometry)
+        + " <= 0: the worm cannot drive the sun; k*tan(lambda) must be < cos(alpha).");
+      assert(not givenEfficiencies or eta_WG > 0 and eta_WG <= 1, getInstanceName()
+        + ": parameter eta_WG = " + String(eta_WG) + " is out of range: it must be in (0, 1].");
+      assert(not givenEfficiencies or eta_GW >= -1 and eta_GW <= 1, getInstanceName()
+        + ": parameter eta_GW = " + String(eta_GW)
+        + " is out of range: it must be in [-1, 1] (negative: self-locking).");
+      assert(not useHeatPort or size(eta_WG_table, 1) == size(T_table, 1), getInstanceName()
+        + ": parameter eta_WG_table has " + String(size(eta_WG_table, 1)) + " points, T_table has "
+        + String(size(T_table, 1)) + ": the table lengths must be equal.");
+      assert(not useHeatPort or size(eta_GW_table, 1) == size(T_table, 1), getInstanceName()
+        + ": parameter eta_GW_table has " + String(size(eta_GW_table, 1)) + " points, T_table has "
+        + String(size(T_table, 1)) + ": the table lengths must be equal.");
+      assert(not useHeatPort or nTable >= 2 and nTable <= size(T_table, 1), getInstanceName()
+        + ": parameter nTable = " + String(nTable) + " is out of range: the temperature tables need 2 to "
+        + String(size(T_table, 1)) + " points.");
+      assert(not useHeatPort or Functions.allPositive(T_table, nTable), getInstanceName()
+        + ": parameter T_table is out of range: temperatures must be > 0 K.");
+      assert(not useHeatPort or Functions.strictlyIncreasing(T_table, nTable), getInstanceName()
+        + ": parameter T_table must be strictly increasing.");
+      assert(not useHeatPort or Functions.allWithin(eta_WG_table, nTable, 0, 1), getInstanceName()
+        + ": parameter eta_WG_table is out of range: every value must be in (0, 1].");
+      assert(not useHeatPort or Functions.allWithin(eta_GW_table, nTable, 0, 1), getInstanceName()
+        + ": parameter eta_GW_table is out of range: every value must be in (0, 1].");
+      assert(not useHeatPort or C_th > 0, getInstanceName() + ": parameter C_th = " + String(C_th)
+        + " is out of range: the thermal mass must be > 0.");
+      assert(not useHeatPort or T_start > 0, getInstanceName() + ": parameter T_start = "
+        + String(T_start) + " is out of range: the temperature must be > 0 K.");
+
+      // kinematics, exact at position level (phi_P is measured relative to the carrier)
+      R_WG*(sun.phi - carrier.phi) = worm.phi;
+      w_P = der(worm.phi);
+      w_C = der(carrier.phi);
+      w_S = der(sun.phi);
+
+      // torques: mesh part plus viscous part; the carrier reacts the sun torque
+      tau_P = worm.tau;
+      tau_C = carrier.tau;
+      tau_S = sun.tau;
+      tau_C = -tau_S;
+      tau_P = tau_Pm + mu_WC*w_P;
+      tau_S = tau_Sm + mu_SC*(w_S - w_C);
+
+      // efficiencies by friction model
+      if frictionModel == Types.FrictionModel.NoMeshingLosses then
+        eta_WG_eff = 1;
+        eta_GW_eff = 1;
+      elseif frictionModel == Types.FrictionModel.ConstantEfficiency then
+        if frictionParameterization == Types.FrictionParameterization.FrictionCoefficientAndGeometry then
+          eta_WG_eff = eta_WG_geometry;
+          eta_GW_eff = eta_GW_geometry;
+        else
+          eta_WG_eff = eta_WG;
+          eta_GW_eff = eta_GW;
+        end if;
+      else
+        eta_WG_eff = Functions.interpolateHeld(T, T_table, eta_WG_table, nTable);
+        eta_GW_eff = Functions.interpolateHeld(T, T_table, eta_GW_table, nTable);
+      end if;
+
+      // smooth, event-free mesh law
+      p_mesh = -tau_Sm*(w_S - w_C);
+      if frictionModel == Types.FrictionModel.NoMeshingLosses then
+        f_mesh = 1;
+      else
+        f_mesh = Functions.meshFactor(p_mesh, eta_WG_eff, eta_GW_eff, p_th);
+      end if;
+      R_WG*tau_Pm = -tau_Sm*f_mesh;
+      P_loss = p_mesh*(f_mesh - 1) + mu_SC*(w_S - w_C)^2 + mu_WC*w_P^2;
+
+      // thermal model
+      if useHeatPort then
+        C_th*der(T) = P_loss + Q_flow;
+      else
+        der(T) = 0;
+        Q_flow = 0;
+      end if;
+      annotation (Icon(graphics={Text(extent={{-150,-110},{150,-140}}, textString="ratio=%ratio")}),
+        Documentation(info="<html>
+<p>A two-degree-of-freedom planetary set of carrier <code>C</code>, worm <code>P</code> (the
+planet) and sun <code>S</code>, the sun and the worm meshing as a worm drive. It is the
+building block of the Torsen T-1 differential
+(<a href=\"modelica://WormGear.Components.TorsenT1\">TorsenT1</a>). The gear has no inertia;
+connect inertias to its flanges.</p>
+<p><img src=\"modelica://WormGear/Resources/Images/sign_convention.png\" alt=\"Ports and sign conventions\"/></p>
+
+<h4>Signs</h4>
+<p>Flange torques act on the gear from outside; the power entering through a port is
+<code>tau*w</code>. The worm angle is measured relative to the carrier.
+<code>R_WG = +ratio</code> for a right-hand worm, <code>-ratio</code> for a left-hand one.
+See <a href=\"modelica://WormGear.UsersGuide.SignConventions\">Sign conventions</a>.</p>
+
+<h4>Equations</h4>
+<pre>
+  kinematics (exact):  R_WG*(phi_S - phi_C) = phi_P        w_S - w_C = w_P/R_WG
+  torques:             tau_P = tau_Pm + mu_WC*w_P
+                       tau_S = tau_Sm + mu_SC*(w_S - w_C)
+                       tau_C = -tau_S
+  mesh power:          p = -tau_Sm*(w_S - w_C)     (p &gt; 0: worm drives, p &lt; 0: sun drives)
+  mesh law:            R_WG*tau_Pm = -tau_Sm*f
+                       f = 1 + ((A + B)*h + (A - B)*h^2)/2,   h = tanh(4*p/p_th)
+                       A = 1/eta_WG - 1,   B = 1 - eta_GW
+  loss:                P_loss = p*(f - 1) + mu_SC*(w_S - w_C)^2 + mu_WC*w_P^2  &gt;= 0
+  thermal model:       C_th*der(T) = P_loss + Q_flow
+</pre>
+<p>Far above the threshold (<code>p &gt;&gt; p_th</code>) the worm-driven law
+<code>R_WG*tau_Pm = -tau_Sm/eta_WG</code> holds, far below it (<code>p &lt;&lt; -p_th</code>)
+the sun-driven law <code>R_WG*tau_Pm = -tau_Sm*eta_GW</code>. At <code>p = 0</code> the
+mesh is ideal (<code>f = 1</code>): the efficiency is regularized to unity at zero power,
+so there are no events and no friction torque at rest. The dissipation
+<code>p*(f - 1)</code> is never negative.</p>
+
+<h4>Which efficiency applies</h4>
+<table border=\"1\" cellspacing=\"0\" cellpadding=\"3\">
+<tr><th>driving \\ driven</th><th>worm</th><th>sun</th><th>carrier</th></tr>
+<tr><td>worm</td><td>-</td><td>eta_WG</td><td>eta_WG</td></tr>
+<tr><td>sun</td><td>eta_GW</td><td>-</td><td>no loss</td></tr>
+<tr><td>carrier</td><td>eta_GW</td><td>no loss</td><td>-</td></tr>
+</table>
+
+<h4>Friction models</h4>
+<ul>
+<li><code>NoMeshingLosses</code>: <code>f = 1</code>; the viscous terms still act.</li>
+<li><code>ConstantEfficiency</code> with <code>FrictionCoefficientAndGeometry</code>:
+<pre>  eta_WG = (cos(alpha) - k*tan(lambda))/(cos(alpha) + k/tan(lambda))
+  eta_GW = (cos(alpha) - k/tan(lambda))/(cos(alpha) + k*tan(lambda))</pre>
+A geometry with <code>eta_WG &lt;= 0</code> is rejected (the worm could not drive);
+<code>eta_GW &lt;= 0</code> is a self-locking gear and allowed.</li>
+<li><code>ConstantEfficiency</code> with <code>Efficiencies</code>:
+<code>0 &lt; eta_WG &lt;= 1</code>, <code>-1 &lt;= eta_GW &lt;= 1</code>.</li>
+<li><code>TemperatureDependentEfficiency</code>: <code>eta_WG(T)</code> and
+<code>eta_GW(T)</code> interpolated linearly in the tables over <code>T_table</code>
+(strictly increasing, the first <code>nTable</code> points used), held constant beyond the
+ends. This enables the heat port and the thermal mass <code>C_th</code>.</li>
+</ul>
+<p><img src=\"modelica://WormGear/Resources/Images/efficiency.png\" alt=\"Mesh factor and efficiencies\"/></p>
+
+<h4>Self-locking</h4>
+<p>With <code>eta_GW &lt; 0</code> the sun cannot drive the worm: a torque on the sun only
+makes the gear creep at the mesh power <code>p*</code> where <code>f(p*) = 0</code>
+(<a href=\"modelica://WormGear.Functions.lockingPower\">lockingPower</a>), proportional to
+<code>p_th</code>. <code>|eta_GW|</code> is the ratio at which a worm torque releases the
+train. Choose <code>p_th</code> small compared with the powers of interest but not so small
+that the mesh law becomes stiff.</p>
+
+<h4>Heat port</h4>
+<p>The heat port exists only with <code>TemperatureDependentEfficiency</code>. Its temperature
+is the gear temperature <code>T</code>; <code>Q_flow &gt; 0</code> flows into the gear. An
+unconnected heat port is adiabatic.</p>
+
+<h4>Literature</h4>
+<ul>
+<li>G. Niemann, H. Winter: <em>Maschinenelemente</em>, Band III (worm gear efficiency).</li>
+<li>Modelica Association: Modelica Standard Library, <code>Mechanics.Rotational</code>
+(flange and conditional heat port conventions).</li>
+</ul>
+</html>"));
+    end SunPlanetWormGear;
+
+    model TorsenT1 "Torsen T-1 differential: two sun-planet worm gears on one case, worms coupled 1:1 reversing"
+      extends WormGear.Interfaces.PartialGearParameters(ratio=4, eta_WG=0.75, eta_GW=0.5);
+      Interfaces.Flange_a housing "Differential case: the carrier of both gears"
+        annotation (Placement(transformation(extent={{-10,90},{10,110}})));
+      Interfaces.Flange_b left "Left axle: the sun of the left gear"
+        annotation (Placement(transformation(extent={{-110,-10},{-90,10}})));
+      Interfaces.Flange_b right "Right axle: the sun of the right gear"
+        annotation (Placement(transformation(extent={{90,-10},{110,10}})));
+      Interfaces.HeatPort_a heatPort if useHeatPort
+        "Thermal port of the differential (temperature-dependent efficiency only)"
+        annotation (Placement(transformation(extent={{-10,-110},{10,-90}})));
+
+      SunPlanetWormGear gearL(final ratio=ratio, final threadType=threadType,
+        final frictionModel=frictionModel, final frictionParameterization=frictionParameterization,
+        final alpha=alpha, final lambda=lambda, final k=k, final eta_WG=eta_WG, final eta_GW=eta_GW,
+        final T_table=T_table, final eta_WG_table=eta_WG_table, final eta_GW_table=eta_GW_table,
+        final nTable=nTable, final p_th=p_th, final mu_WC=mu_WC, final mu_SC=mu_SC,
+        final C_th=C_th/2, final T_start=T_start) "Gear of the left axle"
+        annotation (Placement(transformation(extent={{-40,-10},{-20,10}})));
+      SunPlanetWormGear gearR(final ratio=ratio, final threadType=threadType,
+        final frictionModel=frictionModel, final frictionParameterization=frictionParameterization,
+        final alpha=alpha, final lambda=lambda, final k=k, final eta_WG=eta_WG, final eta_GW=eta_GW,
+        final T_table=T_table, final eta_WG_table=eta_WG_table, final eta_GW_table=eta_GW_table,
+        final nTable=nTable, final p_th=p_th, final mu_WC=mu_WC, final mu_SC=mu_SC,
+        final C_th=C_th/2, final T_start=T_start, T(fixed=not useHeatPort)) "Gear of the right axle"
+        annotation (Placement(transformation(extent={{20,-10},{40,10}})));
+      IdealGear wormCoupling(final ratio=-1) "Couples the worms 1:1 reversing, without mass or loss"
+        annotation (Placement(transformation(extent={{-10,30},{10,50}})));
+
+      Types.AngularVelocity w_d = 0.5*(left_w - right_w) "Half speed difference (w_L - w_R)/2";
+      Types.Torque tau_axle_L = -gearL.tau_S "Torque the differential applies to the left axle";
+      Types.Torque tau_axle_R = -gearR.tau_S "Torque the differential applies to the right axle";
+      Real bias_ratio(final unit="1") = Functions.biasRatio(w_d, tau_axle_L, tau_axle_R)
+        "Axle torque of the slower axle over that of the faster (1 without slip)";
+      Types.Power P_loss = gearL.P_loss + gearR.P_loss "Dissipated power of both gears";
+      Types.Temperature T = gearL.T "Differential temperature";
+      Types.HeatFlowRate Q_flow = gearL.Q_flow + gearR.Q_flow "Heat flowing into the differential";
+    protected
+      Types.AngularVelocity left_w = gearL.w_S "Left axle speed";
+      Types.AngularVelocity right_w = gearR.w_S "Right axle speed";
+    equation
+      connect(housing, gearL.carrier) annotation (Line(points={{0,100},{0,70},{-50,70},{-50,0},{-40,0}}));
+      connect(housing, gearR.carrier) annotation (Line(points={{0,100},{0,70},{50,70},{50,0},{40,0}}));
+      connect(gearL.sun, left) annotation (Line(points={{-20,0},{-10,0},{-10,-30},{-100,-30},{-100,0}}));
+      connect(gearR.sun, right) annotation (Line(points={{20,0},{10,0},{10,-30},{100,-30},{100,0}}));
+      connect(gearL.worm, wormCoupling.flange_a) annotation (Line(points={{-30,10},{-30,40},{-10,40}}));
+      connect(wormCoupling.flange_b, gearR.worm) annotation (Line(points={{10,40},{30,40},{30,10}}));
+      connect(gearL.heatPort, heatPort) annotation (Line(points={{-30,-10},{-30,-60},{0,-60},{0,-100}}));
+      connect(gearR.heatPort, heatPort) annotation (Line(points={{30,-10},{30,-60},{0,-60},{0,-100}}));
+      annotation (Icon(graphics={
+            Rectangle(extent={{-70,70},{70,-70}}, lineColor={64,64,64}, fillColor={215,215,215}, fillPattern=FillPattern.Solid),
+            Rectangle(extent={{-100,8},{-70,-8}}, fillColor={160,160,164}, fillPattern=FillPattern.Solid),
+            Rectangle(extent={{70,8},{100,-8}}, fillColor={160,160,164}, fillPattern=FillPattern.Solid),
+            Rectangle(extent={{-8,100},{8,70}}, fillColor={160,160,164}, fillPattern=FillPattern.Solid),
+            Ellipse(extent={{-60,30},{-20,-30}}, fillColor={255,255,255}, fillPattern=FillPattern.Solid),
+            Ellipse(extent={{20,30},{60,-30}}, fillColor={255,255,255}, fillPattern=FillPattern.Solid),
+            Line(points={{-40,40},{40,40}}, thickness=1),
+            Text(extent={{-150,150},{150,110}}, textString="%name", textColor={0,0,255}),
+            Text(extent={{-150,-110},{150,-140}}, textString="ratio=%ratio")}),
+        Documentation(info="<html>
+<p>Two <a href=\"modelica://WormGear.Components.SunPlanetWormGear\">sun-planet worm gears</a>
+share the case as their carrier. The sun of the left gear drives the left axle, that of the
+right gear the right axle. The worms are coupled 1:1 reversing (massless and lossless), so
+<code>w_P,right = -w_P,left</code>, both worm torques are equal and</p>
+<pre>  w_left + w_right = 2*w_case</pre>
+<p>While the axles slip with slip power well above <code>p_th</code> the torque bias ratio is</p>
+<pre>  T_slow/T_fast = 1/(eta_WG*eta_GW)</pre>
+<p>and with <code>eta_GW &lt;= 0</code> the differential locks. <code>bias_ratio</code> is the
+axle torque of the slower axle over that of the faster; it is 1 without slip or when the
+faster axle carries no torque.</p>
+<p>With temperature-dependent efficiency both gears share one temperature <code>T</code>: each
+carries half of the thermal mass <code>C_th</code>, so <code>C_th</code> is that of the whole
+differential.</p>
+</html>"));
+    end TorsenT1;
+
+    model Inertia "One-dimensional rotational inertia"
+      parameter Types.Inertia J(min=0, start=1) "Moment of inertia";
+      Interfaces.Flange_a flange_a "Left flange" annotation (Placement(transformation(extent={{-110,-10},{-90,10}})));
+      Interfaces.Flange_b flange_b "Right flange" annotation (Placement(transformation(extent={{90,-10},{110,10}})));
+      Types.Angle phi "Absolute rotation angle";
+      Types.AngularVelocity w "Absolute angular velocity";
+      Types.AngularAcceleration a "Absolute angular acceleration";
+    equation
+      phi = flange_a.phi;
+      phi = flange_b.phi;
+      w = der(phi);
+      a = der(w);
+      J*a = flange_a.tau + flange_b.tau;
+      annotation (Icon(graphics={
+            Rectangle(extent={{-100,10},{-50,-10}}, fillColor={192,192,192}, fillPattern=FillPattern.Solid),
+            Rectangle(extent={{50,10},{100,-10}}, fillColor={192,192,192}, fillPattern=FillPattern.Solid),
+            Rectangle(extent={{-50,50},{50,-50}}, fillColor={128,128,128}, fillPattern=FillPattern.Solid),
+            Text(extent={{-150,100},{150,60}}, textString="%name", textColor={0,0,255}),
+            Text(extent={{-150,-60},{150,-90}}, textString="J=%J")}),
+        Documentation(info="<html><p><code>J*der(w) = flange_a.tau + flange_b.tau</code>, plug-compatible with the MSL inertia.</p></html>"));
+    end Inertia;
+
+    model IdealGear "Ideal gear without inertia or loss: flange_a.phi = ratio*flange_b.phi"
+      parameter Real ratio(final unit="1", start=1) "Transmission ratio (flange_a.phi/flange_b.phi)";
+      Interfaces.Flange_a flange_a annotation (Placement(transformation(extent={{-110,-10},{-90,10}})));
+      Interfaces.Flange_b flange_b annotation (Placement(transformation(extent={{90,-10},{110,10}})));
+    equation
+      flange_a.phi = ratio*flange_b.phi;
+      0 = ratio*flange_a.tau + flange_b.tau;
+      annotation (Icon(graphics={
+            Rectangle(extent={{-40,60},{-20,-60}}, fillColor={255,255,255}, fillPattern=FillPattern.Solid),
+            Rectangle(extent={{20,30},{40,-30}}, fillColor={255,255,255}, fillPattern=FillPattern.Solid),
+            Line(points={{-100,0},{-40,0}}),
+            Line(points={{40,0},{100,0}}),
+            Text(extent={{-150,100},{150,60}}, textString="%name", textColor={0,0,255}),
+            Text(extent={{-150,-70},{150,-100}}, textString="ratio=%ratio")}));
+    end IdealGear;
+
+    model Fixed "Flange fixed in the housing at a given angle"
+      parameter Types.Angle phi0 = 0 "Fixed angle of the flange";
+      Interfaces.Flange_b flange annotation (Placement(transformation(extent={{-10,-10},{10,10}})));
+    equation
+      flange.phi = phi0;
+      annotation (Icon(graphics={
+            Line(points={{-80,-40},{80,-40}}),
+            Line(points={{0,-40},{0,-10}}),
+            Line(points={{-80,-40},{-60,-60}}), Line(points={{-40,-40},{-20,-60}}),
+            Line(points={{0,-40},{20,-60}}), Line(points={{40,-40},{60,-60}}),
+            Text(extent={{-150,-70},{150,-100}}, textString="%name", textColor={0,0,255})}));
+    end Fixed;
+  end Components;
+
+  package Sources "Torque and speed sources"
+    extends WormGear.Icons.Package;
+
+    model ConstantTorque "Constant torque acting on the connected flange"
+      parameter Types.Torque tau_constant "Torque applied to the connected flange";
+      Interfaces.Flange_b flange annotation (Placement(transformation(extent={{90,-10},{110,10}})));
+      Types.Torque tau = tau_constant "Torque applied to the connected flange";
+    equation
+      flange.tau = -tau;
+      annotation (Icon(graphics={Line(points={{-80,-40},{80,-40}}), Line(points={{0,-40},{0,40}}, arrow={Arrow.None,Arrow.Filled}),
+            Text(extent={{-150,90},{150,50}}, textString="%name", textColor={0,0,255}),
+            Text(extent={{-150,-50},{150,-80}}, textString="%tau_constant")}));
+    end ConstantTorque;
+
+    model Torque "Torque given by an input, acting on the connected flange"
+      input Types.Torque tau "Torque applied to the connected flange";
+      Interfaces.Flange_b flange annotation (Placement(transformation(extent={{90,-10},{110,10}})));
+    equation
+      flange.tau = -tau;
+      annotation (Icon(graphics={Line(points={{-80,-40},{80,-40}}), Line(points={{0,-40},{0,40}}, arrow={Arrow.None,Arrow.Filled}),
+            Text(extent={{-150,90},{150,50}}, textString="%name", textColor={0,0,255})}));
+    end Torque;
+
+    model ConstantSpeed "Flange turning at a constant speed from angle 0"
+      parameter Types.AngularVelocity w_fixed "Speed of the flange";
+      Interfaces.Flange_b flange annotation (Placement(transformation(extent={{90,-10},{110,10}})));
+      Types.Angle phi(start=0, fixed=true) "Angle of the flange";
+      Types.AngularVelocity w = w_fixed "Speed of the flange";
+    equation
+      phi = flange.phi;
+      der(phi) = w;
+      annotation (Icon(graphics={Ellipse(extent={{-60,60},{60,-60}}),
+            Text(extent={{-150,100},{150,70}}, textString="%name", textColor={0,0,255}),
+            Text(extent={{-150,-70},{150,-100}}, textString="w=%w_fixed")}));
+    end ConstantSpeed;
+
+    model Speed "Flange following a speed input, from angle 0 (for massless loads: the input is differentiated if inertias are attached)"
+      input Types.AngularVelocity w_ref "Reference speed";
+      Interfaces.Flange_b flange annotation (Placement(transformation(extent={{90,-10},{110,10}})));
+      Types.Angle phi(start=0, fixed=true) "Angle of the flange";
+      Types.AngularVelocity w "Speed of the flange";
+    equation
+      phi = flange.phi;
+      der(phi) = w;
+      w = w_ref;
+      annotation (Icon(graphics={Ellipse(extent={{-60,60},{60,-60}}),
+            Text(extent={{-150,100},{150,70}}, textString="%name", textColor={0,0,255})}));
+    end Speed;
+
+    model SpeedAndAcceleration "Flange following speed and acceleration inputs, from angle 0 (inertias may be attached)"
+      input Types.AngularVelocity w_ref "Reference speed";
+      input Types.AngularAcceleration a_ref "Reference acceleration, der(w_ref)";
+      Interfaces.Flange_b flange annotation (Placement(transformation(extent={{90,-10},{110,10}})));
+      Types.Angle phi(start=0, fixed=true) "Angle of the flange";
+      Types.AngularVelocity w "Speed of the flange";
+      Types.AngularAcceleration a "Acceleration of the flange";
+    equation
+      phi = flange.phi;
+      der(phi) = w;
+      w = Functions.followSpeed(w_ref, a_ref, time);
+      a = der(w);
+      annotation (Icon(graphics={Ellipse(extent={{-60,60},{60,-60}}), Line(points={{-40,0},{40,0}}, arrow={Arrow.None,Arrow.Filled}),
+            Text(extent={{-150,100},{150,70}}, textString="%name", textColor={0,0,255})}),
+        Documentation(info="<html><p>The speed follows <code>w_ref</code>; where a tool needs its
+derivative (inertias attached), it takes <code>a_ref</code> instead of differentiating the
+input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></html>"));
+    end SpeedAndAcceleration;
+  end Sources;
+
+  package Thermal "Thermal parts for the heat port"
+    extends WormGear.Icons.Package;
+
+    model FixedTemperature "Fixed temperature boundary"
+      parameter Types.Temperature T "Boundary temperature";
+      Interfaces.HeatPort_b port annotation (Placement(transformation(extent={{90,-10},{110,10}})));
+    equation
+      port.T = T;
+      annotation (Icon(graphics={Rectangle(extent={{-80,60},{60,-60}}, fillColor={159,159,223}, fillPattern=FillPattern.Solid),
+            Text(extent={{-150,100},{150,70}}, textString="%name", textColor={0,0,255}),
+            Text(extent={{-150,-70},{150,-100}}, textString="T=%T")}));
+    end FixedTemperature;
+
+    model ThermalConductor "Lumped thermal conduction or convection: Q_flow = G*(T_a - T_b)"
+      parameter Types.ThermalConductance G "Thermal conductance";
+      Interfaces.HeatPort_a port_a annotation (Placement(transformation(extent={{-110,-10},{-90,10}})));
+      Interfaces.HeatPort_b port_b annotation (Placement(transformation(extent={{90,-10},{110,10}})));
+      Types.HeatFlowRate Q_flow "Heat flow from port_a to port_b";
+    equation
+      Q_flow = G*(port_a.T - port_b.T);
+      port_a.Q_flow = Q_flow;
+      port_b.Q_flow = -Q_flow;
+      annotation (Icon(graphics={Rectangle(extent={{-90,40},{90,-40}}, fillColor={192,192,192}, fillPattern=FillPattern.Backward),
+            Text(extent={{-150,90},{150,50}}, textString="%name", textColor={0,0,255}),
+            Text(extent={{-150,-50},{150,-80}}, textString="G=%G")}));
+    end ThermalConductor;
+
+    model PrescribedHeatFlow "Heat flow given by an input, flowing into the connected component"
+      input Types.HeatFlowRate Q_flow "Heat flow into the connected component";
+      Interfaces.HeatPort_b port annotation (Placement(transformation(extent={{90,-10},{110,10}})));
+    equation
+      port.Q_flow = -Q_flow;
+      annotation (Icon(graphics={Line(points={{-80,0},{80,0}}, color={191,0,0}, arrow={Arrow.None,Arrow.Filled}),
+            Text(extent={{-150,60},{150,30}}, textString="%name", textColor={0,0,255})}));
+    end PrescribedHeatFlow;
+  end Thermal;
+
+  package FMU "Twins of the FMUs: the same variable names, units, parameters and defaults"
+    extends WormGear.Icons.Package;
+
+    model SunPlanetWormGear "Massless gear: worm and carrier speeds and sun torque in; sun speed, worm and carrier torques, losses and temperature out"
+      extends WormGear.Interfaces.PartialGearParameters(
+        T_table={253.15, 293.15, 373.15, 393.15, 413.15, 433.15, 453.15, 473.15},
+        eta_WG_table={0.8, 0.9, 0.92, 0.92, 0.92, 0.92, 0.92, 0.92},
+        eta_GW_table={0.6, 0.75, 0.8, 0.8, 0.8, 0.8, 0.8, 0.8}, nTable=3);
+      input Types.AngularVelocity w_P "Worm speed relative to the carrier";
+      input Types.AngularVelocity w_C "Carrier speed";
+      input Types.Torque tau_S "Torque acting on the gear at the sun flange";
+      input Types.HeatFlowRate Q_flow "Heat flow into the gear through its heat port (temperature-dependent friction only)";
+      output Types.AngularVelocity w_S = gear.w_S "Sun speed";
+      output Types.Torque tau_P = gear.tau_P "Torque acting on the gear at the worm flange";
+      output Types.Torque tau_C = gear.tau_C "Torque acting on the gear at the carrier flange";
+      output Types.Power P_loss = gear.P_loss "Dissipated power: meshing plus viscous (>= 0)";
+      output Types.Power p_mesh = gear.p_mesh "Mesh power flow indicator p (> 0: worm drives the sun)";
+      output Real f_mesh(final unit="1") = gear.f_mesh "Smooth efficiency factor f of the mesh law";
+      output Types.Efficiency eta_WG_eff = gear.eta_WG_eff "Worm-to-sun efficiency in effect";
+      output Types.Efficiency eta_GW_eff = gear.eta_GW_eff "Sun-to-worm efficiency in effect";
+      output Types.Temperature T = gear.T "Gear temperature (constant T_start unless friction is temperature-dependent)";
+      output Types.Energy E_loss(start=0, fixed=true) "Dissipated energy, integral of P_loss";
+      output Types.Energy E_heat(start=0, fixed=true) "Heat received through the heat port, integral of Q_flow (thermal model only)";
+
+      Components.SunPlanetWormGear gear(final ratio=ratio, final threadType=threadType,
+        final frictionModel=frictionModel, final frictionParameterization=frictionParameterization,
+        final alpha=alpha, final lambda=lambda, final k=k, final eta_WG=eta_WG, final eta_GW=eta_GW,
+        final T_table=T_table, final eta_WG_table=eta_WG_table, final eta_GW_table=eta_GW_table,
+        final nTable=nTable, final p_th=p_th, final mu_WC=mu_WC, final mu_SC=mu_SC,
+        final C_th=C_th, final T_start=T_start) annotation (Placement(transformation(extent={{-10,-10},{10,10}})));
+    protected
+      Sources.Speed wormSpeed(w_ref=w_P) annotation (Placement(transformation(extent={{-40,30},{-20,50}})));
+      Sources.Speed carrierSpeed(w_ref=w_C) annotation (Placement(transformation(extent={{-50,-10},{-30,10}})));
+      Sources.Torque sunTorque(tau=tau_S) annotation (Placement(transformation(extent={{50,-10},{30,10}})));
+      Thermal.PrescribedHeatFlow heatFlow(Q_flow=Q_flow) if useHeatPort
+        annotation (Placement(transformation(extent={{-40,-50},{-20,-30}})));
+    equation
+      der(E_loss) = P_loss;
+      der(E_heat) = if useHeatPort then Q_flow else 0;
+      connect(wormSpeed.flange, gear.worm) annotation (Line(points={{-20,40},{0,10}}));
+      connect(carrierSpeed.flange, gear.carrier) annotation (Line(points={{-30,0},{-10,0}}));
+      connect(sunTorque.flange, gear.sun) annotation (Line(points={{30,0},{10,0}}));
+      connect(heatFlow.port, gear.heatPort) annotation (Line(points={{-20,-40},{0,-10}}));
+      annotation (Documentation(info="<html><p>Interface twin of the FMU
+<code>SunPlanetWormGear</code>. The temperature tables hold 8 points of which the first
+<code>nTable</code> are used.</p></html>"));
+    end SunPlanetWormGear;
+
+    model WormDrive "Worm drive bench: worm and sun inertias on the gear with the carrier fixed, torque inputs on both shafts"
+      extends WormGear.Interfaces.PartialGearParameters(
+        T_table={253.15, 293.15, 373.15, 393.15, 413.15, 433.15, 453.15, 473.15},
+        eta_WG_table={0.8, 0.9, 0.92, 0.92, 0.92, 0.92, 0.92, 0.92},
+        eta_GW_table={0.6, 0.75, 0.8, 0.8, 0.8, 0.8, 0.8, 0.8}, nTable=3);
+      parameter Types.Inertia J_P = 0.001 "Worm inertia (J_P > 0)" annotation (Dialog(group="Bench"));
+      parameter Types.Inertia J_S = 0.5 "Sun (output shaft) inertia (J_S > 0)" annotation (Dialog(group="Bench"));
+      parameter Types.Angle phi_S_start = 0 "Initial sun angle" annotation (Dialog(group="Initialization"));
+      parameter Types.AngularVelocity w_S_start = 0 "Initial sun speed" annotation (Dialog(group="Initialization"));
+      input Types.Torque tau_worm "Torque applied to the worm shaft (drive)";
+      input Types.Torque tau_sun "Torque applied to the sun shaft (load)";
+      input Types.HeatFlowRate Q_flow "Heat flow into the gear through its heat port (temperature-dependent friction only)";
+      output Types.Angle phi_S = sunInertia.phi "Sun angle";
+      output Types.AngularVelocity w_S = sunInertia.w "Sun speed";
+      output Types.Angle phi_P = wormInertia.phi "Worm angle (R_WG*(phi_S - phi_S_start))";
+      output Types.AngularVelocity w_P = wormInertia.w "Worm speed";
+      output Types.AngularAcceleration a_S = sunInertia.a "Sun angular acceleration";
+      output Types.Torque tau_P = gear.tau_P "Torque acting on the gear at the worm flange (from the worm inertia)";
+      output Types.Torque tau_S = gear.tau_S "Torque acting on the gear at the sun flange (from the sun inertia)";
+      output Types.Torque tau_C = gear.tau_C "Torque acting on the gear at the carrier flange (from the fixed mount)";
+      output Types.Power P_loss = gear.P_loss "Dissipated power: meshing plus viscous (>= 0)";
+      output Types.Power p_mesh = gear.p_mesh "Mesh power flow indicator p (> 0: worm drives the sun)";
+      output Real f_mesh(final unit="1") = gear.f_mesh "Smooth efficiency factor f of the mesh law";
+      output Types.Efficiency eta_WG_eff = gear.eta_WG_eff "Worm-to-sun efficiency in effect";
+      output Types.Efficiency eta_GW_eff = gear.eta_GW_eff "Sun-to-worm efficiency in effect";
+      output Types.Energy E_kin = 0.5*J_P*w_P^2 + 0.5*J_S*w_S^2 "Kinetic energy of both inertias";
+      output Types.Temperature T = gear.T "Gear temperature (constant T_start unless friction is temperature-dependent)";
+      output Types.Energy E_loss(start=0, fixed=true) "Dissipated energy, integral of P_loss";
+      output Types.Energy E_heat(start=0, fixed=true) "Heat received through the heat port, integral of Q_flow (thermal model only)";
+      output Types.Energy W_in(start=0, fixed=true) "Work done by tau_worm and tau_sun";
+
+      Components.SunPlanetWormGear gear(final ratio=ratio, final threadType=threadType,
+        final frictionModel=frictionModel, final frictionParameterization=frictionParameterization,
+        final alpha=alpha, final lambda=lambda, final k=k, final eta_WG=eta_WG, final eta_GW=eta_GW,
+        final T_table=T_table, final eta_WG_table=eta_WG_table, final eta_GW_table=eta_GW_table,
+        final nTable=nTable, final p_th=p_th, final mu_WC=mu_WC, final mu_SC=mu_SC,
+        final C_th=C_th, final T_start=T_start) annotation (Placement(transformation(extent={{-10,-10},{10,10}})));
+    protected
+      Components.Fixed fixed(final phi0=phi_S_start) "Carrier mount: at phi_S_start, so that the worm angle starts at 0"
+        annotation (Placement(transformation(extent={{-50,-30},{-30,-10}})));
+      Components.Inertia wormInertia(final J=J_P) annotation (Placement(transformation(extent={{-10,30},{10,50}})));
+      Components.Inertia sunInertia(final J=J_S, phi(start=phi_S_start, fixed=true), w(start=w_S_start, fixed=true))
+        annotation (Placement(transformation(extent={{30,-10},{50,10}})));
+      Sources.Torque wormTorque(tau=tau_worm) annotation (Placement(transformation(extent={{-50,30},{-30,50}})));
+      Sources.Torque sunTorque(tau=tau_sun) annotation (Placement(transformation(extent={{80,-10},{60,10}})));
+      Thermal.PrescribedHeatFlow heatFlow(Q_flow=Q_flow) if useHeatPort
+        annotation (Placement(transformation(extent={{-40,-60},{-20,-40}})));
+      final parameter Real f_min(final unit="1") = if frictionModel == Types.FrictionModel.NoMeshingLosses then 1
+        else Functions.meshFactorMin(
+          Functions.efficiencies(frictionModel, frictionParameterization, alpha, lambda, k, eta_WG, eta_GW,
+            T_table, eta_WG_table, eta_GW_table, nTable, T_start),
+          Functions.efficiencies(frictionModel, frictionParameterization, alpha, lambda, k, eta_WG, eta_GW,
+            T_table, eta_WG_table, eta_GW_table, nTable, T_start, gearToWorm=true))
+        "Smallest mesh factor at the start temperature";
+    equation
+      assert(J_P > 0, getInstanceName() + ": parameter J_P = " + String(J_P)
+        + " is out of range: the worm inertia must be > 0.");
+      assert(J_S > 0, getInstanceName() + ": parameter J_S = " + String(J_S)
+        + " is out of range: the sun inertia must be > 0.");
+      assert(not (J_P > 0 and J_S > 0) or J_S*f_min + J_P*ratio^2 > 0, getInstanceName()
+        + ": parameters J_S, J_P, ratio give a non-positive reduced inertia J_S*f_min + J_P*ratio^2 = "
+        + String(J_S*f_min + J_P*ratio^2) + ": it must be > 0 (raise J_P or lower J_S).");
+      der(E_loss) = P_loss;
+      der(E_heat) = if useHeatPort then Q_flow else 0;
+      der(W_in) = tau_worm*w_P + tau_sun*w_S;
+      connect(fixed.flange, gear.carrier) annotation (Line(points={{-40,-20},{-10,0}}));
+      connect(wormTorque.flange, wormInertia.flange_a) annotation (Line(points={{-30,40},{-10,40}}));
+      connect(wormInertia.flange_b, gear.worm) annotation (Line(points={{10,40},{0,10}}));
+      connect(gear.sun, sunInertia.flange_a) annotation (Line(points={{10,0},{30,0}}));
+      connect(sunTorque.flange, sunInertia.flange_b) annotation (Line(points={{60,0},{50,0}}));
+      connect(heatFlow.port, gear.heatPort) annotation (Line(points={{-20,-50},{0,-10}}));
+      annotation (Documentation(info="<html><p>Interface twin of the FMU <code>WormDrive</code>.</p></html>"));
+    end WormDrive;
+
+    model TorsenT1 "Torsen T-1 differential: two gears on one case, worms coupled 1:1 reversing, axle inertias, case driven by torque or speed"
+      extends WormGear.Interfaces.PartialGearParameters(ratio=4, eta_WG=0.75, eta_GW=0.5,
+        T_table={253.15, 293.15, 373.15, 393.15, 413.15, 433.15, 453.15, 473.15},
+        eta_WG_table={0.8, 0.9, 0.92, 0.92, 0.92, 0.92, 0.92, 0.92},
+        eta_GW_table={0.6, 0.75, 0.8, 0.8, 0.8, 0.8, 0.8, 0.8}, nTable=3);
+      parameter Types.CaseDrive caseDrive = Types.CaseDrive.Torque "How the differential case is driven"
+        annotation (Evaluate=true, Dialog(group="Bench"));
+      parameter Types.Inertia J_C = 0.05 "Case inertia, ring gear included (J_C > 0; torque drive)" annotation (Dialog(group="Bench"));
+      parameter Types.Inertia J_L = 1 "Left axle and wheel inertia (J_L > 0)" annotation (Dialog(group="Bench"));
+      parameter Types.Inertia J_R = 1 "Right axle and wheel inertia (J_R > 0)" annotation (Dialog(group="Bench"));
+      parameter Types.AngularVelocity w_C_start = 0 "Initial case speed (torque drive)" annotation (Dialog(group="Initialization"));
+      parameter Types.AngularVelocity w_d_start = 0 "Initial half speed difference (w_L - w_R)/2" annotation (Dialog(group="Initialization"));
+      input Types.Torque tau_case "Torque applied to the case (torque drive)";
+      input Types.AngularVelocity w_case "Prescribed case speed (speed drive)";
+      input Types.AngularAcceleration a_case "Prescribed case acceleration, der(w_case) (speed drive)";
+      input Types.Torque tau_left "Torque applied to the left axle from outside (road load, usually < 0)";
+      input Types.Torque tau_right "Torque applied to the right axle from outside (road load, usually < 0)";
+      input Types.HeatFlowRate Q_flow "Heat flow into the differential through its heat port (temperature-dependent friction only)";
+      output Types.AngularVelocity w_C = caseInertia.w "Case speed (speed drive: follows w_case)";
+      output Types.AngularVelocity w_d = differential.w_d "Half speed difference (w_L - w_R)/2, the sun speed relative to the case";
+      output Types.AngularVelocity w_L = leftAxle.w "Left axle speed";
+      output Types.AngularVelocity w_R = rightAxle.w "Right axle speed";
+      output Types.AngularVelocity w_P = differential.gearL.w_P "Left worm speed relative to the case (the right worm turns at -w_P)";
+      output Types.Torque tau_axle_L = differential.tau_axle_L "Torque the differential applies to the left axle";
+      output Types.Torque tau_axle_R = differential.tau_axle_R "Torque the differential applies to the right axle";
+      output Types.Torque tau_case_drive = caseInertia.flange_a.tau
+        "Torque driving the case (torque drive: tau_case; speed drive: the torque the prescribed motion needs)";
+      output Real bias_ratio(final unit="1") = differential.bias_ratio
+        "Torque bias ratio: axle torque of the slower axle over that of the faster (1 without slip)";
+      output Types.Power P_loss = differential.P_loss "Dissipated power of both gears (>= 0)";
+      output Types.Power p_mesh_L = differential.gearL.p_mesh "Mesh power flow indicator of the left gear";
+      output Types.Power p_mesh_R = differential.gearR.p_mesh "Mesh power flow indicator of the right gear";
+      output Types.Efficiency eta_WG_eff = differential.gearL.eta_WG_eff "Worm-to-sun efficiency in effect";
+      output Types.Efficiency eta_GW_eff = differential.gearL.eta_GW_eff "Sun-to-worm efficiency in effect";
+      output Types.Energy E_kin = 0.5*(J_C*w_C^2 + J_L*w_L^2 + J_R*w_R^2) "Kinetic energy of case and axles";
+      output Types.Temperature T = differential.T "Differential temperature (constant T_start unless friction is temperature-dependent)";
+      output Types.Energy E_loss(start=0, fixed=true) "Dissipated energy, integral of P_loss";
+      output Types.Energy E_heat(start=0, fixed=true) "Heat received through the heat port, integral of Q_flow (thermal model only)";
+      output Types.Energy W_in(start=0, fixed=true) "Work done on the differential by the case drive and both axle torques";
+
+      Components.TorsenT1 differential(final ratio=ratio, final threadType=threadType,
+        final frictionModel=frictionModel, final frictionParameterization=frictionParameterization,
+        final alpha=alpha, final lambda=lambda, final k=k, final eta_WG=eta_WG, final eta_GW=eta_GW,
+        final T_table=T_table, final eta_WG_table=eta_WG_table, final eta_GW_table=eta_GW_table,
+        final nTable=nTable, final p_th=p_th, final mu_WC=mu_WC, final mu_SC=mu_SC,
+        final C_th=C_th, final T_start=T_start) annotation (Placement(transformation(extent={{-10,-10},{10,10}})));
+    protected
+      final parameter Boolean torqueDrive = caseDrive == Types.CaseDrive.Torque annotation (Evaluate=true);
+      Components.Inertia caseInertia(final J=J_C, phi(start=0, fixed=torqueDrive), w(start=w_C_start, fixed=torqueDrive))
+        annotation (Placement(transformation(extent={{-10,30},{10,50}})));
+      Components.Inertia leftAxle(final J=J_L) annotation (Placement(transformation(extent={{-50,-10},{-30,10}})));
+      Components.Inertia rightAxle(final J=J_R) annotation (Placement(transformation(extent={{30,-10},{50,10}})));
+      Sources.Torque caseTorque(tau=tau_case) if torqueDrive annotation (Placement(transformation(extent={{-50,30},{-30,50}})));
+      Sources.SpeedAndAcceleration caseSpeed(w_ref=w_case, a_ref=a_case) if not torqueDrive
+        annotation (Placement(transformation(extent={{-50,60},{-30,80}})));
+      Sources.Torque leftLoad(tau=tau_left) annotation (Placement(transformation(extent={{-90,-10},{-70,10}})));
+      Sources.Torque rightLoad(tau=tau_right) annotation (Placement(transformation(extent={{90,-10},{70,10}})));
+      Thermal.PrescribedHeatFlow heatFlow(Q_flow=Q_flow) if useHeatPort
+        annotation (Placement(transformation(extent={{-40,-60},{-20,-40}})));
+    initial equation
+      leftAxle.phi = caseInertia.phi;
+      w_d = w_d_start;
+    equation
+      assert(not torqueDrive or J_C > 0, getInstanceName() + ": parameter J_C = " + String(J_C)
+        + " is out of range: the case inertia must be > 0.");
+      assert(J_L > 0, getInstanceName() + ": parameter J_L = " + String(J_L)
+        + " is out of range: the left axle inertia must be > 0.");
+      assert(J_R > 0, getInstanceName() + ": parameter J_R = " + String(J_R)
+        + " is out of range: the right axle inertia must be > 0.");
+      der(E_loss) = P_loss;
+      der(E_heat) = if useHeatPort then Q_flow else 0;
+      der(W_in) = tau_case_drive*w_C + tau_left*w_L + tau_right*w_R;
+      connect(caseTorque.flange, caseInertia.flange_a) annotation (Line(points={{-30,40},{-10,40}}));
+      connect(caseSpeed.flange, caseInertia.flange_a) annotation (Line(points={{-30,70},{-20,70},{-20,40},{-10,40}}));
+      connect(caseInertia.flange_b, differential.housing) annotation (Line(points={{10,40},{0,10}}));
+      connect(leftLoad.flange, leftAxle.flange_a) annotation (Line(points={{-70,0},{-50,0}}));
+      connect(leftAxle.flange_b, differential.left) annotation (Line(points={{-30,0},{-10,0}}));
+      connect(differential.right, rightAxle.flange_a) annotation (Line(points={{10,0},{30,0}}));
+      connect(rightLoad.flange, rightAxle.flange_b) annotation (Line(points={{70,0},{50,0}}));
+      connect(heatFlow.port, differential.heatPort) annotation (Line(points={{-20,-50},{0,-10}}));
+      annotation (Documentation(info="<html><p>Interface twin of the FMU <code>TorsenT1</code>.
+In speed drive the case follows <code>w_case</code> and uses <code>a_case</code> as its
+derivative; <code>tau_case_drive</code> is then <code>J_C*a_case</code> plus the reaction of
+the gears.</p></html>"));
+    end TorsenT1;
+  end FMU;
+
+  package Interfaces "Connectors and partial classes"
+    extends WormGear.Icons.InterfacesPackage;
+
+    connector Flange_a "Rotational flange (filled), plug-compatible with Modelica.Mechanics.Rotational.Interfaces.Flange_a"
+      Types.Angle phi "Absolute rotation angle of the flange";
+      flow Types.Torque tau "Cut torque in the flange, acting on the component";
+      annotation (Icon(graphics={Ellipse(extent={{-100,100},{100,-100}}, lineColor={0,0,0}, fillColor={95,95,95}, fillPattern=FillPattern.Solid)}));
+    end Flange_a;
+
+    connector Flange_b "Rotational flange (open), plug-compatible with Modelica.Mechanics.Rotational.Interfaces.Flange_b"
+      Types.Angle phi "Absolute rotation angle of the flange";
+      flow Types.Torque tau "Cut torque in the flange, acting on the component";
+      annotation (Icon(graphics={Ellipse(extent={{-98,100},{102,-100}}, lineColor={0,0,0}, fillColor={255,255,255}, fillPattern=FillPattern.Solid)}));
+    end Flange_b;
+
+    connector HeatPort_a "Thermal port (filled), plug-compatible with Modelica.Thermal.HeatTransfer.Interfaces.HeatPort_a"
+      Types.Temperature T "Port temperature";
+      flow Types.HeatFlowRate Q_flow "Heat flow rate, positive into the component";
+      annotation (Icon(graphics={Rectangle(extent={{-100,100},{100,-100}}, lineColor={191,0,0}, fillColor={191,0,0}, fillPattern=FillPattern.Solid)}));
+    end HeatPort_a;
+
+    connector HeatPort_b "Thermal port (open), plug-compatible with Modelica.Thermal.HeatTransfer.Interfaces.HeatPort_b"
+      Types.Temperature T "Port temperature";
+      flow Types.HeatFlowRate Q_flow "Heat flow rate, positive into the component";
+      annotation (Icon(graphics={Rectangle(extent={{-100,100},{100,-100}}, lineColor={191,0,0}, fillColor={255,255,255}, fillPattern=FillPattern.Solid)}));
+    end HeatPort_b;
+
+    partial model PartialSunPlanetGear "Icon and the three flanges of a sun-planet gear"
+      Flange_a carrier "Carrier" annotation (Placement(transformation(extent={{-110,-10},{-90,10}})));
+      Flange_a worm "Worm (planet), angle relative to the carrier" annotation (Placement(transformation(extent={{-10,90},{10,110}})));
+      Flange_b sun "Sun" annotation (Placement(transformation(extent={{90,-10},{110,10}})));
+      annotation (Icon(graphics={
+            Rectangle(extent={{-90,8},{-40,-8}}, fillColor={160,160,164}, fillPattern=FillPattern.Solid),
+            Rectangle(extent={{40,8},{90,-8}}, fillColor={160,160,164}, fillPattern=FillPattern.Solid),
+            Ellipse(extent={{-40,60},{80,-60}}, lineColor={64,64,64}, fillColor={215,215,215}, fillPattern=FillPattern.Solid),
+            Ellipse(extent={{0,20},{40,-20}}, fillColor={160,160,164}, fillPattern=FillPattern.Solid),
+            Rectangle(extent={{-50,90},{50,60}}, lineColor={64,64,64}, fillColor={192,192,192}, fillPattern=FillPattern.Solid),
+            Line(points={{-40,90},{-30,60}}), Line(points={{-20,90},{-10,60}}), Line(points={{0,90},{10,60}}),
+            Line(points={{20,90},{30,60}}),
+            Line(points={{-70,0},{-70,75},{-50,75}}, thickness=0.5),
+            Text(extent={{-150,150},{150,110}}, textString="%name", textColor={0,0,255})}));
+    end PartialSunPlanetGear;
+
+    partial model PartialGearParameters "The parameters of one sun-planet worm gear, with the dialog layout of the gear"
+      parameter Real ratio(final unit="1") = 25
+        "Gear ratio R: worm speed over sun speed relative to the carrier (R > 0)" annotation (Dialog(group="Main"));
+      parameter Types.ThreadType threadType = Types.ThreadType.RightHand
+        "Worm thread hand (sets the sign of R_WG)" annotation (Dialog(group="Main"));
+      parameter Types.FrictionModel frictionModel = Types.FrictionModel.ConstantEfficiency
+        "Meshing friction model" annotation (Evaluate=true, Dialog(tab="Meshing losses", group="Friction model"));
+      parameter Types.FrictionParameterization frictionParameterization = Types.FrictionParameterization.Efficiencies
+        "How constant efficiencies are given" annotation (Evaluate=true, Dialog(tab="Meshing losses",
+        group="Friction model", enable=frictionModel == Types.FrictionModel.ConstantEfficiency));
+      parameter Types.Angle alpha = 0.3490658503988659
+        "Normal pressure angle of the thread (0 < alpha < 90 deg)" annotation (Dialog(tab="Meshing losses",
+        group="Geometry", enable=frictionModel == Types.FrictionModel.ConstantEfficiency
+        and frictionParameterization == Types.FrictionParameterization.FrictionCoefficientAndGeometry));
+      parameter Types.Angle lambda = 0.17453292519943295
+        "Worm lead angle, atan(lead/(pi*pitch diameter)) (0 < lambda < 90 deg)" annotation (Dialog(tab="Meshing losses",
+        group="Geometry", enable=frictionModel == Types.FrictionModel.ConstantEfficiency
+        and frictionParameterization == Types.FrictionParameterization.FrictionCoefficientAndGeometry));
+      parameter Real k(final unit="1") = 0.08
+        "Friction coefficient of the thread contact (k > 0)" annotation (Dialog(tab="Meshing losses",
+        group="Geometry", enable=frictionModel == Types.FrictionModel.ConstantEfficiency
+        and frictionParameterization == Types.FrictionParameterization.FrictionCoefficientAndGeometry));
+      parameter Types.Efficiency eta_WG = 0.9
+        "Worm-to-sun efficiency for constant efficiency (0 < eta_WG <= 1)" annotation (Dialog(tab="Meshing losses",
+        group="Efficiencies", enable=frictionModel == Types.FrictionModel.ConstantEfficiency
+        and frictionParameterization == Types.FrictionParameterization.Efficiencies));
+      parameter Types.Efficiency eta_GW = 0.7
+        "Sun-to-worm efficiency for constant efficiency (-1 <= eta_GW <= 1; < 0: self-locking)" annotation (Dialog(tab="Meshing losses",
+        group="Efficiencies", enable=frictionModel == Types.FrictionModel.ConstantEfficiency
+        and frictionParameterization == Types.FrictionParameterization.Efficiencies));
+      parameter Types.Temperature T_table[:] = {253.15, 293.15, 373.15}
+        "Temperature points of the efficiency tables, strictly increasing" annotation (Dialog(tab="Meshing losses",
+        group="Temperature-dependent efficiency", enable=frictionModel == Types.FrictionModel.TemperatureDependentEfficiency));
+      parameter Types.Efficiency eta_WG_table[:] = {0.8, 0.9, 0.92}
+        "Worm-to-sun efficiency at T_table, each in (0, 1]" annotation (Dialog(tab="Meshing losses",
+        group="Temperature-dependent efficiency", enable=frictionModel == Types.FrictionModel.TemperatureDependentEfficiency));
+      parameter Types.Efficiency eta_GW_table[:] = {0.6, 0.75, 0.8}
+        "Sun-to-worm efficiency at T_table, each in (0, 1]" annotation (Dialog(tab="Meshing losses",
+        group="Temperature-dependent efficiency", enable=frictionModel == Types.FrictionModel.TemperatureDependentEfficiency));
+      parameter Integer nTable = size(T_table, 1)
+        "Number of points used from the temperature tables (2..size(T_table, 1))" annotation (Dialog(tab="Meshing losses",
+        group="Temperature-dependent efficiency", enable=frictionModel == Types.FrictionModel.TemperatureDependentEfficiency));
+      parameter Types.Power p_th = 1
+        "Power threshold above which the full efficiencies act (p_th > 0)" annotation (Dialog(tab="Meshing losses",
+        group="Power threshold", enable=frictionModel <> Types.FrictionModel.NoMeshingLosses));
+      parameter Types.RotationalDampingConstant mu_WC = 0
+        "Viscous coefficient of the worm-carrier bearing (>= 0)" annotation (Dialog(tab="Viscous losses"));
+      parameter Types.RotationalDampingConstant mu_SC = 0
+        "Viscous coefficient of the sun-carrier bearing (>= 0)" annotation (Dialog(tab="Viscous losses"));
+      parameter Types.HeatCapacity C_th = 500
+        "Thermal mass of the gear (C_th > 0; temperature-dependent friction only)" annotation (Dialog(tab="Thermal",
+        enable=frictionModel == Types.FrictionModel.TemperatureDependentEfficiency));
+      parameter Types.Temperature T_start = 293.15
+        "Initial gear temperature" annotation (Dialog(tab="Thermal",
+        enable=frictionModel == Types.FrictionModel.TemperatureDependentEfficiency));
+      final parameter Real R_WG(final unit="1") = if threadType == Types.ThreadType.RightHand then ratio else -ratio
+        "Signed gear ratio: +ratio for a right-hand worm, -ratio for a left-hand one";
+      final parameter Boolean useHeatPort = frictionModel == Types.FrictionModel.TemperatureDependentEfficiency
+        "= true, if the heat port and the thermal model are enabled" annotation (Evaluate=true);
+    end PartialGearParameters;
+  end Interfaces;
+
+  package Functions "Efficiencies, the smooth mesh law, table interpolation and checks"
+    extends WormGear.Icons.FunctionsPackage;
+
+    function wormToSunEfficiency "Worm-to-sun efficiency eta_WG of a thread with friction"
+      extends WormGear.Icons.Function;
+      input Types.Angle alpha "Normal pressure angle";
+      input Types.Angle lambda "Lead angle";
+      input Real k(final unit="1") "Friction coefficient";
+      output Types.Efficiency eta_WG "Worm-to-sun efficiency";
+    algorithm
+      eta_WG := (cos(alpha) - k*tan(lambda))/(cos(alpha) + k/tan(lambda));
+      annotation (Documentation(info="<html><pre>  eta_WG = (cos(alpha) - k*tan(lambda))/(cos(alpha) + k/tan(lambda))</pre></html>"));
+    end wormToSunEfficiency;
+
+    function sunToWormEfficiency "Sun-to-worm efficiency eta_GW of a thread with friction (<= 0: self-locking)"
+      extends WormGear.Icons.Function;
+      input Types.Angle alpha "Normal pressure angle";
+      input Types.Angle lambda "Lead angle";
+      input Real k(final unit="1") "Friction coefficient";
+      output Types.Efficiency eta_GW "Sun-to-worm efficiency";
+    algorithm
+      eta_GW := (cos(alpha) - k/tan(lambda))/(cos(alpha) + k*tan(lambda));
+      annotation (Documentation(info="<html><pre>  eta_GW = (cos(alpha) - k/tan(lambda))/(cos(alpha) + k*tan(lambda))</pre></html>"));
+    end sunToWormEfficiency;
+
+    function geometryEfficiencies "Both efficiencies of a thread with friction"
+      extends WormGear.Icons.Function;
+      input Types.Angle alpha "Normal pressure angle";
+      input Types.Angle lambda "Lead angle";
+      input Real k(final unit="1") "Friction coefficient";
+      output Types.Efficiency eta_WG "Worm-to-sun efficiency";
+      output Types.Efficiency eta_GW "Sun-to-worm efficiency";
+    algorithm
+      eta_WG := wormToSunEfficiency(alpha, lambda, k);
+      eta_GW := sunToWormEfficiency(alpha, lambda, k);
+    end geometryEfficiencies;
+
+    function meshFactor "Smooth efficiency factor f(p) of the mesh law R_WG*tau_Pm = -tau_Sm*f"
+      extends WormGear.Icons.Function;
+      input Types.Power p "Mesh power flow indicator";
+      input Types.Efficiency eta_WG "Worm-to-sun efficiency";
+      input Types.Efficiency eta_GW "Sun-to-worm efficiency";
+      input Types.Power p_th "Power threshold (> 0)";
+      output Real f(final unit="1") "Mesh factor";
+    protected
+      Real A "1/eta_WG - 1";
+      Real B "1 - eta_GW";
+      Real h "tanh(4*p/p_th)";
+    algorithm
+      A := 1/eta_WG - 1;
+      B := 1 - eta_GW;
+      h := tanh(4*p/p_th);
+      f := 1 + ((A + B)*h + (A - B)*h^2)/2;
+      annotation (smoothOrder=100, Documentation(info="<html>
+<pre>  f = 1 + ((A + B)*h + (A - B)*h^2)/2,   h = tanh(4*p/p_th)
+  A = 1/eta_WG - 1,   B = 1 - eta_GW</pre>
+<p><code>f(0) = 1</code>, <code>f</code> tends to <code>1/eta_WG</code> for
+<code>p &gt;&gt; p_th</code> and to <code>eta_GW</code> for <code>p &lt;&lt; -p_th</code>;
+<code>p*(f - 1) &gt;= 0</code> for every <code>p</code>.</p></html>"));
+    end meshFactor;
+
+    function efficiencies "Worm-to-sun (or sun-to-worm) efficiency in effect at temperature T, by friction model"
+      extends WormGear.Icons.Function;
+      input Types.FrictionModel frictionModel "Meshing friction model";
+      input Types.FrictionParameterization frictionParameterization "How constant efficiencies are given";
+      input Types.Angle alpha "Normal pressure angle";
+      input Types.Angle lambda "Lead angle";
+      input Real k(final unit="1") "Friction coefficient";
+      input Types.Efficiency eta_WG "Constant worm-to-sun efficiency";
+      input Types.Efficiency eta_GW "Constant sun-to-worm efficiency";
+      input Types.Temperature T_table[:] "Temperature points";
+      input Types.Efficiency eta_WG_table[size(T_table, 1)] "Worm-to-sun efficiency at T_table";
+      input Types.Efficiency eta_GW_table[size(T_table, 1)] "Sun-to-worm efficiency at T_table";
+      input Integer nTable "Number of table points used";
+      input Types.Temperature T "Temperature";
+      input Boolean gearToWorm = false "= true, to return eta_GW instead of eta_WG";
+      output Types.Efficiency eta "Efficiency in effect";
+    algorithm
+      if frictionModel == Types.FrictionModel.NoMeshingLosses then
+        eta := 1;
+      elseif frictionModel == Types.FrictionModel.ConstantEfficiency then
+        if frictionParameterization == Types.FrictionParameterization.FrictionCoefficientAndGeometry then
+          eta := if gearToWorm then sunToWormEfficiency(alpha, lambda, k) else wormToSunEfficiency(alpha, lambda, k);
+        else
+          eta := if gearToWorm then eta_GW else eta_WG;
+        end if;
+      else
+        eta := if gearToWorm then interpolateHeld(T, T_table, eta_GW_table, nTable)
+          else interpolateHeld(T, T_table, eta_WG_table, nTable);
+      end if;
+    end efficiencies;
+
+    function meshFactorMin "Smallest value the mesh factor takes over all mesh powers"
+      extends WormGear.Icons.Function;
+      input Types.Efficiency eta_WG "Worm-to-sun efficiency";
+      input Types.Efficiency eta_GW "Sun-to-worm efficiency";
+      output Real f_min(final unit="1") "Minimum of f over h in [-1, 1]";
+    protected
+      Real A;
+      Real B;
+      Real h;
+    algorithm
+      A := 1/eta_WG - 1;
+      B := 1 - eta_GW;
+      f_min := eta_GW;
+      if A > B then
+        h := -(A + B)/(2*(A - B));
+        f_min := if h > -1 then min(f_min, 1 + ((A + B)*h + (A - B)*h^2)/2) else f_min;
+      end if;
+    end meshFactorMin;
+
+    function lockingPower "Mesh power p* < 0 at which the mesh factor of a self-locking gear vanishes"
+      extends WormGear.Icons.Function;
+      input Types.Efficiency eta_WG "Worm-to-sun efficiency";
+      input Types.Efficiency eta_GW "Sun-to-worm efficiency (< 0)";
+      input Types.Power p_th "Power threshold";
+      output Types.Power p_star "Root of f in (-inf, 0); 0 if the gear is not self-locking";
+    protected
+      Real a;
+      Real b;
+      Real h;
+    algorithm
+      // f = 1 + b*h + a*h^2 with a = (A - B)/2, b = (A + B)/2; the root in (-1, 0)
+      a := (1/eta_WG - 1 - (1 - eta_GW))/2;
+      b := (1/eta_WG - 1 + (1 - eta_GW))/2;
+      h := if eta_GW < 0 then -2/(b + sqrt(b^2 - 4*a)) else 0;
+      p_star := p_th/4*0.5*log((1 + h)/(1 - h));
+      annotation (Documentation(info="<html><p>The creep speed of a self-locking gear under a sun
+torque <code>tau_0</code> is <code>|p*|/|tau_0|</code>.</p></html>"));
+    end lockingPower;
+
+    function interpolateHeld "Linear interpolation in a table, held constant beyond its ends"
+      extends WormGear.Icons.Function;
+      input Real x "Abscissa";
+      input Real xs[:] "Strictly increasing abscissae";
+      input Real ys[size(xs, 1)] "Ordinates";
+      input Integer n = size(xs, 1) "Number of leading points used (>= 1)";
+      output Real y "Interpolated value";
+    algorithm
+      y := ys[1];
+      for i in 1:min(n, size(xs, 1)) - 1 loop
+        y := if x > xs[i] then ys[i] + (ys[i + 1] - ys[i])*(min(x, xs[i + 1]) - xs[i])/(xs[i + 1] - xs[i]) else y;
+      end for;
+      annotation (Documentation(info="<html><p>Uses the first <code>n</code> points; below
+<code>xs[1]</code> returns <code>ys[1]</code>, above <code>xs[n]</code> returns
+<code>ys[n]</code>.</p></html>"));
+    end interpolateHeld;
+
+    function strictlyIncreasing "True if the first n values strictly increase and 2 <= n <= size(x, 1)"
+      extends WormGear.Icons.Function;
+      input Real x[:] "Values";
+      input Integer n = size(x, 1) "Number of leading values checked";
+      output Boolean result "= true, if x[1] < x[2] < ... < x[n]";
+    algorithm
+      result := n >= 2 and n <= size(x, 1);
+      for i in 1:min(n, size(x, 1)) - 1 loop
+        result := result and x[i + 1] > x[i];
+      end for;
+    end strictlyIncreasing;
+
+    function allWithin "True if each of the first n values lies in (lower, upper]"
+      extends WormGear.Icons.Function;
+      input Real x[:] "Values";
+      input Integer n = size(x, 1) "Number of leading values checked";
+      input Real lower "Exclusive lower bound";
+      input Real upper "Inclusive upper bound";
+      output Boolean result "= true, if lower < x[i] <= upper for i in 1:n";
+    algorithm
+      result := true;
+      for i in 1:min(n, size(x, 1)) loop
+        result := result and x[i] > lower and x[i] <= upper;
+      end for;
+    end allWithin;
+
+    function allPositive "True if each of the first n values is > 0"
+      extends WormGear.Icons.Function;
+      input Real x[:] "Values";
+      input Integer n = size(x, 1) "Number of leading values checked";
+      output Boolean result "= true, if x[i] > 0 for i in 1:n";
+    algorithm
+      result := true;
+      for i in 1:min(n, size(x, 1)) loop
+        result := result and x[i] > 0;
+      end for;
+    end allPositive;
+
+    function biasRatio "Axle torque of the slower axle over that of the faster"
+      extends WormGear.Icons.Function;
+      input Types.AngularVelocity w_d "Half speed difference (w_L - w_R)/2";
+      input Types.Torque tau_L "Torque on the left axle";
+      input Types.Torque tau_R "Torque on the right axle";
+      output Real ratio(final unit="1") "Bias ratio (1 without slip or when the faster axle carries no torque)";
+    protected
+      Types.Torque tau_fast;
+      Types.Torque tau_slow;
+    algorithm
+      tau_fast := if w_d > 0 then tau_L else tau_R;
+      tau_slow := if w_d > 0 then tau_R else tau_L;
+      ratio := if w_d == 0 or tau_fast == 0 then 1 else tau_slow/tau_fast;
+    end biasRatio;
+
+    function followSpeed "Returns the speed; its derivative is the given acceleration"
+      extends WormGear.Icons.Function;
+      input Types.AngularVelocity w "Speed";
+      input Types.AngularAcceleration a "Acceleration, der(w)";
+      input Real t(final unit="s") "Time";
+      output Types.AngularVelocity y "Speed";
+    algorithm
+      y := w;
+      annotation (derivative(noDerivative=w, noDerivative=a) = followSpeed_der);
+    end followSpeed;
+
+    function followSpeed_der "Derivative of followSpeed"
+      extends WormGear.Icons.Function;
+      input Types.AngularVelocity w "Speed";
+      input Types.AngularAcceleration a "Acceleration, der(w)";
+      input Real t(final unit="s") "Time";
+      input Real dt(final unit="1") "Derivative of time";
+      output Types.AngularAcceleration dy "Derivative of the speed";
+    algorithm
+      dy := a*dt;
+    end followSpeed_der;
+  end Functions;
+
+  package Types "SI types and enumerations"
+    extends WormGear.Icons.TypesPackage;
+    type Angle = Real(final quantity="Angle", final unit="rad", displayUnit="deg");
+    type AngularVelocity = Real(final quantity="AngularVelocity", final unit="rad/s");
+    type AngularAcceleration = Real(final quantity="AngularAcceleration", final unit="rad/s2");
+    type Torque = Real(final quantity="Torque", final unit="N.m");
+    type Inertia = Real(final quantity="MomentOfInertia", final unit="kg.m2");
+    type RotationalDampingConstant = Real(final quantity="RotationalDampingConstant", final unit="N.m.s/rad");
+    type Power = Real(final quantity="Power", final unit="W");
+    type Energy = Real(final quantity="Energy", final unit="J");
+    type Temperature = Real(final quantity="ThermodynamicTemperature", final unit="K", min=0.0, start=288.15,
+      nominal=300, displayUnit="degC") "Absolute temperature";
+    type HeatFlowRate = Real(final quantity="Power", final unit="W");
+    type HeatCapacity = Real(final quantity="HeatCapacity", final unit="J/K");
+    type ThermalConductance = Real(final quantity="ThermalConductance", final unit="W/K");
+    type Efficiency = Real(final quantity="Efficiency", final unit="1");
+    type ThreadType = enumeration(
+        RightHand "Right-hand worm: positive worm rotation turns the sun positive",
+        LeftHand "Left-hand worm: positive worm rotation turns the sun negative") "Worm thread hand";
+    type FrictionModel = enumeration(
+        NoMeshingLosses "Ideal meshing (viscous bearing losses still apply)",
+        ConstantEfficiency "Constant efficiencies, from geometry or given directly",
+        TemperatureDependentEfficiency "Efficiencies from temperature tables; enables the thermal model")
+      "Meshing friction model";
+    type FrictionParameterization = enumeration(
+        FrictionCoefficientAndGeometry "Efficiencies from friction coefficient, pressure angle and lead angle",
+        Efficiencies "Efficiencies eta_WG and eta_GW given directly") "How constant efficiencies are given";
+    type CaseDrive = enumeration(
+        Torque "The case has inertia J_C and is driven by the input tau_case",
+        Speed "The case follows the input speed w_case (and acceleration a_case)") "How a differential case is driven";
+  end Types;
+
+  package Icons "Icons"
+    extends WormGear.Icons.IconsPackage;
+
+    partial package Package "Icon of a package"
+      annotation (Icon(coordinateSystem(preserveAspectRatio=false), graphics={
+            Rectangle(extent={{-100,-100},{100,100}}, lineColor={200,200,200}, fillColor={248,248,248},
+              fillPattern=FillPattern.HorizontalCylinder, radius=25),
+            Rectangle(extent={{-100,-100},{100,100}}, lineColor={128,128,128}, radius=25)}));
+    end Package;
+
+    partial package ExamplesPackage "Icon of a package of examples"
+      extends Package;
+      annotation (Icon(graphics={Polygon(points={{-36,60},{64,0},{-36,-60},{-36,60}}, lineColor={75,138,73},
+              fillColor={75,138,73}, fillPattern=FillPattern.Solid)}));
+    end ExamplesPackage;
+
+    partial package InterfacesPackage "Icon of a package of interfaces"
+      extends Package;
+      annotation (Icon(graphics={Ellipse(extent={{-60,30},{0,-30}}, fillColor={95,95,95}, fillPattern=FillPattern.Solid),
+            Ellipse(extent={{10,30},{70,-30}}, fillColor={255,255,255}, fillPattern=FillPattern.Solid)}));
+    end InterfacesPackage;
+
+    partial package FunctionsPackage "Icon of a package of functions"
+      extends Package;
+      annotation (Icon(graphics={Text(extent={{-80,60},{80,-60}}, textString="f")}));
+    end FunctionsPackage;
+
+    partial package TypesPackage "Icon of a package of types"
+      extends Package;
+      annotation (Icon(graphics={Text(extent={{-80,60},{80,-60}}, textString="T")}));
+    end TypesPackage;
+
+    partial package IconsPackage "Icon of the package of icons"
+      extends Package;
+      annotation (Icon(graphics={Ellipse(extent={{-50,50},{50,-50}}, lineColor={128,128,128})}));
+    end IconsPackage;
+
+    partial class Information "Icon of documentation"
+      annotation (Icon(graphics={Ellipse(extent={{-100,100},{100,-100}}, lineColor={75,138,73},
+              fillColor={75,138,73}, fillPattern=FillPattern.Solid),
+            Text(extent={{-60,80},{60,-80}}, textString="i", textColor={255,255,255})}));
+    end Information;
+
+    partial model Example "Icon of an example"
+      annotation (Icon(graphics={Ellipse(extent={{-100,100},{100,-100}}, lineColor={75,138,73},
+              fillColor={255,255,255}, fillPattern=FillPattern.Solid),
+            Polygon(points={{-36,60},{64,0},{-36,-60},{-36,60}}, lineColor={75,138,73},
+              fillColor={75,138,73}, fillPattern=FillPattern.Solid)}));
+    end Example;
+
+    partial function Function "Icon of a function"
+      annotation (Icon(graphics={Ellipse(extent={{-100,100},{100,-100}}, lineColor={108,88,49},
+              fillColor={255,215,136}, fillPattern=FillPattern.Solid),
+            Text(extent={{-80,60},{80,-60}}, textString="f")}));
+    end Function;
+  end Icons;
+
+  annotation (version="0.1.0", versionDate="2025-01-01",
+    Documentation(info="<html>
+<p><b>WormGear</b> models the sun-planet worm gear: a planetary set of carrier, worm
+(the planet) and sun in which sun and worm mesh as a worm drive, the building block of the
+Torsen T-1 differential. The sun can be turned by the worm, by the carrier, or by both.</p>
+<ul>
+<li><a href=\"modelica://WormGear.Components.SunPlanetWormGear\">Components.SunPlanetWormGear</a>:
+exact kinematics, direction-dependent meshing efficiency (worm-to-sun <code>eta_WG</code>,
+sun-to-worm <code>eta_GW</code>, negative for self-locking gears) by a smooth event-free law,
+viscous bearing losses, constant or geometry-derived or temperature-dependent efficiencies,
+and a thermal model with a conditional heat port.</li>
+<li><a href=\"modelica://WormGear.Components.TorsenT1\">Components.TorsenT1</a>: two gears
+on one case with the worms coupled, the torque-biasing differential.</li>
+<li><a href=\"modelica://WormGear.Examples\">Examples</a>: drive, back-drive, self-locking
+creep, left-hand thread, viscous losses, thermal warm-up, torque bias, power-flow regimes.</li>
+<li><a href=\"modelica://WormGear.FMU\">FMU</a>: models with exactly the interfaces of the
+project's FMUs.</li>
+</ul>
+<p>Flanges and heat ports are plug-compatible with the Modelica Standard Library; the
+package itself depends on no other library. See the
+<a href=\"modelica://WormGear.UsersGuide\">User's Guide</a> for the sign conventions and the
+corrections made to the seed description.</p>
+<p><img src=\"modelica://WormGear/Resources/Images/efficiency.png\" alt=\"Mesh factor and efficiencies\"/></p>
+</html>"));
+end WormGear;
