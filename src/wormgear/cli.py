@@ -1,0 +1,485 @@
+"""wormgear: build the FMUs, run scenarios, draw efficiency and bias maps, run sweeps.
+
+One argparse parser; each command has its own argument groups, help and examples
+(`wormgear COMMAND --help`). Bad input ends in one line saying what to do, never in a
+traceback (`--debug` shows one for internal errors).
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import time
+from pathlib import Path
+
+from . import fmubuild
+from .errors import UserError
+
+PROG = "wormgear"
+
+MAIN_HELP = """\
+Sun-planet worm gear (Torsen T-1) FMUs from the command line.
+
+Typical session:
+
+    wormgear build                                   # compile the three FMUs
+    wormgear simulate --list                         # the named scenarios
+    wormgear simulate torsen-split-traction          # CSV + PNG in out/, summary printed
+    wormgear simulate torsen-split-traction --set J_R=30 --set "T_start=60 degC"
+    wormgear map all --alpha 20                      # efficiency + bias-ratio heat maps
+    wormgear sweep torsen-bias-study                 # the scenario's own parameter grid
+    wormgear sweep torsen-bias-study --grid k=0.04:0.12:5 --jobs 2
+    wormgear info TorsenT1                           # variables, units, defaults
+
+Run `wormgear COMMAND --help` for each command's options and more examples.
+"""
+
+BUILD_HELP = """\
+examples:
+  wormgear build                          # native C build of all FMUs into fmu/build/fmus
+  wormgear build --model TorsenT1         # only one
+  wormgear build --out /tmp/fmus --variant sanitize
+  wormgear build --tool openmodelica      # export WormGear.FMU.* with omc (if installed)
+"""
+
+SIMULATE_HELP = """\
+SCENARIO is a named scenario (see --list) or a .toml/.json file:
+
+    name = "my-run"
+    fmu = "WormDrive"                # or TorsenT1, SunPlanetWormGear, or a path to an .fmu
+    stop_time = 2.0                  # [s]
+    step = 0.005                     # communication step = output interval [s]
+    [parameters]
+    frictionModel = "ConstantEfficiency"
+    eta_WG = 0.8
+    lambda = "12 deg"                # values in SI units, or with a display unit
+    [inputs]
+    tau_worm = { time = [0, 0.1], value = [0, 2.0] }   # linear in between, then held
+    tau_sun = -10.0                                    # constant
+
+examples:
+  wormgear simulate --list
+  wormgear simulate torsen-split-traction
+  wormgear simulate worm-drive-startup --set eta_WG=0.6 --stop-time 1 --out out/run2
+  wormgear simulate my_run.toml --fmu-dir path/to/other/fmus --no-plot
+"""
+
+MAP_HELP = """\
+Efficiency maps show eta_WG (worm drives the sun) and eta_GW (sun drives the worm) of the
+geometric friction model, eta = (cos a -+ k tan l)/(cos a +- k/tan l), over lead angle l x
+friction coefficient k at one pressure angle a. The self-locking region (eta_GW <= 0, i.e.
+k >= cos(a) tan(l)) is hatched; its edge is the self-locking boundary. The bias map shows
+the Torsen T-1 torque bias ratio 1/(eta_WG*eta_GW) in the same plane; it locks where the
+gear self-locks.
+
+By default the numbers come from SunPlanetWormGear.fmu (its eta_WG_eff/eta_GW_eff outputs
+after initialization, one reset per grid point), so the map shows exactly what a
+simulation with those parameters uses, the FMU's own rejections included. --engine oracle
+uses the closed form in numpy instead (no FMU needed).
+
+examples:
+  wormgear map all                                   # both maps, alpha = 20 deg
+  wormgear map efficiency --alpha 14.5 --lambda 1:30:59 --k 0.01:0.15:57
+  wormgear map bias --engine oracle --out out/maps
+"""
+
+SWEEP_HELP = """\
+A sweep runs one scenario many times. Axes:
+  --grid NAME=START:STOP:N       N values, ends included (all --grid axes are crossed)
+  --grid NAME=A,B,C              listed values (numbers or enumeration items)
+  --random NAME=LOW:HIGH[:log]   uniform (or log-uniform) samples, --samples N of them
+A trailing unit gives the values in a display unit: --grid "lambda=5:30:6 deg".
+Without axes the scenario's own [sweep] table is used. Each run becomes one row of the
+results table (parameters, status, metrics: every output at the end, bias ratio while
+slipping, temperature rise, ...).
+
+Runs go to local worker processes (--jobs, default: all cores), or to Dask distributed
+with --scheduler: "local" starts a LocalCluster of --jobs workers, an address such as
+tcp://10.0.0.5:8786 uses your cluster (its workers need WormGear installed).
+
+examples:
+  wormgear sweep torsen-bias-study
+  wormgear sweep torsen-bias-study --grid eta_GW=0.3:0.7:5 --grid eta_WG=0.7,0.8,0.9
+  wormgear sweep worm-drive-startup --random eta_WG=0.5:0.95 --samples 40 --seed 1
+  wormgear sweep torsen-bias-study --scheduler local --jobs 2 --table out/bias.parquet
+  wormgear sweep torsen-bias-study --scheduler tcp://scheduler-host:8786
+"""
+
+INFO_HELP = """\
+examples:
+  wormgear info TorsenT1                  # from the FMU declaration in fmu/models
+  wormgear info path/to/TorsenT1.fmu      # from a built FMU's modelDescription.xml
+  wormgear info WormDrive --markdown      # the table as in docs/fmi.md
+"""
+
+
+def _add_fmu_dir(group) -> None:
+    group.add_argument("--fmu-dir", type=Path, default=None, metavar="DIR",
+                       help="folder with the built FMUs (default: $WORMGEAR_FMU_DIR or "
+                            "fmu/build/fmus)")
+
+
+def _add_set(group) -> None:
+    group.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                       help="override a parameter or set an input constant, e.g. --set k=0.1 "
+                            "--set \"lambda=12 deg\" --set frictionModel=NoMeshingLosses "
+                            "--set T_table=[273.15,373.15] (repeatable)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    raw = argparse.RawDescriptionHelpFormatter
+    parser = argparse.ArgumentParser(prog=PROG, description=MAIN_HELP, formatter_class=raw)
+    parser.add_argument("--version", action="version", version=f"{PROG} {fmubuild.VERSION}")
+    parser.add_argument("--debug", action="store_true",
+                        help="show the Python traceback of internal errors")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", title="commands")
+
+    # build
+    p = sub.add_parser("build", help="build the FMUs", description="Build the WormGear FMUs "
+                       "(FMI 2.0, Model Exchange and Co-Simulation in one file each).",
+                       epilog=BUILD_HELP, formatter_class=raw)
+    g = p.add_argument_group("build")
+    g.add_argument("--out", type=Path, default=None, metavar="DIR",
+                   help="output folder (default fmu/build/fmus; fmu/build/openmodelica with "
+                        "--tool openmodelica)")
+    g.add_argument("--tool", choices=["native", "openmodelica"], default="native",
+                   help="native: compile the C sources (default); openmodelica: export the "
+                        "Modelica twins with omc")
+    g.add_argument("--variant", choices=sorted(fmubuild.VARIANT_FLAGS), default="release",
+                   help="compiler flags of the native build (sanitize: ASan + UBSan)")
+    g.add_argument("--model", action="append", choices=fmubuild.MODEL_NAMES,
+                   help="build only this FMU (repeatable)")
+    p.set_defaults(func=cmd_build)
+
+    # simulate
+    p = sub.add_parser("simulate", help="run a scenario: CSV, PNG and a summary",
+                       description="Run a named scenario or a scenario file through fmpy; "
+                       "write CSV and PNG, print a summary.", epilog=SIMULATE_HELP,
+                       formatter_class=raw)
+    g = p.add_argument_group("scenario")
+    g.add_argument("scenario", nargs="?", metavar="SCENARIO",
+                   help="named scenario or .toml/.json file")
+    g.add_argument("--list", action="store_true", help="list the named scenarios and exit")
+    _add_set(g)
+    g.add_argument("--stop-time", type=float, metavar="T", help="override the stop time [s]")
+    g.add_argument("--step", type=float, metavar="H",
+                   help="override the communication step / output interval [s]")
+    g.add_argument("--fmi-type", choices=["CoSimulation", "ModelExchange"],
+                   help="interface to run (default: the scenario's, usually CoSimulation)")
+    g = p.add_argument_group("output")
+    g.add_argument("--out", type=Path, default=Path("out"), metavar="DIR",
+                   help="output folder for NAME.csv and NAME.png (default: out)")
+    g.add_argument("--no-plot", action="store_true", help="write no PNG")
+    _add_fmu_dir(g)
+    p.set_defaults(func=cmd_simulate)
+
+    # map
+    p = sub.add_parser("map", help="efficiency and bias-ratio heat maps",
+                       description="Heat maps over lead angle x friction coefficient.",
+                       epilog=MAP_HELP, formatter_class=raw)
+    g = p.add_argument_group("map")
+    g.add_argument("kind", choices=["efficiency", "bias", "all"],
+                   help="efficiency: eta_WG and eta_GW; bias: Torsen bias ratio; all: both")
+    g.add_argument("--alpha", type=float, default=20.0, metavar="DEG",
+                   help="normal pressure angle [deg] (default 20)")
+    g.add_argument("--lambda", dest="lam", default="1:45:89", metavar="START:STOP:N",
+                   help="lead angles [deg] (default 1:45:89)")
+    g.add_argument("--k", default="0.01:0.20:77", metavar="START:STOP:N",
+                   help="friction coefficients (default 0.01:0.20:77)")
+    g.add_argument("--engine", choices=["fmu", "oracle"], default="fmu",
+                   help="fmu: SunPlanetWormGear.fmu computes the efficiencies (default); "
+                        "oracle: the numpy closed form")
+    g.add_argument("--bias-max", type=float, default=20.0, metavar="TBR",
+                   help="upper end of the bias-ratio colour scale (default 20)")
+    g = p.add_argument_group("output")
+    g.add_argument("--out", type=Path, default=Path("out"), metavar="DIR",
+                   help="output folder (default: out)")
+    _add_fmu_dir(g)
+    p.set_defaults(func=cmd_map)
+
+    # sweep
+    p = sub.add_parser("sweep", help="run a scenario over a parameter grid or random samples",
+                       description="Run a scenario many times, in parallel; write a results "
+                       "table and a plot.", epilog=SWEEP_HELP, formatter_class=raw)
+    g = p.add_argument_group("design")
+    g.add_argument("scenario", metavar="SCENARIO", help="named scenario or .toml/.json file")
+    g.add_argument("--grid", action="append", default=[], metavar="NAME=VALUES",
+                   help="grid axis (repeatable; axes are crossed)")
+    g.add_argument("--random", action="append", default=[], metavar="NAME=LOW:HIGH",
+                   help="random axis (repeatable)")
+    g.add_argument("--samples", type=int, default=None, metavar="N",
+                   help="number of random samples (default 20, or the scenario's)")
+    g.add_argument("--seed", type=int, default=None, help="random seed (reproducible samples)")
+    _add_set(g)
+    g.add_argument("--stop-time", type=float, metavar="T", help="override the stop time [s]")
+    g = p.add_argument_group("execution")
+    g.add_argument("--jobs", "-j", type=int, default=None, metavar="N",
+                   help="parallel runs (default: number of cores; 1: in this process)")
+    g.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run on Dask distributed: 'local' for a LocalCluster, or a scheduler "
+                        "address such as tcp://host:8786")
+    g.add_argument("--no-progress", action="store_true", help="no progress bar")
+    g = p.add_argument_group("output")
+    g.add_argument("--out", type=Path, default=Path("out"), metavar="DIR",
+                   help="output folder (default: out)")
+    g.add_argument("--table", type=Path, default=None, metavar="FILE",
+                   help="results table, .csv or .parquet (default: OUT/NAME_sweep.csv)")
+    g.add_argument("--metric", default=None,
+                   help="metric to plot and summarise (default: bias_ratio_mean for "
+                        "TorsenT1, w_S_end for WormDrive, P_loss_end otherwise)")
+    g.add_argument("--no-plot", action="store_true", help="write no PNG")
+    _add_fmu_dir(g)
+    p.set_defaults(func=cmd_sweep)
+
+    # info
+    p = sub.add_parser("info", help="list an FMU's variables (name, causality, unit, default)",
+                       description="Variables of a WormGear FMU.", epilog=INFO_HELP,
+                       formatter_class=raw)
+    g = p.add_argument_group("info")
+    g.add_argument("model", metavar="MODEL", help=f"{', '.join(fmubuild.MODEL_NAMES)} or an .fmu file")
+    g.add_argument("--markdown", action="store_true", help="print a Markdown table")
+    p.set_defaults(func=cmd_info)
+    return parser
+
+
+# --------------------------------------------------------------------------- helpers
+
+def _fmu_dir(args) -> Path:
+    if args.fmu_dir is not None:
+        return args.fmu_dir
+    env = os.environ.get("WORMGEAR_FMU_DIR")
+    return Path(env) if env else fmubuild.DEFAULT_OUT
+
+
+def _overrides(pairs: list[str]) -> dict:
+    import json
+    out = {}
+    for pair in pairs:
+        name, sep, value = pair.partition("=")
+        name, value = name.strip(), value.strip()
+        if not sep or not name or not value:
+            raise UserError(f"--set {pair!r}: write NAME=VALUE, e.g. --set k=0.1")
+        if value.startswith("["):
+            try:
+                out[name] = json.loads(value)
+            except json.JSONDecodeError:
+                raise UserError(f"--set {pair!r}: a list is written [v1,v2,...]") from None
+            continue
+        try:
+            out[name] = float(value) if any(c in value for c in ".eE") or not value.lstrip("+-").isdigit() else int(value)
+        except ValueError:
+            out[name] = value  # enumeration item or 'value unit', checked against the FMU
+    return out
+
+
+def _scenario(args):
+    from . import scenarios
+    s = scenarios.load_scenario(args.scenario)
+    changes = {}
+    if getattr(args, "stop_time", None) is not None:
+        changes["stop_time"] = args.stop_time
+    if getattr(args, "step", None) is not None:
+        changes["step"] = args.step
+    if getattr(args, "fmi_type", None):
+        changes["fmi_type"] = args.fmi_type
+    if changes:
+        d = {k: getattr(s, k) for k in ("name", "fmu", "stop_time", "step", "description",
+                                         "parameters", "inputs", "outputs", "fmi_type", "sweep")}
+        d.update(changes)
+        d = {k: v for k, v in d.items() if v is not None}
+        s = scenarios.Scenario.from_dict(d, source=s.source)
+    return s
+
+
+def _say(*lines) -> None:
+    print("\n".join(lines), flush=True)
+
+
+# --------------------------------------------------------------------------- commands
+
+def cmd_build(args) -> int:
+    names = tuple(args.model or fmubuild.MODEL_NAMES)
+    try:
+        if args.tool == "openmodelica":
+            results = fmubuild.build_with_openmodelica(
+                args.out or fmubuild.FMU_ROOT / "build" / "openmodelica", names)
+        else:
+            results = fmubuild.build_all(args.out or fmubuild.DEFAULT_OUT, args.variant, names)
+    except (RuntimeError, fmubuild.DeclarationError, FileNotFoundError) as e:
+        raise UserError(f"the build failed: {e}") from None
+    for r in results:
+        _say(f"{r.name:20s} {r.path}  {r.size / 1024:7.1f} kB  {r.seconds:6.2f} s")
+    _say(f"built {len(results)} FMU(s) in {sum(r.seconds for r in results):.2f} s")
+    return 0
+
+
+def cmd_simulate(args) -> int:
+    from . import plotting, scenarios
+    if args.list:
+        for s in scenarios.list_scenarios():
+            text = " ".join(s.description.split())
+            first = text.split(". ")[0].rstrip(".")
+            _say(f"{s.name:26s} {s.fmu:18s} {first[:100] + ('...' if len(first) > 100 else '')}")
+        return 0
+    if not args.scenario:
+        raise UserError("name a scenario (see `wormgear simulate --list`) or give a .toml file")
+    s = _scenario(args)
+    model = scenarios.FmuModel.open(scenarios.resolve_fmu(s.fmu, _fmu_dir(args)))
+    t0 = time.perf_counter()
+    result = scenarios.simulate(model, s, _overrides(args.set))
+    seconds = time.perf_counter() - t0
+    stem = s.name.replace(" ", "_")
+    csv = args.out / f"{stem}.csv"
+    scenarios.write_csv(result, csv)
+    written = [str(csv)]
+    if not args.no_plot:
+        written.append(str(plotting.plot_result(result, args.out / f"{stem}.png")))
+    _say(*scenarios.summary_lines(result),
+         f"  ran in {seconds:.2f} s; wrote {' and '.join(written)}")
+    return 0
+
+
+def cmd_map(args) -> int:
+    from . import maps, plotting
+    lam = maps.parse_range(args.lam, "--lambda")
+    k = maps.parse_range(args.k, "--k")
+    maps.check_axes(args.alpha, lam, k)
+    t0 = time.perf_counter()
+    if args.engine == "fmu":
+        from . import scenarios
+        path = scenarios.resolve_fmu("SunPlanetWormGear", _fmu_dir(args))
+        m = maps.fmu_map(path, args.alpha, lam, k)
+    else:
+        m = maps.oracle_map(args.alpha, lam, k)
+    seconds = time.perf_counter() - t0
+    tag = f"alpha{args.alpha:g}".replace(".", "p")
+    written = [m.write_csv(args.out / f"map_{tag}.csv")]
+    if args.kind in ("efficiency", "all"):
+        written.append(plotting.plot_efficiency_map(m, args.out / f"efficiency_map_{tag}.png"))
+    if args.kind in ("bias", "all"):
+        written.append(plotting.plot_bias_map(m, args.out / f"bias_map_{tag}.png", args.bias_max))
+    n = m.eta_WG.size
+    lines = [f"map over lead angle {lam[0]:g}..{lam[-1]:g} deg ({lam.size}) x friction coefficient "
+             f"{k[0]:g}..{k[-1]:g} ({k.size}), alpha = {args.alpha:g} deg",
+             f"  {n} points computed by {m.engine_label} in {seconds:.2f} s",
+             f"  self-locking (eta_GW <= 0): {int(m.self_locking.sum())} points "
+             f"({100 * m.self_locking.mean():.1f}%); boundary k = cos(alpha)*tan(lambda):"]
+    picks = sorted({float(x) for x in lam[[0, lam.size // 4, lam.size // 2, -1]]})
+    lines.append("    " + "   ".join(f"lambda {x:g} deg: k {math.cos(math.radians(args.alpha)) * math.tan(math.radians(x)):.4f}"
+                                     for x in picks))
+    if (~m.worm_drives).any():
+        lines.append(f"  worm cannot drive (eta_WG <= 0, the FMU refuses): {int((~m.worm_drives).sum())} points"
+                     + (f"; e.g. \"{m.rejections[0]}\"" if m.rejections else ""))
+    free = m.worm_drives & ~m.self_locking
+    if free.any():
+        br = m.bias_ratio[free]
+        lines.append(f"  bias ratio where the differential works: {br.min():.3f} .. {br.max():.4g} "
+                     "(it grows without bound towards the self-locking boundary)")
+    lines.append("  wrote " + ", ".join(str(w) for w in written))
+    _say(*lines)
+    return 0
+
+
+DEFAULT_METRIC = {"TorsenT1": "bias_ratio_mean", "WormDrive": "w_S_end"}
+
+
+def cmd_sweep(args) -> int:
+    from . import plotting, scenarios, sweep
+    s = _scenario(args)
+    base = _overrides(args.set)
+    if args.grid and args.random:
+        raise UserError("use either --grid or --random axes, not both")
+    if args.grid:
+        design = sweep.grid_design([sweep.parse_axis(a) for a in args.grid])
+    elif args.random:
+        design = sweep.random_design([sweep.parse_axis(a, random=True) for a in args.random],
+                                     args.samples or 20, args.seed)
+    elif s.sweep:
+        design = sweep.design_from_scenario(s.sweep, args.samples, args.seed)
+    else:
+        raise UserError(f"scenario '{s.name}' has no [sweep] table: give axes, e.g. "
+                        "--grid k=0.04:0.12:5 or --random eta_WG=0.6:0.9 --samples 20")
+    if args.jobs is not None and args.jobs < 1:
+        raise UserError("--jobs must be at least 1")
+    fmu = scenarios.resolve_fmu(s.fmu, _fmu_dir(args))
+    model = scenarios.FmuModel.open(fmu)
+    if base:  # --set may also name inputs: move those to the scenario's inputs
+        params, inputs = scenarios.split_overrides(model, base)
+        s = s.replace(parameters={**s.parameters, **params}, inputs={**s.inputs, **inputs})
+    t0 = time.perf_counter()
+    rows = sweep.run_sweep(s, fmu, design, jobs=args.jobs, scheduler=args.scheduler,
+                           progress=not args.no_progress)
+    seconds = time.perf_counter() - t0
+    stem = s.name.replace(" ", "_") + "_sweep"
+    table = sweep.write_table(rows, args.table or args.out / f"{stem}.csv")
+    ok = [r for r in rows if r["status"] == "ok"]
+    metric = args.metric or DEFAULT_METRIC.get(model.name, "P_loss_end")
+    if ok and metric not in ok[0]:
+        raise UserError(f"--metric {metric}: not a column of the results; choose one of "
+                        + ", ".join(k for k in ok[0] if k not in design.columns + ["run", "status", "seconds"]))
+    where = (f"Dask scheduler {args.scheduler}" if args.scheduler else
+             f"{args.jobs or os.cpu_count()} local process(es)")
+    lines = [f"sweep of {s.name} ({model.name}.fmu): {len(rows)} runs ({design.kind}: "
+             f"{', '.join(design.columns)}) on {where} in {seconds:.2f} s",
+             f"  {len(ok)} ok, {len(rows) - len(ok)} failed"]
+    for r in [r for r in rows if r["status"] != "ok"][:3]:
+        lines.append(f"    run {r['run']}: {r['status'][:200]}")
+    if ok:
+        values = [(r[metric], r) for r in ok if isinstance(r[metric], float) and math.isfinite(r[metric])]
+        if values:
+            lo, hi = min(values, key=lambda v: v[0]), max(values, key=lambda v: v[0])
+            fmt = lambda r: ", ".join(f"{c}={r[c]:.4g}" if isinstance(r[c], float) else f"{c}={r[c]}"
+                                      for c in design.columns)
+            lines.append(f"  {metric}: min {lo[0]:.5g} ({fmt(lo[1])}), max {hi[0]:.5g} ({fmt(hi[1])})")
+    written = [str(table)]
+    if ok and not args.no_plot:
+        numeric = [c for c in design.columns if all(isinstance(r[c], float) for r in ok)]
+        if numeric:
+            written.append(str(plotting.plot_sweep(rows, numeric, metric, args.out / f"{stem}.png",
+                                                   f"{s.name}: {metric} ({len(rows)} runs)",
+                                                   design.kind)))
+    lines.append("  wrote " + " and ".join(written))
+    _say(*lines)
+    return 0 if ok else 1
+
+
+def cmd_info(args) -> int:
+    from . import docs_tables
+    rows = docs_tables.variable_rows(args.model)
+    if args.markdown:
+        _say(docs_tables.markdown_table(rows))
+        return 0
+    w = max(len(r["name"]) for r in rows)
+    for r in rows:
+        _say(f"{r['name']:{w}s}  {r['causality']:10s} {r['unit']:10s} {r['start']:>12s}  {r['description']}")
+    return 0
+
+
+# --------------------------------------------------------------------------- entry
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not args.command:
+        parser.print_help()
+        return 2
+    try:
+        return args.func(args)
+    except UserError as e:
+        print(f"{PROG} {args.command}: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"{PROG} {args.command}: interrupted", file=sys.stderr)
+        return 130
+    except Exception as e:  # an internal error: say so briefly
+        if args.debug:
+            raise
+        print(f"{PROG} {args.command}: internal error: {type(e).__name__}: {e}\n"
+              f"(run `{PROG} --debug {args.command} ...` for the traceback and report it)",
+              file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,96 @@
+"""Variable tables of the FMUs, from their declarations (fmu/models) or a built FMU.
+
+`wormgear info` prints them; docs/fmi.md holds them as Markdown and a test keeps the two
+equal, so the documentation cannot drift from the interface.
+"""
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from . import fmubuild
+from .errors import UserError
+
+
+def _fmt_start(value) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    return str(value)
+
+
+def _collapse(rows: list[dict]) -> list[dict]:
+    """T_table[1..8] -> one row T_table[1..8] with the start values listed."""
+    out, i = [], 0
+    while i < len(rows):
+        r = rows[i]
+        m = re.fullmatch(r"(.+)\[1\]", r["name"])
+        if m:
+            base, j, starts = m.group(1), i, []
+            while j < len(rows) and re.fullmatch(re.escape(base) + r"\[\d+\]", rows[j]["name"]):
+                starts.append(rows[j]["start"])
+                j += 1
+            out.append({**r, "name": f"{base}[1..{j - i}]",
+                        "start": ", ".join(starts) if len(set(starts)) > 1 else starts[0]})
+            i = j
+            continue
+        out.append(r)
+        i += 1
+    return out
+
+
+def variable_rows(model: str) -> list[dict]:
+    """Rows (name, causality, type, unit, start, description) of parameters, inputs and
+    outputs; from fmu/models/<model> or, for a path, from the FMU's model description."""
+    if model.lower().endswith(".fmu"):
+        from fmpy import read_model_description
+        path = Path(model)
+        if not path.exists():
+            raise UserError(f"{path} does not exist: build it with `wormgear build`")
+        md = read_model_description(str(path), validate=False)
+        enum_items = {t.name: [it.name for it in t.items] for t in md.typeDefinitions
+                      if getattr(t, "items", None)}
+        rows = []
+        for v in md.modelVariables:
+            if v.causality not in ("parameter", "input", "output"):
+                continue
+            vtype = v.declaredType.name if v.type == "Enumeration" else v.type
+            start = v.start
+            if v.type == "Enumeration" and start is not None:
+                start = f"{int(start)} ({enum_items[v.declaredType.name][int(start) - 1]})"
+            rows.append(dict(name=v.name, causality=v.causality, type=vtype.rsplit(".", 1)[-1],
+                             unit=v.unit or "", start=_fmt_start(start),
+                             description=v.description or ""))
+        return _collapse(rows)
+    if model not in fmubuild.MODEL_NAMES:
+        import difflib
+        hint = difflib.get_close_matches(model, fmubuild.MODEL_NAMES, n=1)
+        raise UserError(f"unknown model '{model}'" + (f": did you mean '{hint[0]}'?" if hint else "")
+                        + f" Choose {', '.join(fmubuild.MODEL_NAMES)} or give an .fmu file.")
+    d = fmubuild.load_declaration(model)
+    rows = []
+    for s in d.scalars:
+        if s.causality not in ("parameter", "input", "output"):
+            continue
+        if s.base_type == "Enumeration":
+            items = d.enumerations[s.declared_type].items
+            start = f"{s.start} ({items[int(s.start) - 1][0]})"
+            vtype = d.enumerations[s.declared_type].short
+        else:
+            start, vtype = _fmt_start(s.start), s.base_type
+        rows.append(dict(name=s.name, causality=s.causality, type=vtype, unit=s.unit or "",
+                         start=start, description=s.description))
+    return _collapse(rows)
+
+
+def markdown_table(rows: list[dict]) -> str:
+    lines = ["| name | causality | type | unit | default | meaning |",
+             "|---|---|---|---|---|---|"]
+    for r in rows:
+        desc = r["description"].replace("|", "\\|")
+        lines.append(f"| `{r['name']}` | {r['causality']} | {r['type']} | {r['unit']} | "
+                     f"{r['start']} | {desc} |")
+    return "\n".join(lines)

@@ -1,0 +1,570 @@
+"""Scenarios: one FMU, its parameters, its inputs and a time span, run through fmpy.
+
+A scenario is a small TOML (or JSON) file; the named ones live in the repository's
+`scenarios/` folder. The format, by example:
+
+    name = "my-study"
+    description = "What this run shows"
+    fmu = "TorsenT1"            # SunPlanetWormGear, WormDrive, TorsenT1 or a path to an .fmu
+    stop_time = 5.0             # [s]
+    step = 0.01                 # communication step and output interval [s]
+
+    [parameters]                # FMU parameters; numbers in SI units unless a unit is given
+    frictionModel = "TemperatureDependentEfficiency"   # enumerations by name or number
+    T_table = [273.15, 323.15, 373.15]                 # arrays fill T_table[1..n] and nTable
+    lambda = "12 deg"                                  # display units of the FMU: deg, rpm, degC
+
+    [inputs]                    # FMU inputs: constants or time tables (linear in between,
+    tau_left = -60.0            # held after the last point; repeat a time for a step)
+    tau_case = { time = [0.0, 0.5], value = [0.0, 500.0] }
+
+Everything the user can get wrong is checked here, before the FMU is touched, and
+reported as a UserError that names the problem and the fix. What only the FMU can judge
+(parameter ranges) comes back as the FMU's own fmi2Error log message.
+"""
+from __future__ import annotations
+
+import atexit
+import dataclasses
+import difflib
+import hashlib
+import json
+import math
+import re
+import shutil
+import tempfile
+import textwrap
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import fmubuild
+from .errors import UserError
+
+SCENARIO_DIR = fmubuild.REPO / "scenarios"
+FMI_TYPES = ("CoSimulation", "ModelExchange")
+TABLE_PARAMETERS = ("T_table", "eta_WG_table", "eta_GW_table")
+
+
+# --------------------------------------------------------------------------- scenario
+
+@dataclasses.dataclass
+class Scenario:
+    name: str
+    fmu: str
+    stop_time: float
+    step: float
+    description: str = ""
+    parameters: dict = dataclasses.field(default_factory=dict)
+    inputs: dict = dataclasses.field(default_factory=dict)
+    outputs: list | None = None
+    fmi_type: str = "CoSimulation"
+    sweep: dict | None = None
+    source: str | None = None
+
+    @classmethod
+    def from_dict(cls, d: dict, source: str | None = None) -> "Scenario":
+        where = f"scenario {source}" if source else "scenario"
+        known = {f.name for f in dataclasses.fields(cls)} - {"source"}
+        unknown = sorted(set(d) - known)
+        if unknown:
+            raise UserError(f"{where}: unknown key(s) {', '.join(unknown)}; "
+                            f"allowed: {', '.join(sorted(known))}")
+        for key in ("fmu", "stop_time"):
+            if key not in d:
+                raise UserError(f"{where}: '{key}' is missing (e.g. fmu = \"TorsenT1\", "
+                                "stop_time = 1.0)")
+        try:
+            stop_time = float(d["stop_time"])
+            step = float(d.get("step", stop_time / 500.0))
+        except (TypeError, ValueError):
+            raise UserError(f"{where}: stop_time and step must be numbers [s]") from None
+        if not (stop_time > 0 and step > 0 and step <= stop_time):
+            raise UserError(f"{where}: need 0 < step <= stop_time (got step={step}, "
+                            f"stop_time={stop_time})")
+        fmi_type = d.get("fmi_type", "CoSimulation")
+        if fmi_type not in FMI_TYPES:
+            raise UserError(f"{where}: fmi_type must be one of {', '.join(FMI_TYPES)}")
+        for key in ("parameters", "inputs", "sweep"):
+            if key in d and not isinstance(d[key], dict):
+                raise UserError(f"{where}: [{key}] must be a table of name = value")
+        outputs = d.get("outputs")
+        if outputs is not None and not (isinstance(outputs, list)
+                                        and all(isinstance(o, str) for o in outputs)):
+            raise UserError(f"{where}: outputs must be a list of variable names")
+        return cls(name=str(d.get("name") or Path(source or "scenario").stem), fmu=str(d["fmu"]),
+                   stop_time=stop_time, step=step, description=str(d.get("description", "")),
+                   parameters=dict(d.get("parameters", {})), inputs=dict(d.get("inputs", {})),
+                   outputs=outputs, fmi_type=fmi_type, sweep=d.get("sweep"), source=source)
+
+    def replace(self, **changes) -> "Scenario":
+        return dataclasses.replace(self, **changes)
+
+
+def list_scenarios(directory: Path = SCENARIO_DIR) -> list[Scenario]:
+    """The named scenarios, sorted by name."""
+    if not directory.is_dir():
+        return []
+    return sorted((read_scenario_file(p) for p in directory.glob("*.toml")), key=lambda s: s.name)
+
+
+def read_scenario_file(path: Path) -> Scenario:
+    path = Path(path)
+    try:
+        if path.suffix.lower() == ".json":
+            data = json.loads(path.read_text())
+        else:
+            with open(path, "rb") as f:
+                data = tomllib.load(f)
+    except FileNotFoundError:
+        raise UserError(f"scenario file {path} does not exist") from None
+    except (tomllib.TOMLDecodeError, json.JSONDecodeError) as e:
+        raise UserError(f"scenario file {path} is not valid "
+                        f"{'JSON' if path.suffix.lower() == '.json' else 'TOML'}: {e}") from None
+    if not isinstance(data, dict):
+        raise UserError(f"scenario file {path} must hold a table (name = value pairs)")
+    return Scenario.from_dict(data, source=str(path))
+
+
+def load_scenario(ref: str, directory: Path = SCENARIO_DIR) -> Scenario:
+    """A named scenario (e.g. torsen-split-traction) or a .toml/.json file."""
+    path = Path(ref)
+    if path.suffix.lower() in (".toml", ".json") or path.exists():
+        return read_scenario_file(path)
+    named = {s.name: s for s in list_scenarios(directory)}
+    if ref in named:
+        return named[ref]
+    hint = difflib.get_close_matches(ref, named, n=1)
+    raise UserError(f"unknown scenario '{ref}'"
+                    + (f": did you mean '{hint[0]}'?" if hint else "")
+                    + f" Named scenarios: {', '.join(named) or '(none)'}; "
+                    "list them with `wormgear simulate --list`, or give a .toml/.json file.")
+
+
+# --------------------------------------------------------------------------- FMUs
+
+def resolve_fmu(fmu: str, fmu_dir: Path | None = None) -> Path:
+    """Path of the FMU a scenario names: a model name (looked up in fmu_dir) or a file."""
+    if fmu.lower().endswith(".fmu") or "/" in fmu:
+        path = Path(fmu)
+        if not path.exists():
+            raise UserError(f"FMU file {path} does not exist")
+        return path
+    fmu_dir = Path(fmu_dir or fmubuild.DEFAULT_OUT)
+    path = fmu_dir / f"{fmu}.fmu"
+    if path.exists():
+        return path
+    if fmu not in fmubuild.MODEL_NAMES:
+        hint = difflib.get_close_matches(fmu, fmubuild.MODEL_NAMES, n=1)
+        raise UserError(f"unknown FMU '{fmu}'" + (f": did you mean '{hint[0]}'?" if hint else "")
+                        + f" WormGear's FMUs are {', '.join(fmubuild.MODEL_NAMES)}.")
+    raise UserError(f"{path} is missing: build the FMUs first with `wormgear build` "
+                    f"(or `make fmus`), or point --fmu-dir at a folder holding {fmu}.fmu")
+
+
+_EXTRACTED: dict = {}
+
+
+def _cleanup_extracted() -> None:
+    for model in _EXTRACTED.values():
+        shutil.rmtree(model.unzipdir, ignore_errors=True)
+    _EXTRACTED.clear()
+
+
+atexit.register(_cleanup_extracted)
+
+
+class FmuModel:
+    """An FMU unzipped once, with its model description and the name lookups we need."""
+
+    def __init__(self, blob: bytes, label: str):
+        from fmpy import extract, read_model_description
+        self.label = label
+        self.unzipdir = tempfile.mkdtemp(prefix="wormgear-fmu-")
+        fmu_file = Path(self.unzipdir) / "model.fmu"
+        fmu_file.write_bytes(blob)
+        try:
+            self.md = read_model_description(str(fmu_file), validate=False)
+            extract(str(fmu_file), self.unzipdir)
+        except Exception as e:
+            raise UserError(f"{label} is not a readable FMU ({e}): rebuild it with "
+                            "`wormgear build`") from None
+        fmu_file.unlink()
+        self.name = self.md.modelName
+        self.variables = {v.name: v for v in self.md.modelVariables}
+        self.units = {u.name: u for u in self.md.unitDefinitions}
+
+    @classmethod
+    def open(cls, path) -> "FmuModel":
+        path = Path(path)
+        return cls.from_bytes(path.read_bytes(), path.name)
+
+    @classmethod
+    def from_bytes(cls, blob: bytes, label: str = "FMU") -> "FmuModel":
+        key = hashlib.sha256(blob).hexdigest()
+        if key not in _EXTRACTED:
+            _EXTRACTED[key] = cls(blob, label)
+        return _EXTRACTED[key]
+
+    # names by causality
+    def names(self, causality: str) -> list[str]:
+        return [v.name for v in self.md.modelVariables if v.causality == causality]
+
+    @property
+    def parameters(self) -> list[str]:
+        return self.names("parameter")
+
+    @property
+    def inputs(self) -> list[str]:
+        return self.names("input")
+
+    @property
+    def outputs(self) -> list[str]:
+        return self.names("output")
+
+    def default(self, name: str):
+        v = self.variables[name]
+        if v.type == "Real":
+            return float(v.start)
+        if v.type == "Boolean":
+            return v.start in (True, "true", "1", 1)
+        return int(v.start)
+
+    def unknown_name_error(self, name: str, causality: str) -> UserError:
+        pool = self.parameters + self.inputs if causality == "parameter or input" else self.names(causality)
+        base = name.split("[")[0]
+        candidates = sorted({n.split("[")[0] for n in pool})
+        hint = difflib.get_close_matches(base, candidates, n=3)
+        return UserError(f"{self.name} has no {causality} '{name}'"
+                         + (f": did you mean {' or '.join(repr(h) for h in hint)}?" if hint else ".")
+                         + f" See the variables with `wormgear info {self.name}`.")
+
+    # values
+    def convert(self, name: str, raw) -> float | int | bool:
+        """A user value (number, 'value unit' string, enumeration item) in FMU terms."""
+        v = self.variables[name]
+        what = f"{self.name}.{name}"
+        if v.type == "Enumeration":
+            items = [it.name for it in v.declaredType.items]
+            if isinstance(raw, bool):
+                raise UserError(f"{what}: expected one of {', '.join(items)}")
+            if isinstance(raw, (int, float)) and float(raw).is_integer():
+                return int(raw)
+            if isinstance(raw, str):
+                text = raw.strip()
+                if re.fullmatch(r"[+-]?\d+", text):
+                    return int(text)
+                for i, item in enumerate(items, start=1):
+                    if item.lower() == text.lower() or text.lower().endswith("." + item.lower()):
+                        return i
+            raise UserError(f"{what} = {raw!r}: expected one of "
+                            + ", ".join(f"{item} ({i})" for i, item in enumerate(items, start=1)))
+        if v.type == "Boolean":
+            if isinstance(raw, bool):
+                return raw
+            if isinstance(raw, str) and raw.lower() in ("true", "false"):
+                return raw.lower() == "true"
+            raise UserError(f"{what} = {raw!r}: expected true or false")
+        if v.type == "Integer":
+            if isinstance(raw, str) and re.fullmatch(r"\s*[+-]?\d+\s*", raw):
+                return int(raw)
+            if isinstance(raw, (int, float)) and not isinstance(raw, bool) and float(raw).is_integer():
+                return int(raw)
+            raise UserError(f"{what} = {raw!r}: expected an integer")
+        return self._real(v, raw, what)
+
+    def _real(self, v, raw, what: str) -> float:
+        if isinstance(raw, bool):
+            raise UserError(f"{what} = {raw!r}: expected a number")
+        if isinstance(raw, (int, float)):
+            value = float(raw)
+        elif isinstance(raw, str):
+            m = re.fullmatch(r"\s*([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)\s*([A-Za-z./0-9]*)\s*", raw)
+            if not m:
+                raise UserError(f"{what} = {raw!r}: expected a number, optionally with a unit "
+                                "(e.g. '12 deg')")
+            value, unit = float(m.group(1)), m.group(2)
+            if unit:
+                value = self._from_unit(v, value, unit, what)
+        else:
+            raise UserError(f"{what} = {raw!r}: expected a number")
+        if not math.isfinite(value):
+            raise UserError(f"{what} = {raw!r}: must be finite")
+        return value
+
+    def _from_unit(self, v, value: float, unit: str, what: str) -> float:
+        base = v.unit or (v.declaredType.unit if v.declaredType is not None else None)
+        if base is not None and unit == base:
+            return value
+        definition = self.units.get(base) if base else None
+        allowed = [base] if base else []
+        if definition is not None:
+            for du in definition.displayUnits:
+                allowed.append(du.name)
+                if du.name == unit:
+                    # display value = factor*value + offset
+                    return (value - (du.offset or 0.0)) / (du.factor or 1.0)
+        raise UserError(f"{what}: unit '{unit}' is not known here; use "
+                        + (" or ".join(repr(a) for a in allowed) if allowed else "a plain number"))
+
+    def start_values(self, parameters: dict) -> dict:
+        """Validated FMU start values from a scenario's [parameters] table."""
+        out = {}
+        lengths = {}
+        for name, raw in parameters.items():
+            if isinstance(raw, (list, tuple)):
+                first = f"{name}[1]"
+                if first not in self.variables or self.variables[first].causality != "parameter":
+                    raise self.unknown_name_error(name, "array parameter")
+                for i, item in enumerate(raw, start=1):
+                    element = f"{name}[{i}]"
+                    if element not in self.variables:
+                        size = sum(1 for n in self.variables if n.startswith(name + "["))
+                        raise UserError(f"{self.name}.{name}: {len(raw)} values given, "
+                                        f"the FMU holds at most {size}")
+                    out[element] = self.convert(element, item)
+                lengths[name] = len(raw)
+                continue
+            if name not in self.variables or self.variables[name].causality != "parameter":
+                if name in self.variables and self.variables[name].causality == "input":
+                    raise UserError(f"{self.name}.{name} is an input, not a parameter: put it "
+                                    "under [inputs] (or use --set, which handles both)")
+                raise self.unknown_name_error(name, "parameter")
+            out[name] = self.convert(name, raw)
+        tables = {n: k for n, k in lengths.items() if n in TABLE_PARAMETERS}
+        if tables and "nTable" in self.variables and "nTable" not in parameters:
+            if len(set(tables.values())) > 1:
+                raise UserError(f"{self.name}: the temperature tables have different lengths "
+                                f"({', '.join(f'{n}: {k}' for n, k in tables.items())}); "
+                                "give them equal lengths")
+            out["nTable"] = next(iter(tables.values()))
+        return out
+
+
+# --------------------------------------------------------------------------- inputs
+
+def _table(model: FmuModel, name: str, spec) -> tuple[np.ndarray, np.ndarray]:
+    what = f"{model.name}.{name}"
+    if isinstance(spec, dict):
+        if set(spec) != {"time", "value"}:
+            raise UserError(f"input {what}: a table needs exactly 'time' and 'value' lists, "
+                            "e.g. { time = [0, 1], value = [0, 100] }")
+        t, vals = spec["time"], spec["value"]
+        if not (isinstance(t, list) and isinstance(vals, list) and len(t) == len(vals) >= 1):
+            raise UserError(f"input {what}: 'time' and 'value' must be lists of equal length")
+        try:
+            times = np.array([float(x) for x in t])
+        except (TypeError, ValueError):
+            raise UserError(f"input {what}: 'time' must hold numbers [s]") from None
+        if np.any(np.diff(times) < 0):
+            raise UserError(f"input {what}: 'time' must not decrease")
+        if len(times) >= 3 and np.any((np.diff(times)[1:] == 0) & (np.diff(times)[:-1] == 0)):
+            raise UserError(f"input {what}: a time may appear at most twice (a step)")
+        values = np.array([model.convert(name, x) for x in vals], dtype=float)
+        return times, values
+    return np.array([0.0]), np.array([float(model.convert(name, spec))])
+
+
+def _side_value(times, values, t, side: str) -> float:
+    hits = np.flatnonzero(times == t)
+    if hits.size:
+        return float(values[hits[0] if side == "left" else hits[-1]])
+    return float(np.interp(t, times, values))
+
+
+def input_signals(model: FmuModel, inputs: dict, stop_time: float):
+    """fmpy's structured input array from constants and time tables, or None."""
+    if not inputs:
+        return None
+    tables = {}
+    # every input gets a signal (its start value unless given), so fmpy warns of none
+    inputs = {**{n: model.default(n) for n in model.inputs}, **inputs}
+    for name, spec in inputs.items():
+        if name not in model.variables or model.variables[name].causality != "input":
+            if name in model.variables and model.variables[name].causality == "parameter":
+                raise UserError(f"{model.name}.{name} is a parameter, not an input: put it "
+                                "under [parameters]")
+            raise model.unknown_name_error(name, "input")
+        tables[name] = _table(model, name, spec)
+    points = sorted({0.0, float(stop_time)} | {float(t) for ts, _ in tables.values() for t in ts})
+    rows = []
+    for t in points:
+        step_here = any(np.count_nonzero(ts == t) > 1 for ts, _ in tables.values())
+        sides = ("left", "right") if step_here else ("right",)
+        for side in sides:
+            rows.append((t, *[_side_value(ts, vs, t, side) for ts, vs in tables.values()]))
+    dtype = [("time", np.float64)] + [(n, np.float64) for n in tables]
+    return np.array(rows, dtype=dtype)
+
+
+# --------------------------------------------------------------------------- running
+
+class SimulationError(UserError):
+    """The FMU refused the run (fmi2Error): the message carries the FMU's own log lines."""
+
+    def __init__(self, message: str, fmu_messages: list[str]):
+        super().__init__(message)
+        self.fmu_messages = fmu_messages
+
+
+@dataclasses.dataclass
+class Result:
+    scenario: Scenario
+    model: str
+    data: np.ndarray            # structured: time + recorded variables
+    start_values: dict
+    units: dict
+    inputs: tuple = ()          # recorded inputs (plotted, not metrics)
+
+    def column(self, name: str) -> np.ndarray:
+        return self.data[name]
+
+    @property
+    def names(self) -> list[str]:
+        return list(self.data.dtype.names)
+
+
+def split_overrides(model: FmuModel, overrides: dict) -> tuple[dict, dict]:
+    """--set NAME=VALUE pairs into (parameters, constant inputs)."""
+    params, inputs = {}, {}
+    for name, value in overrides.items():
+        base = name.split("[")[0]
+        v = model.variables.get(name) or model.variables.get(f"{base}[1]")
+        if v is None:
+            raise model.unknown_name_error(name, "parameter or input")
+        if v.causality not in ("input", "parameter"):
+            raise UserError(f"{model.name}.{name} is an {v.causality}: only parameters and "
+                            "inputs can be set")
+        (inputs if v.causality == "input" else params)[name] = value
+    return params, inputs
+
+
+def prepare(model: FmuModel, scenario: Scenario, overrides: dict | None = None):
+    """(start values, input signals, outputs to record) of a scenario: all checks done."""
+    params, const_inputs = split_overrides(model, overrides or {})
+    parameters = {**scenario.parameters, **params}
+    start_values = model.start_values(parameters)
+    inputs = {**scenario.inputs, **const_inputs}
+    signals = input_signals(model, inputs, scenario.stop_time)
+    if scenario.outputs is not None:
+        for name in scenario.outputs:
+            if name not in model.variables:
+                raise model.unknown_name_error(name, "output")
+        outputs = list(scenario.outputs)
+    else:
+        outputs = model.outputs + [n for n in model.inputs if n not in model.outputs]
+    return start_values, signals, outputs
+
+
+def simulate(model: FmuModel, scenario: Scenario, overrides: dict | None = None) -> Result:
+    """Run a scenario through fmpy; a refused run raises SimulationError with the FMU's log."""
+    import fmpy
+    from fmpy.fmi1 import FMICallException
+
+    start_values, signals, outputs = prepare(model, scenario, overrides)
+    records = []
+
+    def logger(component, instance, status, category, message):
+        records.append((int(status), category.decode(errors="replace"),
+                        message.decode(errors="replace")))
+
+    try:
+        data = fmpy.simulate_fmu(
+            model.unzipdir, model_description=model.md, validate=False,
+            fmi_type=scenario.fmi_type, start_time=0.0, stop_time=scenario.stop_time,
+            step_size=scenario.step, output_interval=scenario.step,
+            start_values=start_values, input=signals, output=outputs, logger=logger)
+    except FMICallException as e:
+        errors = [m for status, _, m in records if status >= 3] or [str(e)]
+        raise SimulationError(
+            f"{model.name} stopped the scenario '{scenario.name}' with an error:\n  "
+            + "\n  ".join(errors)
+            + "\nFix the value the message names (ranges: `wormgear info "
+            f"{model.name}`) and run again.", errors) from None
+    units = {n: (model.variables[n].unit or "") if n in model.variables else "s"
+             for n in data.dtype.names}
+    return Result(scenario, model.name, data, start_values, units,
+                  tuple(n for n in data.dtype.names if n in model.inputs))
+
+
+def write_csv(result: Result, path: Path) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    names = result.names
+    table = np.column_stack([result.data[n].astype(float) for n in names])
+    np.savetxt(path, table, delimiter=",", header=",".join(names), comments="", fmt="%.10g")
+
+
+# --------------------------------------------------------------------------- summaries
+
+def _slipping(result: Result) -> np.ndarray:
+    """Rows of a TorsenT1 run where the axles slip with mesh power well above p_th."""
+    d = result.data
+    p_th = result.start_values.get("p_th", 1.0)
+    return np.abs(d["p_mesh_L"]) > 20.0 * p_th
+
+
+def metrics(result: Result) -> dict:
+    """Numbers that characterise a run: every recorded variable at the end, plus a few
+    model-specific ones (the columns of a sweep's results table)."""
+    d = result.data
+    out = {f"{n}_end": float(d[n][-1]) for n in result.names
+           if n != "time" and n not in result.inputs}
+    if "P_loss" in result.names:
+        out["P_loss_mean"] = float(np.mean(d["P_loss"]))
+    if "T" in result.names:
+        out["T_rise"] = float(d["T"][-1] - d["T"][0])
+    if result.model == "TorsenT1" and {"bias_ratio", "p_mesh_L"} <= set(result.names):
+        slip = _slipping(result)
+        out["slip_fraction"] = float(np.mean(slip))
+        b = d["bias_ratio"][slip]
+        out["bias_ratio_mean"] = float(np.mean(b)) if b.size else float("nan")
+        out["bias_ratio_min"] = float(np.min(b)) if b.size else float("nan")
+        out["bias_ratio_max"] = float(np.max(b)) if b.size else float("nan")
+    if result.model == "TorsenT1" and {"eta_WG_eff", "eta_GW_eff"} <= set(result.names):
+        prod = d["eta_WG_eff"][-1] * d["eta_GW_eff"][-1]
+        out["bias_ratio_theory_end"] = float(1.0 / prod) if prod > 0 else float("inf")
+    if result.model == "WormDrive" and "a_S" in result.names:
+        out["a_S_mean"] = float(np.mean(d["a_S"]))
+    return out
+
+
+def summary_lines(result: Result) -> list[str]:
+    """A short human-readable account of a run."""
+    d, m, s = result.data, metrics(result), result.scenario
+    lines = [f"{s.name}: {result.model}.fmu ({s.fmi_type}), {s.stop_time:g} s in steps of {s.step:g} s"]
+    if s.description:
+        lines.append(textwrap.fill(" ".join(s.description.split()), width=92,
+                                   initial_indent="  ", subsequent_indent="  "))
+
+    def has(*names):
+        return all(n in result.names for n in names)
+
+    if result.model == "TorsenT1" and has("w_L", "w_R", "tau_axle_L", "tau_axle_R"):
+        lines.append(f"  axle speeds at end      left {m['w_L_end']:9.2f} rad/s   right {m['w_R_end']:9.2f} rad/s")
+        lines.append(f"  axle torques at end     left {m['tau_axle_L_end']:9.1f} N.m     right {m['tau_axle_R_end']:9.1f} N.m")
+        if "bias_ratio_mean" in m:
+            if m["slip_fraction"] > 0:
+                lines.append(f"  bias ratio while slipping {m['bias_ratio_min']:.3f} .. {m['bias_ratio_max']:.3f}"
+                             f" (mean {m['bias_ratio_mean']:.3f}, slipping {100 * m['slip_fraction']:.0f}% of the time)")
+            else:
+                lines.append("  the axles never slipped (bias ratio 1)")
+    if result.model == "WormDrive" and has("w_S", "w_P", "a_S"):
+        lines.append(f"  speeds at end           sun {m['w_S_end']:10.4g} rad/s   worm {m['w_P_end']:10.4g} rad/s")
+        lines.append(f"  sun acceleration        mean {m['a_S_mean']:10.4g} rad/s2, at end {m['a_S_end']:10.4g} rad/s2")
+    if result.model == "SunPlanetWormGear" and has("w_S", "tau_P", "tau_C"):
+        lines.append(f"  at end                  w_S {m['w_S_end']:.4g} rad/s, tau_P {m['tau_P_end']:.4g} N.m, "
+                     f"tau_C {m['tau_C_end']:.4g} N.m")
+    if has("eta_WG_eff", "eta_GW_eff"):
+        lines.append(f"  efficiencies at end     eta_WG {m['eta_WG_eff_end']:.4f}  eta_GW {m['eta_GW_eff_end']:.4f}"
+                     + (f"   1/(eta_WG*eta_GW) = {m['bias_ratio_theory_end']:.3f}"
+                        if math.isfinite(m.get("bias_ratio_theory_end", math.inf)) else ""))
+    if has("P_loss"):
+        e = f", dissipated {m['E_loss_end'] / 1e3:.3f} kJ" if has("E_loss") else ""
+        lines.append(f"  loss power              at end {m['P_loss_end'] / 1e3:.3f} kW, "
+                     f"mean {m['P_loss_mean'] / 1e3:.3f} kW{e}")
+    if has("T"):
+        lines.append(f"  temperature             {d['T'][0] - 273.15:.2f} -> {d['T'][-1] - 273.15:.2f} degC"
+                     f" (rise {m['T_rise']:.3f} K)")
+    return lines
