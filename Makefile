@@ -16,7 +16,7 @@ fmus: $(STAMP)
 	$(PY) scripts/build_fmus.py
 
 run: fmus
-	$(PY) scripts/main_job.py
+	$(VENV)/bin/wormgear simulate torsen-split-traction --out out
 
 test: $(STAMP)
 	$(PY) -m pytest $(PYTEST_ARGS)
