@@ -289,8 +289,8 @@ and the convective link returns heat to ambient:</p>
       Sources.ConstantTorque rightLoad(tau_constant=tau_right) annotation (Placement(transformation(extent={{90,-10},{70,10}})));
       Types.AngularVelocity w_d = differential.w_d "Half speed difference (w_L - w_R)/2";
       Real bias_ratio = differential.bias_ratio "Axle torque of the slower axle over the faster";
-      final parameter Real bias_ratio_slip = 1/(differential.eta_WG*differential.eta_GW)
-        "Bias ratio expected while slipping";
+      final parameter Real bias_ratio_slip = if differential.eta_GW > 0 then 1/(differential.eta_WG*differential.eta_GW) else 0
+        "Bias ratio expected while slipping (0: eta_GW <= 0, the differential locks)";
       Types.Power P_loss = differential.P_loss "Dissipated power";
       Types.Energy E_kin = 0.5*(caseInertia.J*caseInertia.w^2 + leftAxle.J*leftAxle.w^2 + rightAxle.J*rightAxle.w^2)
         "Kinetic energy";

@@ -9,6 +9,8 @@ file. rumoca is imported only by the functions that compile or simulate.
 from __future__ import annotations
 
 import dataclasses
+import functools
+import itertools
 import pathlib
 import re
 
@@ -171,3 +173,92 @@ def simulate(model, experiment: dict, interval: float | None = None):
     for n in result.names:
         out[n] = np.asarray(result[n], dtype=float)
     return out
+
+
+# ------------------------------------------------------------------ for the tests
+
+_names = itertools.count(1)
+
+
+def unique_name(prefix: str = "Variant") -> str:
+    """A fresh top-level class name (a session keeps every class it was given)."""
+    return f"{prefix}{next(_names)}"
+
+
+@functools.lru_cache(maxsize=None)
+def shared_session():
+    return session()
+
+
+def example_class(short_name: str) -> ModelicaClass:
+    for c in examples():
+        if c.name.rsplit(".", 1)[-1] == short_name:
+            return c
+    raise KeyError(short_name)
+
+
+@functools.lru_cache(maxsize=None)
+def example_run(short_name: str):
+    """(model, result) of an example over its experiment, compiled and simulated once."""
+    c = example_class(short_name)
+    model = load(c.name)
+    return model, simulate(model, c.experiment)
+
+
+def run_variant(base: str, modifiers: str = "", experiment: dict | None = None, equations: str = ""):
+    """(model, result) of `extends base(modifiers)`, over the base's experiment by default."""
+    model = load_variant(base, modifiers, unique_name(), shared_session(), equations)
+    if experiment is None:
+        experiment = next(c for c in list_classes() if c.name == base).experiment
+    return model, simulate(model, experiment)
+
+
+def run_source(source_template: str, experiment: dict):
+    """(model, result) of a model given as source; '{name}' in the template is its name."""
+    name = unique_name("Source")
+    model = load_source(source_template.format(name=name), name, shared_session())
+    return model, simulate(model, experiment)
+
+
+GEAR_SCALARS = ("ratio", "alpha", "lambda", "k", "eta_WG", "eta_GW", "p_th", "mu_WC", "mu_SC",
+                "C_th", "T_start")
+GEAR_ENUMS = ("threadType", "frictionModel", "frictionParameterization")
+GEAR_TABLES = ("T_table", "eta_WG_table", "eta_GW_table")
+
+
+def read_values(base: str, scalars: dict, arrays: dict | None = None, modifiers: str = "") -> dict:
+    """Values of parameter expressions of a model, read back from a short simulation of
+    `extends base(modifiers)` with one variable per expression (works for arrays and
+    enumerations, which the compiler's parameter view does not report)."""
+    arrays = arrays or {}
+    lines = [f"  Real q_{key} = {expr};\n" for key, expr in scalars.items()]
+    lines += [f"  Real q_{key}[size({expr}, 1)] = {expr};\n" for key, expr in arrays.items()]
+    name = unique_name("Probe")
+    mods = f"({modifiers})" if modifiers else ""
+    src = f"model {name}\n  extends {base}{mods};\n{''.join(lines)}end {name};\n"
+    model = load_source(src, name, shared_session())
+    result = model.simulate(t=(0.0, 1e-6), dt=1e-6)
+    out = {key: float(result[f"q_{key}"][0]) for key in scalars}
+    for key in arrays:
+        vals, i = [], 1
+        while f"q_{key}[{i}]" in result:
+            vals.append(float(result[f"q_{key}[{i}]"][0]))
+            i += 1
+        out[key] = tuple(vals)
+    return out
+
+
+def gear_parameters(base: str, prefix: str = "gear", modifiers: str = ""):
+    """The oracle's GearParameters of the gear instance `prefix` of model `base`."""
+    from wormgear import oracle
+    scalars = {n: f"{prefix}.{n}" for n in GEAR_SCALARS}
+    scalars.update({n: f"Integer({prefix}.{n})" for n in GEAR_ENUMS})
+    scalars["nTable"] = f"{prefix}.nTable"
+    values = read_values(base, scalars, {n: f"{prefix}.{n}" for n in GEAR_TABLES}, modifiers)
+    n = int(values.pop("nTable"))
+    kwargs = {("lambda_" if k == "lambda" else k): v for k, v in values.items()}
+    for k in GEAR_ENUMS:
+        kwargs[k] = int(kwargs[k])
+    for k in GEAR_TABLES:
+        kwargs[k] = tuple(kwargs[k][:n])
+    return oracle.GearParameters(**kwargs)

@@ -1,0 +1,381 @@
+"""The examples of WormGear.mo against physics.md: the numpy oracle (pointwise, at the
+states the compiler computed), the closed forms (constant acceleration, creep speed, bias
+ratio, thermal rise) and the invariants (kinematics, power balance, energy, symmetry).
+
+Scenario parameters are read back from the compiled models, so changing an example
+changes the expectation with it; every expected value comes from wormgear.oracle.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from wormgear import modelica as wm
+from wormgear import oracle
+
+EX = "WormGear.Examples."
+
+
+def param(model, name):
+    value = model.parameters[name].value
+    assert value is not None, name
+    return float(value)
+
+
+def rel_dev(a, b):
+    return float(np.max(np.abs(np.asarray(a) - np.asarray(b)) / np.maximum(np.abs(b), 1e-300)))
+
+
+def assert_gear_invariants(r, prefix="gear", rtol=1e-9):
+    """Kinematics exact, power balance and P_loss >= 0 along a trajectory."""
+    g = lambda n: r[f"{prefix}.{n}"]  # noqa: E731
+    R = g("w_P")[0] * 0 + (g("w_P") / np.where(g("w_S") - g("w_C") == 0, np.nan, g("w_S") - g("w_C")))
+    w_scale = max(1.0, float(np.max(np.abs(g("w_P")))))
+    P_ports = g("tau_S") * g("w_S") + g("tau_P") * g("w_P") + g("tau_C") * g("w_C")
+    p_scale = max(1.0, float(np.max(np.abs(g("tau_S") * g("w_S")))), float(np.max(np.abs(g("tau_P") * g("w_P")))))
+    assert float(np.max(np.abs(P_ports - g("P_loss")))) <= rtol * p_scale
+    assert float(np.min(g("P_loss"))) >= -rtol * p_scale
+    np.testing.assert_allclose(g("tau_C"), -g("tau_S"), rtol=0, atol=1e-12 * max(1.0, float(np.max(np.abs(g("tau_S"))))))
+    finite = np.isfinite(R)
+    if finite.any():
+        assert np.nanmax(np.abs(R[finite] - np.median(R[finite]))) <= 1e-9 * np.abs(np.median(R[finite])) * w_scale
+
+
+def assert_kinematics(r, R_WG, prefix="gear"):
+    res = r[f"{prefix}.w_S"] - r[f"{prefix}.w_C"] - r[f"{prefix}.w_P"] / R_WG
+    scale = max(1.0, float(np.max(np.abs(r[f"{prefix}.w_S"]))))
+    assert float(np.max(np.abs(res))) <= 1e-12 * scale
+
+
+def worm_drive_pointwise(p, J_P, J_S, tau_worm, tau_sun, r, every=5):
+    """Largest deviation of the model's torques and acceleration from the oracle at the
+    model's own sun speeds (scaled by the largest magnitude of each quantity)."""
+    idx = np.arange(0, len(r["time"]), every)
+    want = {k: [] for k in ("tau_S", "tau_P", "a_S", "P_loss")}
+    for i in idx:
+        fo = oracle.worm_drive_forces(p, J_P, J_S, tau_worm, tau_sun, r["gear.w_S"][i])
+        for k in want:
+            want[k].append(fo[k])
+    have = {"tau_S": r["gear.tau_S"][idx], "tau_P": r["gear.tau_P"][idx],
+            "a_S": r["sunInertia.a"][idx], "P_loss": r["gear.P_loss"][idx]}
+    return {k: float(np.max(np.abs(have[k] - np.array(want[k])))) / max(1e-12, float(np.max(np.abs(want[k]))))
+            for k in want}
+
+
+# ------------------------------------------------------------------ worm drive and back-drive
+
+def test_worm_drives_sun_at_the_constant_acceleration():
+    model, r = wm.example_run("WormDrivesSun")
+    p = wm.gear_parameters(EX + "WormDrivesSun")
+    J_P, J_S, tau_0 = (param(model, n) for n in ("J_P", "J_S", "tau_0"))
+    a = oracle.worm_drive_acceleration(p, J_P, J_S, tau_0)
+    far = r["gear.p_mesh"] > 5 * p.p_th
+    assert far.mean() > 0.9
+    assert rel_dev(r["a_S"][far], a) < 1e-6
+    # early, below the threshold, the mesh is closer to ideal: faster than the closed form
+    assert r["a_S"][0] > a * (1 + 1e-3)
+    dev = worm_drive_pointwise(p, J_P, J_S, tau_0, 0.0, r)
+    assert max(dev.values()) < 1e-8, dev
+
+
+def test_sun_back_drives_worm_at_the_constant_acceleration():
+    model, r = wm.example_run("SunBackDrivesWorm")
+    p = wm.gear_parameters(EX + "SunBackDrivesWorm")
+    J_P, J_S, tau_0 = (param(model, n) for n in ("J_P", "J_S", "tau_0"))
+    assert p.eta_GW > 0
+    a = oracle.back_drive_acceleration(p, J_P, J_S, tau_0)
+    far = r["gear.p_mesh"] < -5 * p.p_th
+    assert far.mean() > 0.9
+    assert rel_dev(r["a_S"][far], a) < 1e-6
+    dev = worm_drive_pointwise(p, J_P, J_S, 0.0, tau_0, r)
+    assert max(dev.values()) < 1e-8, dev
+
+
+@pytest.mark.parametrize("name", ["WormDrivesSun", "SunBackDrivesWorm", "ViscousLossesOnly", "TorsenBiasRatio"])
+def test_energy_balance_of_the_mechanical_examples(name):
+    _, r = wm.example_run(name)
+    scale = max(float(np.max(np.abs(r["E_kin"]))), float(np.max(np.abs(r["E_loss"]))))
+    assert scale > 1.0
+    if "energyError" in r:
+        assert float(np.max(np.abs(r["energyError"]))) < 1e-7 * scale
+    else:  # spin-down: kinetic energy lost = energy dissipated
+        assert float(np.max(np.abs(r["E_kin"][0] - r["E_kin"] - r["E_loss"]))) < 1e-7 * scale
+    assert np.all(np.diff(r["E_loss"]) >= -1e-12 * scale)
+
+
+@pytest.mark.parametrize("name", ["WormDrivesSun", "SunBackDrivesWorm", "SelfLockingCreep", "LeftHandThread",
+                                  "ViscousLossesOnly", "ThermalWarmUp", "PowerFlowRegimes"])
+def test_kinematics_and_power_balance_along_the_examples(name):
+    _, r = wm.example_run(name)
+    p = wm.gear_parameters(EX + name)
+    assert_kinematics(r, oracle.r_wg(p))
+    assert_gear_invariants(r)
+
+
+# ------------------------------------------------------------------ self-locking
+
+def test_self_locking_gear_creeps_at_the_predicted_speed():
+    model, r = wm.example_run("SelfLockingCreep")
+    p = wm.gear_parameters(EX + "SelfLockingCreep")
+    tau_0, J_P, J_S = (param(model, n) for n in ("tau_0", "J_P", "J_S"))
+    assert p.eta_GW < 0
+    w_creep = oracle.creep_speed(p, tau_0)
+    assert abs(r["w_S"][-1]) == pytest.approx(w_creep, rel=1e-6)
+    assert float(np.max(np.abs(r["w_S"]))) <= w_creep * (1 + 1e-6)   # never beyond the bound
+    assert abs(r["f_mesh"][-1]) < 1e-6
+    dev = worm_drive_pointwise(p, J_P, J_S, 0.0, tau_0, r)
+    assert max(dev["tau_S"], dev["tau_P"]) < 1e-8, dev
+
+
+@pytest.mark.parametrize("scale", [0.1, 10.0])
+def test_creep_speed_scales_with_the_power_threshold(scale):
+    base = EX + "SelfLockingCreep"
+    _, r0 = wm.example_run("SelfLockingCreep")
+    p = wm.gear_parameters(base)
+    model, r = wm.run_variant(base, f"gear(p_th={p.p_th * scale!r})")
+    tau_0 = param(model, "tau_0")
+    p.p_th *= scale
+    assert abs(r["w_S"][-1]) == pytest.approx(oracle.creep_speed(p, tau_0), rel=1e-5)
+    assert abs(r["w_S"][-1]) == pytest.approx(scale * abs(r0["w_S"][-1]), rel=1e-5)
+
+
+def test_without_self_locking_the_same_set_up_accelerates():
+    base = EX + "SelfLockingCreep"
+    model, r = wm.run_variant(base, "gear(eta_GW=0.2)")
+    p = wm.gear_parameters(base, modifiers="gear(eta_GW=0.2)")
+    tau_0, J_P, J_S = (param(model, n) for n in ("tau_0", "J_P", "J_S"))
+    a = oracle.back_drive_acceleration(p, J_P, J_S, tau_0)
+    assert r["w_S"][-1] > 100 * oracle.creep_speed(wm.gear_parameters(base), tau_0)
+    far = r["gear.p_mesh"] < -5 * p.p_th
+    assert far.mean() > 0.8 and rel_dev(r["sunInertia.a"][far], a) < 1e-6
+
+
+# ------------------------------------------------------------------ thread symmetry, ideal gear
+
+def test_left_hand_thread_mirrors_the_right_hand_worm_drive():
+    _, right = wm.example_run("WormDrivesSun")
+    _, left = wm.example_run("LeftHandThread")
+    assert wm.gear_parameters(EX + "LeftHandThread").threadType == oracle.LEFT_HAND
+    scale = float(np.max(np.abs(right["gear.w_P"])))
+    assert scale > 100
+    for name, sign in (("w_S", 1), ("tau_S", 1), ("P_loss", 1), ("p_mesh", 1), ("w_P", -1), ("tau_P", -1)):
+        a, b = left[f"gear.{name}"], sign * right[f"gear.{name}"]
+        assert float(np.max(np.abs(a - b))) <= 1e-9 * max(1.0, float(np.max(np.abs(b)))), name
+    assert np.all(left["w_P"][1:] < 0) and np.all(left["gear.w_S"][1:] > 0)
+
+
+def test_viscous_spin_down_follows_the_exponential():
+    model, r = wm.example_run("ViscousLossesOnly")
+    p = wm.gear_parameters(EX + "ViscousLossesOnly")
+    assert p.frictionModel == oracle.NO_MESHING_LOSSES and p.mu_WC > 0 and p.mu_SC > 0
+    J_P, J_S, w0 = (param(model, n) for n in ("J_P", "J_S", "w_S0"))
+    R2 = p.ratio ** 2
+    rate = (p.mu_SC + R2 * p.mu_WC) / (J_S + R2 * J_P)
+    expected = w0 * np.exp(-rate * r["time"])
+    assert float(np.max(np.abs(r["w_S"] - expected))) < 1e-7 * w0
+    assert np.all(r["gear.f_mesh"] == 1.0)
+    np.testing.assert_allclose(r["P_loss"], p.mu_SC * r["gear.w_S"] ** 2 + p.mu_WC * r["gear.w_P"] ** 2, rtol=1e-12)
+
+
+@pytest.mark.parametrize("modifiers", [
+    "gear(frictionModel=WormGear.Types.FrictionModel.NoMeshingLosses, mu_WC=0, mu_SC=0)",
+    "gear(eta_WG=1, eta_GW=1, mu_WC=0, mu_SC=0)",
+], ids=["no-meshing-losses", "unit-efficiencies"])
+def test_ideal_gear_is_reproduced_exactly(modifiers):
+    _, r = wm.run_variant(EX + "PowerFlowRegimes", modifiers)
+    R = oracle.r_wg(wm.gear_parameters(EX + "PowerFlowRegimes", modifiers=modifiers))
+    assert np.all(r["gear.f_mesh"] == 1.0)
+    assert np.all(r["gear.P_loss"] == 0.0)
+    np.testing.assert_allclose(r["gear.tau_S"] + R * r["gear.tau_P"], 0.0, rtol=0,
+                               atol=1e-13 * float(np.max(np.abs(r["gear.tau_S"]))))
+    P = r["gear.tau_S"] * r["gear.w_S"] + r["gear.tau_P"] * r["gear.w_P"] + r["gear.tau_C"] * r["gear.w_C"]
+    assert float(np.max(np.abs(P))) < 1e-12 * float(np.max(np.abs(r["gear.tau_S"] * r["gear.w_S"])))
+
+
+# ------------------------------------------------------------------ prescribed motion: every regime
+
+def power_flow_deviation(base, modifiers=""):
+    _, r = wm.run_variant(base, modifiers) if modifiers else wm.example_run(base.rsplit(".", 1)[-1])
+    p = wm.gear_parameters(base, modifiers=modifiers)
+    want = oracle.gear_state(p, r["gear.w_P"], r["gear.w_C"], r["gear.tau_S"], r["gear.T"])
+    dev = {}
+    for k in ("w_S", "tau_P", "tau_C", "P_loss", "p_mesh", "f_mesh"):
+        dev[k] = float(np.max(np.abs(r[f"gear.{k}"] - want[k]))) / max(1.0, float(np.max(np.abs(want[k]))))
+    return r, p, want, dev
+
+
+def test_power_flow_regimes_match_the_oracle_pointwise():
+    r, p, want, dev = power_flow_deviation(EX + "PowerFlowRegimes")
+    assert max(dev.values()) < 1e-12, dev
+    pm = r["gear.p_mesh"]
+    assert (pm > 5 * p.p_th).any() and (pm < -5 * p.p_th).any()   # worm drives, and sun or carrier drive
+    rel = r["gear.w_S"] - r["gear.w_C"]
+    # carrier drives with the worm nearly still: sun and carrier turn together, no mesh loss
+    assert (np.abs(r["gear.w_P"]) < 1).any() and (np.abs(r["gear.w_C"]) > 1).all()
+    assert np.all(np.abs(r["powerError"]) < 1e-10 * float(np.max(np.abs(r["P_ports"]))) + 1e-12)
+    assert np.all(np.abs(r["kinematicError"]) < 1e-12 * max(1.0, float(np.max(np.abs(rel)))))
+
+
+@pytest.mark.parametrize("modifiers", [
+    "gear(frictionParameterization=WormGear.Types.FrictionParameterization.FrictionCoefficientAndGeometry, "
+    "alpha=0.35, lambda=0.12, k=0.06)",
+    "gear(frictionParameterization=WormGear.Types.FrictionParameterization.FrictionCoefficientAndGeometry, "
+    "alpha=0.35, lambda=0.05, k=0.08)",
+    "gear(threadType=WormGear.Types.ThreadType.LeftHand)",
+    "gear(eta_WG=0.5, eta_GW=-0.4, p_th=5)",
+], ids=["geometry", "geometry-self-locking", "left-hand", "self-locking"])
+def test_power_flow_variants_match_the_oracle_pointwise(modifiers):
+    r, p, want, dev = power_flow_deviation(EX + "PowerFlowRegimes", modifiers)
+    assert max(dev.values()) < 1e-12, dev
+    eta_WG, eta_GW = oracle.efficiencies(p)
+    assert np.all(r["gear.eta_WG_eff"] == pytest.approx(eta_WG, rel=1e-14))
+    assert np.all(r["gear.eta_GW_eff"] == pytest.approx(eta_GW, rel=1e-14))
+    assert_gear_invariants(r)
+
+
+# ------------------------------------------------------------------ thermal
+
+def test_thermal_warm_up_matches_the_oracle():
+    model, r = wm.example_run("ThermalWarmUp")
+    base = EX + "ThermalWarmUp"
+    p = wm.gear_parameters(base)
+    assert p.thermal
+    w_worm, tau_load, G, T_amb = (param(model, n) for n in ("w_worm", "tau_load", "G", "T_ambient"))
+    # pointwise: losses and efficiencies at the model's temperatures
+    want = oracle.gear_state(p, w_worm, 0.0, tau_load, r["T"])
+    assert rel_dev(r["P_loss"], want["P_loss"]) < 1e-12
+    assert rel_dev(r["gear.eta_WG_eff"], want["eta_WG"]) < 1e-14
+    # the temperature trajectory: C_th*dT/dt = P_loss(T) + G*(T_amb - T), integrated here
+    def rhs(T):
+        return (float(oracle.gear_state(p, w_worm, 0.0, tau_load, T)["P_loss"]) + G * (T_amb - T)) / p.C_th
+    T, t, dt, out = p.T_start, 0.0, 1.0, [p.T_start]
+    steps_per_sample = int(round((r["time"][1] - r["time"][0]) / dt))
+    for _ in range(len(r["time"]) - 1):
+        for _ in range(steps_per_sample):
+            k1 = rhs(T); k2 = rhs(T + dt / 2 * k1); k3 = rhs(T + dt / 2 * k2); k4 = rhs(T + dt * k3)
+            T += dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        out.append(T)
+    assert float(np.max(np.abs(r["T"] - np.array(out)))) < 1e-6
+    assert r["T"][-1] - r["T"][0] > 30                        # it really warms up
+    # energy: C_th*(T - T_start) = E_loss + E_heat
+    assert float(np.max(np.abs(r["energyError"]))) < 1e-8 * p.C_th * (r["T"][-1] - r["T"][0])
+    np.testing.assert_allclose(r["Q_flow"], G * (T_amb - r["T"]), rtol=1e-12, atol=1e-12)
+    # at the start, before any heat exchange, T rises at P_loss/C_th
+    slope0 = (-3 * r["T"][0] + 4 * r["T"][1] - r["T"][2]) / (r["time"][2] - r["time"][0])
+    assert slope0 == pytest.approx(want["P_loss"][0] / p.C_th, rel=1e-4)
+
+
+def test_without_heat_exchange_the_temperature_rises_linearly_beyond_the_table():
+    base = EX + "ThermalWarmUp"
+    p = wm.gear_parameters(base)
+    T_start = p.T_table[-1] + 5.0            # tables held: P_loss constant
+    mods = f"G=0, gear(T_start={T_start!r})"
+    model, r = wm.run_variant(base, mods)
+    p.T_start = T_start
+    w_worm, tau_load = param(model, "w_worm"), param(model, "tau_load")
+    P_loss = float(oracle.gear_state(p, w_worm, 0.0, tau_load, T_start)["P_loss"])
+    expected = T_start + P_loss / p.C_th * r["time"]
+    assert float(np.max(np.abs(r["T"] - expected))) < 1e-7 * (expected[-1] - T_start)
+    assert np.all(r["Q_flow"] == 0.0)
+
+
+def test_without_heat_exchange_inside_the_table_the_rise_follows_the_efficiency():
+    base = EX + "ThermalWarmUp"
+    model, r = wm.run_variant(base, "G=0")
+    p = wm.gear_parameters(base)
+    w_worm, tau_load = param(model, "w_worm"), param(model, "tau_load")
+    P = oracle.gear_state(p, w_worm, 0.0, tau_load, r["T"])["P_loss"]
+    # better efficiency when warm: P_loss falls, the rise slows down, energy still balances
+    assert P[-1] < P[0] * 0.95
+    assert np.all(np.diff(r["T"], 2) <= 1e-9)
+    E = np.concatenate([[0.0], np.cumsum(0.5 * (P[1:] + P[:-1]) * np.diff(r["time"]))])
+    assert float(np.max(np.abs(p.C_th * (r["T"] - p.T_start) - E))) < 1e-4 * E[-1]
+
+
+# ------------------------------------------------------------------ Torsen T-1
+
+def torsen_pointwise(p, r, inputs, J_C, J_L, J_R, every=5):
+    idx = np.arange(0, len(r["time"]), every)
+    dev = {"tau_axle_L": 0.0, "tau_axle_R": 0.0, "a_d": 0.0}
+    scale = {k: 1e-12 for k in dev}
+    for i in idx:
+        fo = oracle.torsen_forces(p, (r["caseInertia.w"][i], r["w_d"][i]), inputs, J_C, J_L, J_R)
+        have = {"tau_axle_L": r["differential.tau_axle_L"][i], "tau_axle_R": r["differential.tau_axle_R"][i],
+                "a_d": 0.5 * (r["leftAxle.a"][i] - r["rightAxle.a"][i])}
+        for k in dev:
+            dev[k] = max(dev[k], abs(have[k] - fo[k]))
+            scale[k] = max(scale[k], abs(fo[k]))
+    return {k: dev[k] / max(1.0, scale[k]) for k in dev}
+
+
+def torsen_inputs(model):
+    return dict(tau_case=param(model, "tau_case"), tau_left=param(model, "tau_left"),
+                tau_right=param(model, "tau_right"))
+
+
+def test_torsen_bias_ratio_while_slipping():
+    model, r = wm.example_run("TorsenBiasRatio")
+    p = wm.gear_parameters(EX + "TorsenBiasRatio", "differential")
+    expected = oracle.torsen_bias_ratio(p)
+    slipping = (np.abs(r["differential.gearL.p_mesh"]) > 20 * p.p_th) & \
+               (np.abs(r["differential.gearR.p_mesh"]) > 20 * p.p_th)
+    assert slipping.mean() > 0.8
+    assert rel_dev(r["bias_ratio"][slipping], expected) < 1e-3
+    assert r["bias_ratio"][0] == 1.0                               # no slip at the start
+    # the left axle (low grip) runs faster; the slower right one gets the larger torque
+    assert np.all(r["w_d"][slipping] > 0)
+    assert np.all(r["differential.tau_axle_R"][slipping] > r["differential.tau_axle_L"][slipping])
+    J = [float(model.parameters[f"{n}.J"].value) for n in ("caseInertia", "leftAxle", "rightAxle")]
+    dev = torsen_pointwise(p, r, torsen_inputs(model), *J)
+    assert max(dev.values()) < 1e-8, dev
+
+
+def test_torsen_kinematics():
+    _, r = wm.example_run("TorsenBiasRatio")
+    w_L, w_R, w_C = r["leftAxle.w"], r["rightAxle.w"], r["caseInertia.w"]
+    assert float(np.max(np.abs(w_L + w_R - 2 * w_C))) < 1e-12 * float(np.max(np.abs(w_C)))
+    np.testing.assert_allclose(r["differential.gearR.w_P"], -r["differential.gearL.w_P"], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(r["differential.gearR.tau_P"], r["differential.gearL.tau_P"], rtol=0,
+                               atol=1e-12 * float(np.max(np.abs(r["differential.gearL.tau_P"]))))
+    for prefix in ("differential.gearL", "differential.gearR"):
+        assert_gear_invariants(r, prefix)
+
+
+def test_self_locking_torsen_locks():
+    # p_th = 10 W: with p_th <= 2 W rumoca's algebraic solver does not converge on the
+    # locked differential (the mesh law is too steep at the creep); see the report.
+    base = EX + "TorsenBiasRatio"
+    mods = "differential(eta_WG=0.45, eta_GW=-0.2, p_th=10)"
+    model, r = wm.run_variant(base, mods)
+    p = wm.gear_parameters(base, "differential", modifiers=mods)
+    assert p.eta_GW < 0
+    inputs = torsen_inputs(model)
+    J = [float(model.parameters[f"{n}.J"].value) for n in ("caseInertia", "leftAxle", "rightAxle")]
+    # locked: case and axles accelerate as one rigid body
+    a_rigid = sum(inputs.values()) / sum(J)
+    later = r["time"] > 0.1
+    for name in ("caseInertia.a", "leftAxle.a", "rightAxle.a"):
+        assert rel_dev(r[name][later], a_rigid) < 1e-6, name
+    # it never runs away: the back-driven (right) gear stays on the locking side of p*
+    p_star = oracle.creep_power(p.eta_WG, p.eta_GW, p.p_th)
+    assert float(np.min(r["differential.gearR.p_mesh"])) >= p_star * (1 + 1e-9)
+    assert float(np.min(r["differential.gearR.f_mesh"])) >= 0
+    assert float(np.max(np.abs(r["w_d"]))) < 1e-3 * r["caseInertia.w"][-1]
+    # with the same loads and eta_GW > 0 the axles slip
+    _, free = wm.example_run("TorsenBiasRatio")
+    assert free["w_d"][-1] > 100 * float(np.max(np.abs(r["w_d"])))
+
+
+def test_torsen_thermal_mass_is_that_of_the_whole_differential():
+    base = EX + "TorsenBiasRatio"
+    mods = "differential(frictionModel=WormGear.Types.FrictionModel.TemperatureDependentEfficiency, C_th=200)"
+    _, r = wm.run_variant(base, mods)
+    p = wm.gear_parameters(base, "differential", modifiers=mods)
+    np.testing.assert_allclose(r["differential.gearL.T"], r["differential.gearR.T"], rtol=0, atol=1e-9)
+    rise = r["differential.T"] - p.T_start
+    assert rise[-1] > 1.0
+    # adiabatic (heat port unconnected): C_th*(T - T_start) = E_loss, C_th that of the differential
+    assert float(np.max(np.abs(p.C_th * rise - r["E_loss"]))) < 1e-6 * r["E_loss"][-1]
+    eta_WG, _ = oracle.efficiencies(p, r["differential.T"])
+    np.testing.assert_allclose(r["differential.gearL.eta_WG_eff"], eta_WG, rtol=1e-13)
