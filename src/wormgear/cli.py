@@ -219,6 +219,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="run on Dask distributed: 'local' for a LocalCluster, or a scheduler "
                         "address such as tcp://host:8786")
+    g.add_argument("--connect-timeout", type=float, default=10.0, metavar="SECONDS",
+                   help="how long to try reaching a --scheduler address (default 10)")
     g.add_argument("--no-progress", action="store_true", help="no progress bar")
     g = p.add_argument_group("output")
     g.add_argument("--out", type=Path, default=Path("out"), metavar="DIR",
@@ -409,7 +411,7 @@ def cmd_sweep(args) -> int:
         s = s.replace(parameters={**s.parameters, **params}, inputs={**s.inputs, **inputs})
     t0 = time.perf_counter()
     rows = sweep.run_sweep(s, fmu, design, jobs=args.jobs, scheduler=args.scheduler,
-                           progress=not args.no_progress)
+                           progress=not args.no_progress, connect_timeout=args.connect_timeout)
     seconds = time.perf_counter() - t0
     stem = s.name.replace(" ", "_") + "_sweep"
     table = sweep.write_table(rows, args.table or args.out / f"{stem}.csv")

@@ -59,6 +59,10 @@ def variable_rows(model: str) -> list[dict]:
                 continue
             vtype = v.declaredType.name if v.type == "Enumeration" else v.type
             start = v.start
+            if start is not None and v.type == "Real":
+                start = float(start)
+            elif start is not None and v.type == "Integer":
+                start = int(start)
             if v.type == "Enumeration" and start is not None:
                 start = f"{int(start)} ({enum_items[v.declaredType.name][int(start) - 1]})"
             rows.append(dict(name=v.name, causality=v.causality, type=vtype.rsplit(".", 1)[-1],

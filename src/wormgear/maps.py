@@ -75,7 +75,8 @@ class EfficiencyMap:
         with open(path, "w") as f:
             f.write(",".join(names) + "\n")
             for r in rows:
-                f.write(",".join(f"{r[n]:.17g}" for n in names) + "\n")
+                f.write(",".join(repr(float(r[n])) if isinstance(r[n], float) else str(r[n])
+                                 for n in names) + "\n")
         return path
 
 

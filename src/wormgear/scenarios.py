@@ -493,7 +493,9 @@ def write_csv(result: Result, path: Path) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     names = result.names
     table = np.column_stack([result.data[n].astype(float) for n in names])
-    np.savetxt(path, table, delimiter=",", header=",".join(names), comments="", fmt="%.10g")
+    with open(path, "w") as f:  # shortest text that reads back to the same double
+        f.write(",".join(names) + "\n")
+        f.writelines(",".join(map(repr, row)) + "\n" for row in table.tolist())
 
 
 # --------------------------------------------------------------------------- summaries

@@ -178,7 +178,8 @@ def _progress(total: int, enabled: bool, desc: str):
 
 
 def run_sweep(scenario, fmu_path: Path, design: Design, jobs: int | None = None,
-              scheduler: str | None = None, progress: bool = True) -> list[dict]:
+              scheduler: str | None = None, progress: bool = True,
+              connect_timeout: float = 10.0) -> list[dict]:
     """Run every case of the design; rows sorted by run index."""
     from .scenarios import FmuModel, prepare
     model = FmuModel.open(fmu_path)
@@ -191,7 +192,7 @@ def run_sweep(scenario, fmu_path: Path, design: Design, jobs: int | None = None,
     rows = {}
     with _progress(len(tasks), progress, f"sweep {scenario.name}") as bar:
         if scheduler:
-            _run_dask(scheduler, jobs, fmu_path, scenario, tasks, rows, bar)
+            _run_dask(scheduler, jobs, fmu_path, scenario, tasks, rows, bar, connect_timeout)
         elif jobs == 1 or len(tasks) == 1:
             for i, _, overrides in tasks:
                 rows[i] = run_case(str(fmu_path), scenario, overrides, i)
@@ -210,7 +211,8 @@ def run_sweep(scenario, fmu_path: Path, design: Design, jobs: int | None = None,
     return out
 
 
-def _run_dask(scheduler: str, jobs: int, fmu_path: Path, scenario, tasks, rows, bar) -> None:
+def _run_dask(scheduler: str, jobs: int, fmu_path: Path, scenario, tasks, rows, bar,
+              connect_timeout: float) -> None:
     try:
         from distributed import Client, LocalCluster, as_completed
     except ImportError:
@@ -223,7 +225,7 @@ def _run_dask(scheduler: str, jobs: int, fmu_path: Path, scenario, tasks, rows, 
             client = Client(cluster)
         else:
             try:
-                client = Client(scheduler, timeout="10s")
+                client = Client(scheduler, timeout=f"{connect_timeout}s")
             except (OSError, TimeoutError, ValueError) as e:
                 raise UserError(f"cannot reach the Dask scheduler at {scheduler} ({e}). Start one "
                                 "with `dask scheduler` and workers with `dask worker ADDRESS` on "
@@ -280,7 +282,7 @@ def _cell(v):
     if v is None:
         return ""
     if isinstance(v, float):
-        return f"{v:.10g}"
+        return repr(v)
     return v
 
 
