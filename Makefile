@@ -21,5 +21,9 @@ run: fmus
 test: $(STAMP)
 	$(PY) -m pytest $(PYTEST_ARGS)
 
+# The benchmark (a few minutes): writes docs/benchmark.md. BENCH_ARGS=--quick for a smoke run.
+bench: $(STAMP)
+	$(PY) scripts/bench.py $(BENCH_ARGS)
+
 clean:
 	rm -rf fmu/build out .pytest_cache

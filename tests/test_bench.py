@@ -1,0 +1,106 @@
+"""The benchmark runs end to end on tiny sizes and reports every row with sane numbers.
+
+Not a timed test: no figure is compared against a target, only checked to be a finite,
+positive number of a plausible kind (the machine may be busy).
+"""
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+MODELS = ("SunPlanetWormGear", "WormDrive", "TorsenT1")
+PEERS = ("FMU CS from C", "fmpy simulate_fmu CS", "fmpy simulate_fmu ME",
+         "rumoca (auto solver, default tolerance)", "rumoca (rk-like, rtol = atol = 1e-10)",
+         "numpy oracle")
+
+
+@pytest.fixture(scope="module")
+def bench(tmp_path_factory):
+    out = tmp_path_factory.mktemp("bench")
+    md, js = out / "benchmark.md", out / "benchmark.json"
+    r = subprocess.run([sys.executable, str(REPO / "scripts" / "bench.py"), "--quick",
+                        "--out", str(md), "--json", str(js)],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stdout + r.stderr
+    return md.read_text(), json.loads(js.read_text()), r.stdout
+
+
+def positive(x) -> bool:
+    return isinstance(x, (int, float)) and math.isfinite(x) and x > 0
+
+
+def test_table_is_printed_and_written(bench):
+    text, _, stdout = bench
+    assert text.strip() in stdout
+    assert text.count("\n| ") > 30  # one table, many rows
+    for heading in ("Per step from C", "Per step through fmpy FMU2Slave", "Scenario WormDrive",
+                    "Scenario TorsenT1", "Build and size", "Sweep", "Targets"):
+        assert f"| **{heading}" in text, heading
+
+
+def test_machine_is_named_without_paths(bench):
+    text, res, _ = bench
+    machine = res["machine"]
+    assert machine["cpu"] and machine["cores"] >= 1 and machine["compiler"]
+    assert machine["cpu"] in text and machine["compiler"] in text
+    header = text.split("| Item |")[0]
+    assert str(REPO) not in text and "/tmp" not in header
+
+
+def test_per_step_rows(bench):
+    text, res, _ = bench
+    for name in MODELS:
+        c = res["c_step"][name]
+        for kind in ("cs", "me", "floor"):
+            assert positive(c[kind]["wall"]) and positive(c[kind]["cpu"]), (name, kind)
+            assert len(c[kind]["reps"]) == res["sizes"]["c_reps"]
+        # an FMU step does at least what the floor does (model evaluation), far under 1 ms
+        assert c["cs"]["wall"] < 1e6
+        assert positive(res["fmpy_step"][name]["wall"])
+        for label in ("CS step (set inputs", "ME evaluation", "physics floor",
+                      "CS step via FMU2Slave"):
+            assert f"| {name}: {label}" in text
+
+
+def test_scenario_rows(bench):
+    text, res, _ = bench
+    for key in ("worm_drive", "torsen"):
+        sc = res["scenarios"][key]
+        rows = {r["peer"]: r for r in sc["rows"]}
+        assert tuple(rows) == PEERS
+        for peer, r in rows.items():
+            assert positive(r["wall_s"]), (key, peer, r["note"])
+            assert positive(r["ratio"])
+            assert r["deviation"] is not None and 0 <= r["deviation"] < 1.0, (key, peer)
+            assert f"| {peer} |" in text
+        assert rows["FMU CS from C"]["ratio"] == pytest.approx(1.0)
+        # the FMU agrees with the oracle reference in both hosts
+        assert rows["FMU CS from C"]["deviation"] < 1e-6
+        assert rows["fmpy simulate_fmu CS"]["deviation"] < 1e-6
+
+
+def test_build_and_sweep_rows(bench):
+    text, res, _ = bench
+    b = res["build"]
+    assert positive(b["total_s"])
+    assert set(b["size_kb"]) == set(MODELS) and all(positive(v) for v in b["size_kb"].values())
+    rows = res["sweep"]["rows"]
+    ns = res["sizes"]["sweep"]
+    assert sorted({r["n"] for r in rows}) == sorted(ns)
+    assert {r["threads"] for r in rows} >= {1}
+    for r in rows:
+        assert positive(r["wall_s"]) and positive(r["per_scenario_us"])
+        assert positive(r["linearity"]) and positive(r["speedup"])
+        assert f"| N = {r['n']}, {r['threads']} thread" in text
+
+
+def test_targets_rows(bench):
+    text, res, _ = bench
+    assert len(res["targets"]) == 8
+    for t in res["targets"]:
+        assert isinstance(t["met"], bool)
+        assert f"| {t['target']} |" in text
