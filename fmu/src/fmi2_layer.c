@@ -1314,9 +1314,9 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
                 wgl_log(inst, fmi2Error, WGL_LOG_ERROR, "%s", inst->captured_msg);
             }
             inst->v.mode = WGL_ERROR;
-            return wgl_error(inst, "%s: the model could not be evaluated between t = %.17g and "
-                             "%.17g, even with an internal step of %g; stopped at t = %.17g. "
-                             "The instance is now in the error state.", fn, report.t_reached,
+            return wgl_error(inst, "%s: the model could not be evaluated in the step from "
+                             "t = %.17g to %.17g, even with an internal step of %g; stopped at "
+                             "t = %.17g. The instance is now in the error state.", fn, tc,
                              t_end, report.h_last, report.t_reached);
         }
         inst->v.mode = WGL_STEP_FAILED;
