@@ -327,7 +327,7 @@ torques settle at the bias ratio</p>
         "Sum of the port powers";
       Types.Power P_loss = gear.P_loss "Dissipated power";
       Types.Power powerError = P_ports - P_loss "Power balance residual (zero)";
-      Types.AngularVelocity kinematicError = gear.w_S - gear.w_C - gear.w_P/gear.R_WG
+      Types.AngularVelocity kinematicError = gear.R_WG*(gear.w_S - gear.w_C) - gear.w_P
         "Kinematic residual (zero)";
     equation
       connect(wormSpeed.flange, gear.worm) annotation (Line(points={{-20,40},{0,10}}));
@@ -370,10 +370,25 @@ turn. The sun speed, the worm and carrier torques and the loss follow in closed 
       Types.HeatFlowRate Q_flow "Heat flowing into the gear through the heat port";
 
     protected
-      final parameter Types.Efficiency eta_WG_geometry = Functions.wormToSunEfficiency(alpha, lambda, k)
+      final parameter Boolean validGeometry = alpha > 0 and alpha < rightAngle and lambda > 0
+        and lambda < rightAngle and k > 0 "= true, if alpha, lambda and k are in range";
+      final parameter Types.Efficiency eta_WG_geometry = if validGeometry then
+        Functions.wormToSunEfficiency(alpha, lambda, k) else 1
         "Worm-to-sun efficiency from thread geometry and friction";
-      final parameter Types.Efficiency eta_GW_geometry = Functions.sunToWormEfficiency(alpha, lambda, k)
+      final parameter Types.Efficiency eta_GW_geometry = if validGeometry then
+        Functions.sunToWormEfficiency(alpha, lambda, k) else 1
         "Sun-to-worm efficiency from thread geometry and friction";
+      // The equations use the values below. They equal the parameters whenever those are
+      // valid; an invalid value is replaced by a harmless one only so that the model stays
+      // computable until the asserts stop the simulation with a message that names it.
+      final parameter Real R_WG_used(final unit="1") = if ratio > 0 then R_WG else 1;
+      final parameter Types.Power p_th_used = if p_th > 0 then p_th else 1;
+      final parameter Types.HeatCapacity C_th_used = if C_th > 0 then C_th else 1;
+      final parameter Types.Efficiency eta_WG_used = if eta_WG > 0 then eta_WG else 1;
+      final parameter Types.Efficiency eta_WG_geometry_used = if eta_WG_geometry > 0 then eta_WG_geometry else 1;
+      final parameter Types.Temperature T_table_used[size(T_table, 1)] = Functions.guardedAbscissae(T_table, nTable);
+      final parameter Types.Efficiency eta_WG_table_used[size(eta_WG_table, 1)] =
+        Functions.guardedEfficiencies(eta_WG_table, nTable);
       final parameter Types.Angle rightAngle = asin(1.0) "90 deg";
       final parameter Boolean fromGeometry = frictionModel == Types.FrictionModel.ConstantEfficiency
         and frictionParameterization == Types.FrictionParameterization.FrictionCoefficientAndGeometry
@@ -398,8 +413,7 @@ turn. The sun speed, the worm and carrier torques and the loss follow in closed 
         + ": parameter lambda = " + String(lambda) + " rad is out of range: the lead angle must be in (0, 90) deg.");
       assert(not fromGeometry or k > 0, getInstanceName() + ": parameter k = " + String(k)
         + " is out of range: the friction coefficient must be > 0.");
-      assert(not fromGeometry or not (alpha > 0 and alpha < rightAngle and lambda > 0
-        and lambda < rightAngle and k > 0) or eta_WG_geometry > 0, getInstanceName()
+      assert(not fromGeometry or not validGeometry or eta_WG_geometry > 0, getInstanceName()
         + ": parameters k, lambda, alpha give eta_WG = " + String(eta_WG_geometry)
         + " <= 0: the worm cannot drive the sun; k*tan(lambda) must be < cos(alpha).");
       assert(not givenEfficiencies or eta_WG > 0 and eta_WG <= 1, getInstanceName()
@@ -430,7 +444,7 @@ turn. The sun speed, the worm and carrier torques and the loss follow in closed 
         + String(T_start) + " is out of range: the temperature must be > 0 K.");
 
       // kinematics, exact at position level (phi_P is measured relative to the carrier)
-      R_WG*(sun.phi - carrier.phi) = worm.phi;
+      R_WG_used*(sun.phi - carrier.phi) = worm.phi;
       w_P = der(worm.phi);
       w_C = der(carrier.phi);
       w_S = der(sun.phi);
@@ -449,15 +463,15 @@ turn. The sun speed, the worm and carrier torques and the loss follow in closed 
         eta_GW_eff = 1;
       elseif frictionModel == Types.FrictionModel.ConstantEfficiency then
         if frictionParameterization == Types.FrictionParameterization.FrictionCoefficientAndGeometry then
-          eta_WG_eff = eta_WG_geometry;
+          eta_WG_eff = eta_WG_geometry_used;
           eta_GW_eff = eta_GW_geometry;
         else
-          eta_WG_eff = eta_WG;
+          eta_WG_eff = eta_WG_used;
           eta_GW_eff = eta_GW;
         end if;
       else
-        eta_WG_eff = Functions.interpolateHeld(T, T_table, eta_WG_table, nTable);
-        eta_GW_eff = Functions.interpolateHeld(T, T_table, eta_GW_table, nTable);
+        eta_WG_eff = Functions.interpolateHeld(T, T_table_used, eta_WG_table_used, nTable);
+        eta_GW_eff = Functions.interpolateHeld(T, T_table_used, eta_GW_table, nTable);
       end if;
 
       // smooth, event-free mesh law
@@ -465,14 +479,14 @@ turn. The sun speed, the worm and carrier torques and the loss follow in closed 
       if frictionModel == Types.FrictionModel.NoMeshingLosses then
         f_mesh = 1;
       else
-        f_mesh = Functions.meshFactor(p_mesh, eta_WG_eff, eta_GW_eff, p_th);
+        f_mesh = Functions.meshFactor(p_mesh, eta_WG_eff, eta_GW_eff, p_th_used);
       end if;
-      R_WG*tau_Pm = -tau_Sm*f_mesh;
+      R_WG_used*tau_Pm = -tau_Sm*f_mesh;
       P_loss = p_mesh*(f_mesh - 1) + mu_SC*(w_S - w_C)^2 + mu_WC*w_P^2;
 
       // thermal model
       if useHeatPort then
-        C_th*der(T) = P_loss + Q_flow;
+        C_th_used*der(T) = P_loss + Q_flow;
       else
         der(T) = 0;
         Q_flow = 0;
@@ -1178,8 +1192,8 @@ the gears.</p></html>"));
       input Types.Efficiency eta_WG "Constant worm-to-sun efficiency";
       input Types.Efficiency eta_GW "Constant sun-to-worm efficiency";
       input Types.Temperature T_table[:] "Temperature points";
-      input Types.Efficiency eta_WG_table[size(T_table, 1)] "Worm-to-sun efficiency at T_table";
-      input Types.Efficiency eta_GW_table[size(T_table, 1)] "Sun-to-worm efficiency at T_table";
+      input Types.Efficiency eta_WG_table[:] "Worm-to-sun efficiency at T_table";
+      input Types.Efficiency eta_GW_table[:] "Sun-to-worm efficiency at T_table";
       input Integer nTable "Number of table points used";
       input Types.Temperature T "Temperature";
       input Boolean gearToWorm = false "= true, to return eta_GW instead of eta_WG";
@@ -1242,12 +1256,12 @@ torque <code>tau_0</code> is <code>|p*|/|tau_0|</code>.</p></html>"));
       extends WormGear.Icons.Function;
       input Real x "Abscissa";
       input Real xs[:] "Strictly increasing abscissae";
-      input Real ys[size(xs, 1)] "Ordinates";
+      input Real ys[:] "Ordinates, as many as abscissae";
       input Integer n = size(xs, 1) "Number of leading points used (>= 1)";
       output Real y "Interpolated value";
     algorithm
       y := ys[1];
-      for i in 1:min(n, size(xs, 1)) - 1 loop
+      for i in 1:min({n, size(xs, 1), size(ys, 1)}) - 1 loop
         y := if x > xs[i] then ys[i] + (ys[i + 1] - ys[i])*(min(x, xs[i + 1]) - xs[i])/(xs[i + 1] - xs[i]) else y;
       end for;
       annotation (Documentation(info="<html><p>Uses the first <code>n</code> points; below
@@ -1292,6 +1306,32 @@ torque <code>tau_0</code> is <code>|p*|/|tau_0|</code>.</p></html>"));
         result := result and x[i] > 0;
       end for;
     end allPositive;
+
+    function guardedAbscissae "The abscissae if their first n values strictly increase, else 1, 2, 3, ..."
+      extends WormGear.Icons.Function;
+      input Real x[:] "Abscissae";
+      input Integer n = size(x, 1) "Number of leading values used";
+      output Real y[size(x, 1)] "x, or an increasing replacement that keeps interpolation finite";
+    protected
+      Boolean ok = strictlyIncreasing(x, n);
+    algorithm
+      for i in 1:size(x, 1) loop
+        y[i] := if ok then x[i] else i;
+      end for;
+    end guardedAbscissae;
+
+    function guardedEfficiencies "The efficiencies if their first n values lie in (0, 1], else ones"
+      extends WormGear.Icons.Function;
+      input Real eta[:] "Efficiencies";
+      input Integer n = size(eta, 1) "Number of leading values used";
+      output Real y[size(eta, 1)] "eta, or ones (which keep 1/eta finite)";
+    protected
+      Boolean ok = allWithin(eta, n, 0, 1);
+    algorithm
+      for i in 1:size(eta, 1) loop
+        y[i] := if ok then eta[i] else 1;
+      end for;
+    end guardedEfficiencies;
 
     function biasRatio "Axle torque of the slower axle over that of the faster"
       extends WormGear.Icons.Function;

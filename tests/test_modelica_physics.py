@@ -214,7 +214,7 @@ def test_power_flow_regimes_match_the_oracle_pointwise():
     # carrier drives with the worm nearly still: sun and carrier turn together, no mesh loss
     assert (np.abs(r["gear.w_P"]) < 1).any() and (np.abs(r["gear.w_C"]) > 1).all()
     assert np.all(np.abs(r["powerError"]) < 1e-10 * float(np.max(np.abs(r["P_ports"]))) + 1e-12)
-    assert np.all(np.abs(r["kinematicError"]) < 1e-12 * max(1.0, float(np.max(np.abs(rel)))))
+    assert np.all(np.abs(r["kinematicError"]) < 1e-12 * max(1.0, float(np.max(np.abs(r["gear.w_P"])))))
 
 
 @pytest.mark.parametrize("modifiers", [
