@@ -471,6 +471,9 @@ def main(argv=None) -> int:
     except UserError as e:
         print(f"{PROG} {args.command}: error: {e}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # e.g. `wormgear info TorsenT1 | head`
+        sys.stderr.close()
+        return 0
     except KeyboardInterrupt:
         print(f"{PROG} {args.command}: interrupted", file=sys.stderr)
         return 130

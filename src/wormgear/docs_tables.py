@@ -1,6 +1,7 @@
 """Variable tables of the FMUs, from their declarations (fmu/models) or a built FMU.
 
-`wormgear info` prints them; docs/fmi.md holds them as Markdown and a test keeps the two
+`wormgear info` prints them; docs/fmu-variables.md is `variables_page()` (regenerate it
+with `python -m wormgear.docs_tables > docs/fmu-variables.md`) and a test keeps the two
 equal, so the documentation cannot drift from the interface.
 """
 from __future__ import annotations
@@ -98,3 +99,30 @@ def markdown_table(rows: list[dict]) -> str:
         lines.append(f"| `{r['name']}` | {r['causality']} | {r['type']} | {r['unit']} | "
                      f"{r['start']} | {desc} |")
     return "\n".join(lines)
+
+
+INTRO = """\
+# FMU variables
+
+Every parameter, input and output of the three WormGear FMUs: name, causality, type, unit
+(SI; empty: dimensionless), default, meaning. Parameters have variability `fixed`: set them
+before initialization (in fmpy: `start_values`). Enumerations are FMI enumerations; set them
+by number (the item is given in brackets). The `[1..8]` arrays are eight scalar variables
+`T_table[1]` ... `T_table[8]`, of which the first `nTable` are used.
+
+This page is generated from the FMU declarations in `fmu/models/` by
+`python -m wormgear.docs_tables > docs/fmu-variables.md`; a test checks that it is current.
+`wormgear info NAME` prints the same table in the terminal.
+"""
+
+
+def variables_page() -> str:
+    parts = [INTRO]
+    for name in fmubuild.MODEL_NAMES:
+        d = fmubuild.load_declaration(name)
+        parts.append(f"## {name}\n\n{d.description}.\n\n{markdown_table(variable_rows(name))}\n")
+    return "\n".join(parts)
+
+
+if __name__ == "__main__":
+    print(variables_page(), end="")

@@ -1,0 +1,147 @@
+"""The documentation is executed, not just read: its Python blocks run against freshly
+built FMUs, its Modelica example compiles and obeys the law it states, every `wormgear`
+command it shows parses, every class and file it names exists, and the variable tables
+equal the FMU declarations."""
+from __future__ import annotations
+
+import re
+import shlex
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from wormgear import cli, docs_tables, fmubuild, modelica, scenarios
+
+REPO = fmubuild.REPO
+DOCS = sorted((REPO / "docs").glob("*.md"))
+PAGES = DOCS + [REPO / "README.md"]
+FENCE = re.compile(r"^```([\w-]*)[^\n]*\n(.*?)^```", re.S | re.M)
+
+
+def blocks(page: Path, lang: str) -> list[str]:
+    return [body for kind, body in FENCE.findall(page.read_text()) if kind == lang]
+
+
+PY_PAGES = [p for p in PAGES if blocks(p, "python")]
+
+
+@pytest.mark.parametrize("page", PY_PAGES, ids=[p.name for p in PY_PAGES])
+def test_python_blocks_run(page, fmu_dir, tmp_path, monkeypatch):
+    """The blocks of a page run in order in one namespace, from a folder laid out like the
+    repository (fmu/build/fmus holds the FMUs under test)."""
+    (tmp_path / "fmu" / "build").mkdir(parents=True)
+    (tmp_path / "fmu" / "build" / "fmus").symlink_to(fmu_dir, target_is_directory=True)
+    for name in ("scenarios", "WormGear.mo", "Resources"):
+        if (REPO / name).exists():
+            (tmp_path / name).symlink_to(REPO / name)
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("MPLBACKEND", "Agg")
+    namespace = {"__name__": "__doc__"}
+    for i, code in enumerate(blocks(page, "python"), start=1):
+        exec(compile(code, f"{page.name} python block {i}", "exec"), namespace)
+
+
+MSL_TO_WORMGEAR = {
+    "Modelica.Mechanics.Rotational.Components.Inertia": "WormGear.Components.Inertia",
+    "Modelica.Mechanics.Rotational.Components.Fixed": "WormGear.Components.Fixed",
+    "Modelica.Mechanics.Rotational.Sources.ConstantTorque": "WormGear.Sources.ConstantTorque",
+    "Modelica.Mechanics.Rotational.Sources.Torque": "WormGear.Sources.Torque",
+    "Modelica.Thermal.HeatTransfer.Components.ThermalConductor": "WormGear.Thermal.ThermalConductor",
+    "Modelica.Thermal.HeatTransfer.Sources.FixedTemperature": "WormGear.Thermal.FixedTemperature",
+    "Modelica.Thermal.HeatTransfer.Sources.PrescribedHeatFlow": "WormGear.Thermal.PrescribedHeatFlow",
+}
+
+
+def example_models():
+    page = REPO / "docs" / "modelica-tools.md"
+    return [b for b in blocks(page, "modelica") if b.lstrip().startswith("model ")]
+
+
+def test_modelica_example_of_the_docs_simulates_and_obeys_its_law():
+    """The MSL example, with the MSL classes swapped for WormGear's plug-compatible
+    ones (rumoca has no MSL), compiles, simulates, and the drum accelerates as stated."""
+    (src,) = example_models()
+    for msl, own in MSL_TO_WORMGEAR.items():
+        src = src.replace(msl, own)
+    assert "Modelica." not in src.replace("WormGear.", ""), "an MSL class without a WormGear twin"
+    name = re.match(r"\s*model\s+(\w+)", src).group(1)
+    experiment = {k: float(v) for k, v in re.findall(r"(StopTime|Interval|Tolerance)=([\d.eE+-]+)", src)}
+    r = modelica.simulate(modelica.load_source(src, name), experiment)
+    t = r["time"]
+    assert t[-1] == pytest.approx(experiment["StopTime"])
+    later = t > 0.2
+    eta = r["gear.eta_WG_eff"][later]
+    a_law = (eta * 25 * 2.0 - 20.0) / (0.5 + eta * 25**2 * 1e-3)
+    # the worm bearing's viscous torque mu_WC*w_P is the only term the law leaves out
+    viscous = 1e-4 * 25 * r["drum.w"][later] * 25 * eta / (0.5 + eta * 25**2 * 1e-3)
+    assert np.allclose(r["drum.a"][later], a_law - viscous, rtol=1e-4, atol=1e-6)
+    assert np.all(r["gear.T"][1:] > r["gear.T"][0])        # the losses heat the gear
+    assert np.all(r["drum.w"][later] > 0)                 # the hoist lifts
+
+
+def test_class_names_in_the_docs_exist():
+    known = {c.name for c in modelica.list_classes()}
+    for page in PAGES:
+        text = page.read_text()
+        for name in set(re.findall(r"\bWormGear(?:\.[A-Z]\w*)+", text)):
+            if name.endswith(".mo"):
+                continue
+            # WormGear.Examples.* style wildcards and enumeration literals
+            parts = name.split(".")
+            assert name in known or ".".join(parts[:-1]) in known, f"{page.name}: {name}"
+    for example in ("WormDrivesSun", "SunBackDrivesWorm", "SelfLockingCreep", "LeftHandThread",
+                    "ViscousLossesOnly", "ThermalWarmUp", "TorsenBiasRatio", "PowerFlowRegimes"):
+        if example in (REPO / "docs" / "modelica-tools.md").read_text():
+            assert f"WormGear.Examples.{example}" in known, example
+
+
+def test_variables_page_is_current():
+    page = (REPO / "docs" / "fmu-variables.md").read_text()
+    assert page == docs_tables.variables_page(), (
+        "docs/fmu-variables.md is stale: python -m wormgear.docs_tables > docs/fmu-variables.md")
+
+
+def _command_lines():
+    out = []
+    for page in PAGES:
+        for body in blocks(page, "sh"):
+            for line in body.splitlines():
+                line = line.split("  #")[0].strip()
+                if line.startswith("wormgear "):
+                    out.append((page.name, line))
+    for text in (cli.MAIN_HELP, cli.BUILD_HELP, cli.SIMULATE_HELP, cli.MAP_HELP, cli.SWEEP_HELP,
+                 cli.INFO_HELP):
+        for line in text.splitlines():
+            line = line.split("  #")[0].strip()
+            if line.startswith("wormgear "):
+                out.append(("--help", line))
+    return out
+
+
+COMMANDS = _command_lines()
+
+
+@pytest.mark.parametrize("where,line", COMMANDS, ids=[f"{w}: {l[:60]}" for w, l in COMMANDS])
+def test_every_documented_command_parses(where, line):
+    argv = shlex.split(line)[1:]
+    args = cli.build_parser().parse_args(argv)
+    named = {s.name for s in scenarios.list_scenarios()}
+    if args.command in ("simulate", "sweep") and getattr(args, "scenario", None):
+        assert args.scenario in named or args.scenario.endswith((".toml", ".json")), line
+    if args.command == "sweep" and not (args.grid or args.random):
+        assert scenarios.load_scenario(args.scenario).sweep, f"{line}: the scenario has no [sweep]"
+
+
+def test_every_scenario_is_documented():
+    text = (REPO / "docs" / "cli.md").read_text()
+    for s in scenarios.list_scenarios():
+        assert f"`{s.name}`" in text, s.name
+
+
+def test_links_and_images_resolve():
+    for page in PAGES:
+        for target in re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", page.read_text()):
+            if "://" in target:
+                continue
+            assert (page.parent / target).exists(), f"{page.name}: {target}"
