@@ -71,9 +71,10 @@ class Log:
     the text itself and only doubles '%', which is undone here.
     """
 
-    def __init__(self, with_logger: bool = True):
+    def __init__(self, with_logger: bool = True, formatted: bool = False):
         self.records: list[tuple[int, str, str]] = []
         self.strict = True
+        self.formatted = formatted      # True: messages pass a formatting proxy first
         self.callbacks = fmi2CallbackFunctions()
         if with_logger:
             self._logger = fmi2CallbackLoggerTYPE(self._log)
@@ -82,7 +83,9 @@ class Log:
         self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
 
     def _log(self, env, instance, status, category, message):
-        self.records.append((status, category.decode(), message.decode().replace("%%", "%")))
+        text = message.decode()
+        self.records.append((status, category.decode(),
+                             text if self.formatted else text.replace("%%", "%")))
 
     def since(self, n: int) -> list[tuple[int, str, str]]:
         return self.records[n:]
@@ -295,7 +298,7 @@ def test_instantiate_rejects_bad_arguments(native):
                                0, 0) is None
     assert re.search("GUID .* does not match", log.records[-1][2])
     assert log.records[-1][0] == ERROR
-    # a '%' in the text must reach the logger literally (it treats messages as formats)
+    # a '%' in the text must reach the logger literally (see test_percent_signs_survive)
     assert fmu.fmi2Instantiate(b"x", CS, b"{%s%n%d}", b"", cb, 0, 0) is None
     assert "{%s%n%d}" in log.records[-1][2]
     assert fmu.fmi2Instantiate(b"x", 7, guid, b"", cb, 0, 0) is None
@@ -314,6 +317,22 @@ def test_instantiate_rejects_bad_arguments(native):
         c = fmu.fmi2Instantiate(b"x", kind, guid, None, cb, 0, 0)
         assert c is not None
         fmu.fmi2FreeInstance(c)
+    fmu.freeLibrary()
+
+
+_PROXIED_LOGS: list = []    # fmpy's proxy keeps a raw pointer to the logger: keep it alive
+
+
+def test_percent_signs_survive_a_formatting_logger(native):
+    """The logger treats its message as a printf format: a literal '%' must arrive doubled."""
+    from fmpy.logging import addLoggerProxy
+    log = Log(formatted=True)
+    _PROXIED_LOGS.append(log)
+    addLoggerProxy(byref(log.callbacks))     # the host formats, as FMI 2.0 allows
+    fmu = FMU2Slave(guid=native.guid, unzipDirectory=native.unzipdir,
+                    modelIdentifier=native.name, instanceName="x")
+    assert fmu.fmi2Instantiate(b"x", CS, b"{50%% off}", b"", byref(log.callbacks), 0, 0) is None
+    assert "'{50%% off}'" in log.records[-1][2]      # sent as '%%%%', formatted to '%%'
     fmu.freeLibrary()
 
 
@@ -1128,7 +1147,11 @@ def probe_dir():
     (src / "all.c").write_text(PROBE_ALL_C)
     binary = root / "binaries" / fmpy.platform / ("LayerProbe" + fmpy.sharedLibraryExtension)
     binary.parent.mkdir(parents=True)
-    cmd = [cc, "-std=c99", "-shared", "-fPIC", "-fvisibility=hidden", "-O2", "-Wall",
+    # under a sanitizer run (ASan preloaded into Python) the probe is instrumented too
+    sanitize = "libasan" in os.environ.get("LD_PRELOAD", "")
+    flags = ["-O1", "-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all"] \
+        if sanitize else ["-O2"]
+    cmd = [cc, "-std=c99", "-shared", "-fPIC", "-fvisibility=hidden", *flags, "-Wall",
            "-Wextra", "-Wpedantic", "-Werror", "-I", str(src),
            "-I", str(repo / "fmu" / "src"), "-I", str(repo / "fmu" / "include"),
            "-I", str(Path(fmpy.__file__).parent / "c-code"),

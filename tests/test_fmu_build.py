@@ -45,6 +45,7 @@ def test_c_table_matches_model_description(fmu_paths, tmp_path, name):
 def test_rebuilt_from_its_own_sources_gives_identical_results(fmu_paths, tmp_path, name):
     unzipdir = Path(extract(fmu_paths[name], str(tmp_path / "unzipped")))
     shutil.rmtree(unzipdir / "binaries")
+    (tmp_path / "cmake").mkdir()
     build_platform_binary(unzipdir, build_dir=tmp_path / "cmake")
     rebuilt = tmp_path / f"{name}.fmu"
     shutil.make_archive(str(rebuilt.with_suffix("")), "zip", unzipdir)

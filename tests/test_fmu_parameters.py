@@ -3,7 +3,7 @@ names the parameter; nothing crashes."""
 import math
 
 import pytest
-from fmpy.fmi2 import FMICallException
+from fmpy.fmi1 import FMICallException
 
 from fmu_helpers import Instance
 

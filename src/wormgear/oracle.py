@@ -88,6 +88,13 @@ def mesh_factor(p_mesh, eta_WG, eta_GW, p_th):
     return 1.0 + 0.5 * ((A + B) * h + (A - B) * h * h)
 
 
+def _mesh_factor_scalar(p_mesh: float, eta_WG: float, eta_GW: float, p_th: float) -> float:
+    """mesh_factor for one float (math instead of numpy: the root searches call it often)."""
+    A, B = 1.0 / eta_WG - 1.0, 1.0 - eta_GW
+    h = math.tanh(4.0 * p_mesh / p_th)
+    return 1.0 + 0.5 * ((A + B) * h + (A - B) * h * h)
+
+
 def creep_power(eta_WG, eta_GW, p_th):
     """p* < 0 with f(p*) = 0 for a self-locking gear (eta_GW < 0), else None."""
     if eta_GW >= 0:
@@ -145,9 +152,22 @@ def torsen_bias_ratio(p: GearParameters, T=None):
 
 # ---------------------------------------------------------------- time simulation
 
-def _bisect_newton(fun, x0, scale):
-    """Root of a scalar function by secant-safeguarded bisection (independent of the C)."""
+def _find_root(fun, x0, scale):
+    """Root of a scalar function near x0: secant steps, else bracket + Illinois regula falsi
+    (the oracle's own method, independent of the C physics' Newton)."""
     x0 = float(x0)
+    tol = 1e-14 * max(abs(scale), 1.0)
+    a, b = x0, x0 + 1e-4 * max(abs(scale), 1.0)
+    ga, gb = fun(a), fun(b)
+    for _ in range(60):
+        if gb == 0.0:
+            return b
+        if gb == ga:
+            break
+        c = b - gb * (b - a) / (gb - ga)
+        if abs(c - b) <= tol + 1e-13 * abs(c):
+            return c
+        a, ga, b, gb = b, gb, c, fun(c)
     g0 = fun(x0)
     if g0 == 0.0:
         return x0
@@ -156,7 +176,7 @@ def _bisect_newton(fun, x0, scale):
     for _ in range(400):
         for b in (x0 + step, x0 - step):
             gb = fun(b)
-            if np.sign(gb) != np.sign(ga):
+            if (gb > 0) != (ga > 0):
                 break
         else:
             step *= 2.0
@@ -164,12 +184,12 @@ def _bisect_newton(fun, x0, scale):
         break
     else:
         raise RuntimeError("no sign change found")
-    for _ in range(200):  # Illinois regula falsi: converges superlinearly, never leaves [a, b]
+    for _ in range(300):
         c = b - gb * (b - a) / (gb - ga)
         gc = fun(c)
-        if gc == 0.0 or abs(b - a) <= 1e-13 * max(abs(c), scale):
+        if gc == 0.0 or abs(b - a) <= tol + 1e-13 * abs(c):
             return c
-        if np.sign(gc) == np.sign(gb):
+        if (gc > 0) == (gb > 0):
             ga *= 0.5
         else:
             a, ga = b, gb
@@ -198,19 +218,20 @@ def worm_drive_forces(p: GearParameters, J_P, J_S, tau_worm, tau_sun, w_S, T=Non
     Unknowns: the sun mesh torque and the acceleration; both inertia equations and the
     mesh law are solved together (by a root search on the mesh torque)."""
     R = r_wg(p)
-    eta_WG, eta_GW = efficiencies(p, T)
+    eta_WG, eta_GW = (float(e) for e in efficiencies(p, T))
+    w_S = float(w_S)
     w_P = R * w_S
 
     def accel_mismatch(tau_Sm):
-        f = float(mesh_factor(-tau_Sm * w_S, eta_WG, eta_GW, p.p_th))
+        f = _mesh_factor_scalar(-tau_Sm * w_S, eta_WG, eta_GW, p.p_th)
         tau_S = tau_Sm + p.mu_SC * w_S
         tau_P = -tau_Sm * f / R + p.mu_WC * w_P
         a_from_sun = (tau_sun - tau_S) / J_S
         a_from_worm = (tau_worm - tau_P) / (J_P * R)
         return (a_from_worm - a_from_sun) * J_S * J_P * R * R
 
-    tau_Sm = _bisect_newton(accel_mismatch, 0.0, abs(tau_sun) + abs(R * tau_worm) + 1.0)
-    f = float(mesh_factor(-tau_Sm * w_S, eta_WG, eta_GW, p.p_th))
+    tau_Sm = _find_root(accel_mismatch, 0.0, abs(tau_sun) + abs(R * tau_worm) + 1.0)
+    f = _mesh_factor_scalar(-tau_Sm * w_S, eta_WG, eta_GW, p.p_th)
     tau_S = tau_Sm + p.mu_SC * w_S
     tau_P = -tau_Sm * f / R + p.mu_WC * w_P
     return dict(tau_S=tau_S, tau_P=tau_P, a_S=(tau_sun - tau_S) / J_S, f=f, p=-tau_Sm * w_S,
@@ -235,7 +256,7 @@ def torsen_forces(p: GearParameters, x, inputs: dict, J_C, J_L, J_R, case_drive=
                   T=None) -> dict:
     """Accelerations and torques of the Torsen T-1 at state x = (w_C, w_d)."""
     R = r_wg(p)
-    eta_WG, eta_GW = efficiencies(p, T)
+    eta_WG, eta_GW = (float(e) for e in efficiencies(p, T))
     w_C, d = float(x[0]), float(x[1])
     if case_drive == CASE_SPEED:
         w_C = inputs.get("w_case", 0.0)
@@ -249,8 +270,8 @@ def torsen_forces(p: GearParameters, x, inputs: dict, J_C, J_L, J_R, case_drive=
             tau_Pm = tau_W - p.mu_WC * w_P
 
             def mesh(tau_Sm):
-                return R * tau_Pm + tau_Sm * float(mesh_factor(-tau_Sm * w_rel, eta_WG, eta_GW, p.p_th))
-            tau_Sm = _bisect_newton(mesh, -R * tau_Pm, abs(R * tau_Pm) + 1.0)
+                return R * tau_Pm + tau_Sm * _mesh_factor_scalar(-tau_Sm * w_rel, eta_WG, eta_GW, p.p_th)
+            tau_Sm = _find_root(mesh, -R * tau_Pm, abs(R * tau_Pm) + 1.0)
             out.append(tau_Sm + p.mu_SC * w_rel)
         return out
 
@@ -263,7 +284,7 @@ def torsen_forces(p: GearParameters, x, inputs: dict, J_C, J_L, J_R, case_drive=
         return 0.5 * (aL + aR) - (inputs.get("tau_case", 0.0) + tau_SL + tau_SR) / J_C
 
     scale = abs(inputs.get("tau_case", 0.0)) + abs(tau_left) + abs(tau_right) + 1.0
-    tau_W = _bisect_newton(case_balance, 0.0, scale / abs(R))
+    tau_W = _find_root(case_balance, 0.0, scale / abs(R))
     tau_SL, tau_SR = sun_torques(tau_W)
     a_L, a_R = (tau_left - tau_SL) / J_L, (tau_right - tau_SR) / J_R
     return dict(a_C=0.5 * (a_L + a_R), a_d=0.5 * (a_L - a_R), tau_axle_L=-tau_SL,
