@@ -501,6 +501,23 @@ def test_instances_are_independent(model):
     assert same_bits(np.vstack([first, rest]), want)
 
 
+def test_concurrent_instances_match_sequential_runs(model):
+    """No shared mutable state: instances stepped in parallel threads give the same bits."""
+    from concurrent.futures import ThreadPoolExecutor
+    start = SCENARIO[model.name]
+
+    def run(k: int) -> np.ndarray:
+        with Inst(model, name=f"t{k}") as i:
+            i.start({**start, **{model.vars("input", "Real")[0].name: 1.0 + k}})
+            return cs_trajectory(i, 0.0, 150)
+
+    sequential = [run(k) for k in range(8)]
+    with ThreadPoolExecutor(max_workers=8) as pool:
+        parallel = list(pool.map(run, range(8)))
+    assert all(same_bits(a, b) for a, b in zip(sequential, parallel))
+    assert not same_bits(sequential[0], sequential[1])    # the runs do differ
+
+
 # --------------------------------------------------------------------- argument checking
 
 def test_null_arrays(model):
@@ -1268,6 +1285,17 @@ def test_probe_non_finite_derivatives_discard_the_step(probe_dir):
         p.fmu.doStep(0.0, 0.5)
         p.fmu.freeFMUstate(before)
         p.fmu.terminate()
+
+
+def test_probe_runaway_step_count_is_discarded(probe_dir):
+    """A problem far too stiff for the step: bounded work, then fmi2Discard."""
+    with Probe(probe_dir) as p:
+        p.init({"u": 1.0, "k": 1e11}, {"mode": 2})
+        expect(p.log, lambda: p.fmu.doStep(0.0, 1.0), status=DISCARD,
+               match=r"1000000 internal steps did not reach t = 1")
+        t = p.fmu.getRealStatus(fmi2LastSuccessfulTime)
+        assert 0.0 < t < 1.0
+        assert p.x() == pytest.approx([1.0] * 4, rel=1e-9)   # stable while it ran
 
 
 def test_probe_booleans_integers_and_messages(probe_dir):

@@ -124,7 +124,9 @@ CosimResult cosim_integrate(ModelEnv *env, ModelData *m, double t0, double t_end
     h = (isfinite(*h_hint) && *h_hint > 0.0 && *h_hint < span) ? *h_hint : span;
 
     for (;;) {
-        double h_min = 16.0 * DBL_EPSILON * fmax(fabs(t), fabs(t_end));
+        /* below 16 ulps of t the step cannot advance time reliably; the second floor
+         * bounds the work on a communication step that starts at t = 0 */
+        double h_min = 16.0 * DBL_EPSILON * fabs(t);
         double err, fac;
         int last = 0, stage_result;
 
