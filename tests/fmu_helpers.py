@@ -3,18 +3,18 @@ from __future__ import annotations
 
 import shutil
 import tempfile
-from ctypes import byref
-
 import numpy as np
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE,
                        fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 from fmpy.fmi1 import calloc, free
-from fmpy.logging import addLoggerProxy
 
 
 class LogCapture:
-    """FMI callbacks whose logger keeps (status, category, message) of every call."""
+    """FMI callbacks whose logger keeps (status, category, message) of every call.
+
+    No printf proxy: our FMI layer formats its messages itself (and fmpy's proxy keeps
+    one target per process, which would mix up the logs of coexisting instances)."""
 
     def __init__(self):
         self.records = []
@@ -23,7 +23,6 @@ class LogCapture:
         self.callbacks.logger = self._logger
         self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        addLoggerProxy(byref(self.callbacks))
 
     def _log(self, env, instance, status, category, message):
         self.records.append((status, category.decode(), message.decode()))
