@@ -440,3 +440,35 @@ def test_info_from_declaration_and_from_the_built_fmu_agree(capsys, fmu_dir, mod
     for s in d.scalars:
         if s.causality in ("input", "output") and "[" not in s.name:
             assert f"| `{s.name}` | {s.causality} |" in decl
+
+
+def test_bias_map_is_what_the_torsen_fmu_does(capsys, fmu_dir, tmp_path):
+    """Two points of the bias map against TorsenT1 runs with the same geometry: the map's
+    1/(eta_WG*eta_GW) from the single gear is the bias the differential shows slipping."""
+    run(capsys, "map", "bias", "--fmu-dir", fmu_dir, "--out", tmp_path, "--alpha", "20",
+        "--lambda", "8,15", "--k", "0.05,0.06")
+    rows = [r for r in csv.DictReader(open(tmp_path / "map_alpha20.csv")) if r["k"] == "0.06"]
+    code, _, err = run(capsys, "sweep", "torsen-bias-study", "--fmu-dir", fmu_dir, "--out", tmp_path,
+                       "--set", "frictionParameterization=FrictionCoefficientAndGeometry",
+                       "--set", "k=0.06", "--set", "alpha=20 deg", "--grid", "lambda=8,15 deg",
+                       "--jobs", "1", "--no-progress", "--no-plot")
+    assert code == 0, err
+    swept = read_table(tmp_path / "torsen-bias-study_sweep.csv")
+    assert [r["lambda [deg]"] for r in swept] == [8.0, 15.0]
+    for m, s in zip(rows, swept):
+        assert s["status"] == "ok" and s["slip_fraction"] > 0.5
+        assert s["bias_ratio_mean"] == pytest.approx(float(m["bias_ratio"]), rel=1e-6)
+
+
+def test_parquet_table_or_a_clear_message(capsys, fmu_dir, tmp_path):
+    code, _, err = run(capsys, "sweep", "worm-drive-startup", "--fmu-dir", fmu_dir, "--grid", "k=0.05,0.08",
+                       "--stop-time", "0.2", "--jobs", "1", "--no-progress", "--no-plot",
+                       "--table", tmp_path / "t.parquet")
+    try:
+        import pyarrow.parquet as pq
+    except ImportError:
+        assert code == 2 and "pip install pyarrow" in err and "--table" in err
+        return
+    assert code == 0, err
+    table = pq.read_table(tmp_path / "t.parquet").to_pydict()
+    assert table["k"] == [0.05, 0.08] and table["status"] == ["ok", "ok"]

@@ -404,6 +404,9 @@ def cmd_sweep(args) -> int:
                         "--grid k=0.04:0.12:5 or --random eta_WG=0.6:0.9 --samples 20")
     if args.jobs is not None and args.jobs < 1:
         raise UserError("--jobs must be at least 1")
+    table_path = args.table or args.out / f"{s.name.replace(' ', '_')}_sweep.csv"
+    if table_path.suffix.lower() == ".parquet":
+        sweep.check_parquet()  # before the runs, not after
     fmu = scenarios.resolve_fmu(s.fmu, _fmu_dir(args))
     model = scenarios.FmuModel.open(fmu)
     if base:  # --set may also name inputs: move those to the scenario's inputs
@@ -414,7 +417,7 @@ def cmd_sweep(args) -> int:
                            progress=not args.no_progress, connect_timeout=args.connect_timeout)
     seconds = time.perf_counter() - t0
     stem = s.name.replace(" ", "_") + "_sweep"
-    table = sweep.write_table(rows, args.table or args.out / f"{stem}.csv")
+    table = sweep.write_table(rows, table_path)
     ok = [r for r in rows if r["status"] == "ok"]
     metric = args.metric or DEFAULT_METRIC.get(model.name, "P_loss_end")
     if ok and metric not in ok[0]:

@@ -255,17 +255,22 @@ def columns(rows: list[dict]) -> list[str]:
     return first + [c for c in seen if c not in first + tail] + tail
 
 
+def check_parquet() -> None:
+    try:
+        import pyarrow  # noqa: F401
+    except ImportError:
+        raise UserError("writing Parquet needs pyarrow (pip install pyarrow); "
+                        "or write CSV with --table results.csv") from None
+
+
 def write_table(rows: list[dict], path: Path) -> Path:
     """CSV (default) or Parquet (.parquet, needs pyarrow)."""
     path.parent.mkdir(parents=True, exist_ok=True)
     cols = columns(rows)
     if path.suffix.lower() == ".parquet":
-        try:
-            import pyarrow as pa
-            import pyarrow.parquet as pq
-        except ImportError:
-            raise UserError("writing Parquet needs pyarrow (pip install pyarrow); "
-                            "or write CSV with --table results.csv") from None
+        check_parquet()
+        import pyarrow as pa
+        import pyarrow.parquet as pq
         table = pa.table({c: [r.get(c) for r in rows] for c in cols})
         pq.write_table(table, path)
         return path
