@@ -1460,7 +1460,7 @@ torque <code>tau_0</code> is <code>|p*|/|tau_0|</code>.</p></html>"));
     end Function;
   end Icons;
 
-  annotation (version="0.1.0", versionDate="2025-01-01",
+  annotation (version="0.1.0",
     Documentation(info="<html>
 <p><b>WormGear</b> models the sun-planet worm gear: a planetary set of carrier, worm
 (the planet) and sun in which sun and worm mesh as a worm drive, the building block of the
