@@ -457,7 +457,8 @@ def cmd_info(args) -> int:
         return 0
     w = max(len(r["name"]) for r in rows)
     for r in rows:
-        _say(f"{r['name']:{w}s}  {r['causality']:10s} {r['unit']:10s} {r['start']:>12s}  {r['description']}")
+        start = r["start"] if len(r["start"]) <= 22 else r["start"][:19] + "..."
+        _say(f"{r['name']:{w}s}  {r['causality']:10s} {r['unit']:10s} {start:>22s}  {r['description']}")
     return 0
 
 
