@@ -152,8 +152,12 @@ def run_me(path: str, s: Scenario, names: list[str]) -> dict:
     signals["time"] = t
     for k in s.inputs:
         signals[k] = s.input_fn(k)(t)
+    # fmpy's CVode right-hand side sets time and states but not the inputs: they change only
+    # at communication points, so time-varying inputs jump there and CVode cannot meet
+    # 1e-11 across those jumps (it stops with repeated error-test failures). 1e-9 suffices.
+    rtol = 1e-11 if s.constant_inputs else 1e-9
     r = simulate_fmu(path, fmi_type="ModelExchange", start_values=fmu_start_values(s), input=signals,
-                     stop_time=s.t_end, output_interval=s.dt, relative_tolerance=1e-11, output=names)
+                     stop_time=s.t_end, output_interval=s.dt, relative_tolerance=rtol, output=names)
     return {"time": np.asarray(r["time"]), **{name: np.asarray(r[name], dtype=float) for name in names}}
 
 
@@ -192,13 +196,7 @@ def twin_results():
     return get
 
 
-ME_RAMP_FAILS = pytest.mark.xfail(
-    strict=True, reason="TorsenT1 speed drive in Model Exchange with a ramping w_case input: CVode stops "
-    "early (error test fails at t ~ 0.012 s); reported to the FMU owner")
-
-
-@pytest.mark.parametrize("scenario", [pytest.param(s, marks=ME_RAMP_FAILS) if s.id == "torsen-speed-drive" else s
-                                      for s in SCENARIOS], ids=lambda s: s.id)
+@pytest.mark.parametrize("scenario", SCENARIOS, ids=lambda s: s.id)
 def test_model_exchange_fmu_agrees_with_the_modelica_twin(scenario, fmu_dir, twin_results):
     decl = declaration(scenario.fmu)
     names = pointwise_outputs(scenario, compared_outputs(decl))
