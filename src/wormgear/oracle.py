@@ -253,54 +253,83 @@ def simulate_worm_drive(p: GearParameters, J_P, J_S, tau_worm, tau_sun, t_end, d
 
 
 def torsen_forces(p: GearParameters, x, inputs: dict, J_C, J_L, J_R, case_drive=CASE_TORQUE,
-                  T=None) -> dict:
-    """Accelerations and torques of the Torsen T-1 at state x = (w_C, w_d)."""
+                  T=None, guess=None) -> dict:
+    """Accelerations and torques of the Torsen T-1 at state x = (w_C, w_d).
+
+    Unknowns: both sun mesh torques. Equations: the two worm torques are equal (massless
+    worms, lossless 1:1 coupling), and the case moves as the mean of the axles. Solved
+    together by a damped two-dimensional Newton iteration with a difference Jacobian, from
+    `guess` (a 2-list, updated in place) so that the solution stays on one branch.
+
+    A self-locking differential (eta_GW < 0) has solutions only up to a creep slip of the
+    order p_th/torque; beyond it this raises, as a fixed-step RK4 stage can land there.
+    Follow locked differentials with an adaptive integrator (the FMUs do)."""
     R = r_wg(p)
     eta_WG, eta_GW = (float(e) for e in efficiencies(p, T))
     w_C, d = float(x[0]), float(x[1])
     if case_drive == CASE_SPEED:
         w_C = inputs.get("w_case", 0.0)
     tau_left, tau_right = inputs.get("tau_left", 0.0), inputs.get("tau_right", 0.0)
-
-    def sun_torques(tau_W):
-        # With the common worm torque tau_W known, each sun torque follows from its gear:
-        # R*tau_Pm = -tau_Sm*f(p) with p = -tau_Sm*w_rel; solve each by root search.
-        out = []
-        for w_rel, w_P in ((d, R * d), (-d, -R * d)):
-            tau_Pm = tau_W - p.mu_WC * w_P
-
-            def mesh(tau_Sm):
-                return R * tau_Pm + tau_Sm * _mesh_factor_scalar(-tau_Sm * w_rel, eta_WG, eta_GW, p.p_th)
-            tau_Sm = _find_root(mesh, -R * tau_Pm, abs(R * tau_Pm) + 1.0)
-            out.append(tau_Sm + p.mu_SC * w_rel)
-        return out
-
-    def case_balance(tau_W):
-        tau_SL, tau_SR = sun_torques(tau_W)
-        aL = (tau_left - tau_SL) / J_L  # left axle acceleration
-        aR = (tau_right - tau_SR) / J_R
-        if case_drive == CASE_SPEED:
-            return 0.5 * (aL + aR) - inputs.get("a_case", 0.0)
-        return 0.5 * (aL + aR) - (inputs.get("tau_case", 0.0) + tau_SL + tau_SR) / J_C
-
     scale = abs(inputs.get("tau_case", 0.0)) + abs(tau_left) + abs(tau_right) + 1.0
-    tau_W = _find_root(case_balance, 0.0, scale / abs(R))
-    tau_SL, tau_SR = sun_torques(tau_W)
+
+    def unpack(z):
+        tau_SLm, tau_SRm = z
+        tau_SL, tau_SR = tau_SLm + p.mu_SC * d, tau_SRm - p.mu_SC * d
+        # worm torques: tau_P = tau_Pm + mu_WC*w_P with R*tau_Pm = -tau_Sm*f
+        worm_L = -tau_SLm * _mesh_factor_scalar(-tau_SLm * d, eta_WG, eta_GW, p.p_th) / R + p.mu_WC * R * d
+        worm_R = -tau_SRm * _mesh_factor_scalar(tau_SRm * d, eta_WG, eta_GW, p.p_th) / R - p.mu_WC * R * d
+        return tau_SL, tau_SR, worm_L, worm_R
+
+    def residual(z):
+        tau_SL, tau_SR, worm_L, worm_R = unpack(z)
+        a_L, a_R = (tau_left - tau_SL) / J_L, (tau_right - tau_SR) / J_R
+        if case_drive == CASE_SPEED:
+            balance = 0.5 * (a_L + a_R) - inputs.get("a_case", 0.0)
+        else:
+            balance = 0.5 * (a_L + a_R) - (inputs.get("tau_case", 0.0) + tau_SL + tau_SR) / J_C
+        return np.array([R * (worm_L - worm_R), balance * J_L])
+
+    z = np.array(guess if guess is not None else [0.0, 0.0], dtype=float)
+    r = residual(z)
+    for _ in range(100):
+        jac = np.empty((2, 2))
+        for j in range(2):
+            dz = np.zeros(2)
+            dz[j] = 1e-7 * max(abs(z[j]), scale)
+            jac[:, j] = (residual(z + dz) - residual(z - dz)) / (2 * dz[j])
+        step = np.linalg.solve(jac, -r)
+        lam = 1.0
+        while lam > 1e-6:  # damping: accept only steps that shrink the residual
+            r_new = residual(z + lam * step)
+            if np.linalg.norm(r_new) < np.linalg.norm(r) or np.linalg.norm(r_new) == 0.0:
+                break
+            lam *= 0.5
+        z, r = z + lam * step, r_new
+        if np.linalg.norm(lam * step) <= 1e-14 * max(np.linalg.norm(z), scale):
+            break
+    else:
+        raise RuntimeError("Torsen equations did not converge")
+    if guess is not None:
+        guess[:] = list(z)
+    tau_SL, tau_SR, worm_L, _ = unpack(z)
     a_L, a_R = (tau_left - tau_SL) / J_L, (tau_right - tau_SR) / J_R
     return dict(a_C=0.5 * (a_L + a_R), a_d=0.5 * (a_L - a_R), tau_axle_L=-tau_SL,
-                tau_axle_R=-tau_SR, tau_W=tau_W, w_C=w_C, w_L=w_C + d, w_R=w_C - d)
+                tau_axle_R=-tau_SR, tau_W=worm_L, w_C=w_C, w_L=w_C + d, w_R=w_C - d)
 
 
 def simulate_torsen(p: GearParameters, inputs: dict, t_end, dt, J_C=0.05, J_L=1.0, J_R=1.0,
                     w_C_start=0.0, w_d_start=0.0, case_drive=CASE_TORQUE) -> dict:
     """Torsen T-1 with constant inputs, RK4 with step dt (non-thermal friction)."""
+    guess = [0.0, 0.0]
+
     def rhs(x):
-        fo = torsen_forces(p, x, inputs, J_C, J_L, J_R, case_drive)
+        fo = torsen_forces(p, x, inputs, J_C, J_L, J_R, case_drive, guess=guess)
         return np.array([0.0 if case_drive == CASE_SPEED else fo["a_C"], fo["a_d"]])
 
     w0 = inputs.get("w_case", 0.0) if case_drive == CASE_SPEED else w_C_start
     t, xs = _rk4(rhs, [w0, w_d_start], t_end, dt)
-    forces = [torsen_forces(p, x, inputs, J_C, J_L, J_R, case_drive) for x in xs]
+    guess[:] = [0.0, 0.0]
+    forces = [torsen_forces(p, x, inputs, J_C, J_L, J_R, case_drive, guess=guess) for x in xs]
     out = {k: np.array([fo[k] for fo in forces]) for k in forces[0]}
     out.update(time=t, w_d=xs[:, 1])
     return out
