@@ -404,8 +404,10 @@ def shared_library_suffix() -> str:
 VARIANT_FLAGS = {
     "release": ["-O2"],
     "debug": ["-O0", "-g"],
+    # float-cast-overflow is not part of gcc's -fsanitize=undefined: asked for explicitly.
     "sanitize": ["-O1", "-g", "-fno-omit-frame-pointer",
-                 "-fsanitize=address,undefined", "-fno-sanitize-recover=all"],
+                 "-fsanitize=address,undefined,float-cast-overflow",
+                 "-fno-sanitize-recover=all"],
 }
 
 
