@@ -68,7 +68,7 @@ class Sizes:
 
 FULL = Sizes(c_steps=10**6, c_reps=5, py_steps=20000, py_reps=5, end_time=1.0, c_runs=21,
              fmpy_runs=5, rumoca_runs=5, oracle_runs=3, builds=3, sweep=(10, 100, 1000),
-             sweep_reps=5)
+             sweep_reps=9)
 QUICK = Sizes(c_steps=10**4, c_reps=3, py_steps=300, py_reps=3, end_time=0.1, c_runs=3,
               fmpy_runs=2, rumoca_runs=2, oracle_runs=2, builds=2, sweep=(4, 8, 16),
               sweep_reps=3)
@@ -528,8 +528,27 @@ def sweep(exe: dict, models: dict, sizes: Sizes) -> dict:
 
 # ------------------------------------------------------------------ profile
 
-def profile_gear_step(exe: dict, models: dict, work: Path) -> list | None:
-    """Deterministic instruction profile (callgrind) of the gear's CS step loop."""
+def callgrind_calls(path: Path) -> dict:
+    """Calls per function name, summed over all call sites, from a callgrind output file."""
+    import re
+    names, calls, callee = {}, {}, None
+    pattern = re.compile(r"^c?fn=\((\d+)\)(?: (.*))?$")
+    for line in path.read_text(errors="replace").splitlines():
+        m = pattern.match(line)
+        if m:
+            if m.group(2):
+                names[m.group(1)] = m.group(2)
+            if line.startswith("cfn="):
+                callee = names.get(m.group(1), m.group(1))
+            continue
+        if line.startswith("calls=") and callee:
+            calls[callee] = calls.get(callee, 0) + int(line[6:].split()[0])
+    return calls
+
+
+def profile_gear_step(exe: dict, models: dict, work: Path) -> dict | None:
+    """Deterministic instruction profile (callgrind) of the gear's CS step loop: only the
+    loop is collected (set inputs, fmi2DoStep, get outputs), with everything it calls."""
     valgrind = shutil.which("valgrind")
     if not valgrind or not shutil.which("callgrind_annotate"):
         return None
@@ -537,7 +556,9 @@ def profile_gear_step(exe: dict, models: dict, work: Path) -> list | None:
     m, spec = models[name], STEP_SPECS[name]
     out = work / "callgrind.gear"
     steps = 20000
-    cmd = [valgrind, "--tool=callgrind", f"--callgrind-out-file={out}", str(exe["fmu"]), "step",
+    looped = steps + steps // 10 + 1   # the measured loop and its warm-up
+    cmd = [valgrind, "--tool=callgrind", f"--callgrind-out-file={out}",
+           "--toggle-collect=bench_step_loop*", str(exe["fmu"]), "step",
            str(m.dir), name, *m.value_args(spec["params"]), *step_inputs_args(spec),
            *sum((["-o", y] for y in m.outputs), []), "-h", repr(STEP_H), "-n", str(steps),
            "-r", "1"]
@@ -558,9 +579,14 @@ def profile_gear_step(exe: dict, models: dict, work: Path) -> list | None:
         where = line.split(")", 1)[-1].strip() if "(" in parts[1] else " ".join(parts[1:])
         func = where.split(" [", 1)[0].split(":", 1)[-1]
         if total:
-            rows.append(dict(function=func, share=count / total,
-                             per_step=count / (steps * 1.1)))   # loop plus 10 % warm-up
-    return rows[:12] if rows else None
+            rows.append(dict(function=func, share=count / total, per_step=count / looped))
+    if not rows:
+        return None
+    calls = callgrind_calls(out)
+    return dict(rows=rows[:12], instructions_per_step=total / looped,
+                evaluations_per_step=calls.get("model_evaluate", 0) / looped,
+                integrator_share=sum(r["share"] for r in rows if r["function"] == "cosim_integrate"),
+                fmi_share=sum(r["share"] for r in rows if r["function"].startswith(("wgl_", "fmi2"))))
 
 
 # ------------------------------------------------------------------ report
@@ -624,75 +650,108 @@ def targets(res: dict) -> list:
 
 def render(res: dict) -> str:
     mi, sizes = res["machine"], res["sizes"]
+    busy = res["wall_cpu"] > 1.15
     L = ["# WormGear benchmark", "",
          f"Machine: {mi['cpu']}, {mi['cores']} cores ({mi['usable_cores']} usable); "
          f"{mi['compiler']}; {mi['system']}.",
          f"Software: Python {mi['python']}, fmpy {mi['fmpy']}, rumoca {mi['rumoca']}, "
          f"numpy {mi['numpy']}. FMUs and C drivers compiled with -O2.",
          f"Run: {res['date']}, {res['mode']} sizes, {res['elapsed_s']:.0f} s in all; load average "
-         f"{mi['load_start']:.2f} at the start, {res['load_end']:.2f} at the end; C timings: "
-         f"median wall/CPU time {res['wall_cpu']:.2f} (1.00: the benchmark had its cores to itself).",
-         f"Command: `{res['command']}`", "",
-         "Every figure is the median of repeated runs; every ratio is taken within this run. "
-         f"Per-step loops run {sizes['c_steps']:,} steps (C) or {sizes['py_steps']:,} steps "
-         f"(fmpy) of h = {STEP_H:g} s with sinusoidal inputs, reading all outputs after each "
-         "step. Deviation: the largest difference from the oracle reference over the output "
-         "grid, relative to the largest magnitude of the compared output.", "",
-         "| Item | Median | Ratio | Max deviation | Notes |", "|---|---|---|---|---|"]
+         f"{mi['load_start']:.2f} at the start, {res['load_end']:.2f} at the end; median wall/CPU "
+         f"time of the C loops {res['wall_cpu']:.2f} (1.00: the benchmark had its cores to itself).",
+         f"Command: `{res['command']}`", ""]
+    if busy:
+        L += ["**The machine was busy during this run: wall times are inflated and ratios between "
+              "short and long runs are biased; the CPU column is the steadier figure. Rerun on "
+              "a quiet machine.**", ""]
+    L += ["Every figure is the median of repeated runs; every ratio is taken within this run, "
+          "from wall times. "
+          f"Per-step loops run {sizes['c_steps']:,} steps (C) or {sizes['py_steps']:,} steps "
+          f"(fmpy) of h = {STEP_H:g} s with sinusoidal inputs, reading all outputs after each "
+          "step. Max deviation: the largest difference from the oracle reference over the "
+          "output grid, relative to the largest magnitude of the compared output.", "",
+          "| Item | Wall (median) | CPU (median) | Ratio | Max deviation | Notes |",
+          "|---|---|---|---|---|---|"]
 
-    def row(item, value, ratio="", dev="", note=""):
-        L.append(f"| {item} | {value} | {ratio} | {dev} | {note} |")
+    def row(item, wall, cpu="", ratio="", dev="", note=""):
+        L.append(f"| {item} | {wall} | {cpu} | {ratio} | {dev} | {note} |")
 
     def section(title):
-        L.append(f"| **{title}** | | | | |")
+        L.append(f"| **{title}** | | | | | |")
 
     section("Per step from C (ratio: to the physics floor of the same FMU)")
     for name, r in res["c_step"].items():
         fl = r["floor"]["wall"]
         row(f"{name}: CS step (set inputs, fmi2DoStep, get outputs)", fmt_ns(r["cs"]["wall"]),
-            fmt_ratio(r["cs"]["wall"] / fl), "", f"{len(res['outputs'][name])} outputs")
+            fmt_ns(r["cs"]["cpu"]), fmt_ratio(r["cs"]["wall"] / fl), "",
+            f"{len(res['outputs'][name])} outputs read")
         row(f"{name}: ME evaluation (fmi2GetDerivatives after new time, inputs, states)",
-            fmt_ns(r["me"]["wall"]), fmt_ratio(r["me"]["wall"] / fl), "",
-            "with fmi2SetTime, fmi2SetReal, fmi2SetContinuousStates")
-        row(f"{name}: physics floor (model and physics only)", fmt_ns(fl), "1.00x", "",
+            fmt_ns(r["me"]["wall"]), fmt_ns(r["me"]["cpu"]), fmt_ratio(r["me"]["wall"] / fl), "",
+            "includes fmi2SetTime, fmi2SetReal, fmi2SetContinuousStates")
+        row(f"{name}: physics floor (model and physics only)", fmt_ns(fl),
+            fmt_ns(r["floor"]["cpu"]), "1.00x", "",
             "one model evaluation + Euler update, no FMI layer")
     section("Per step through fmpy FMU2Slave (ratio: to the CS step from C)")
     for name, r in res["fmpy_step"].items():
-        row(f"{name}: CS step via FMU2Slave", fmt_ns(r["wall"]),
-            fmt_ratio(r["wall"] / res["c_step"][name]["cs"]["wall"]), "", "ctypes calls")
+        row(f"{name}: CS step via FMU2Slave", fmt_ns(r["wall"]), fmt_ns(r["cpu"]),
+            fmt_ratio(r["wall"] / res["c_step"][name]["cs"]["wall"]), "",
+            "setReal, doStep, getReal through ctypes")
     for key, sc in res["scenarios"].items():
         section(f"Scenario {sc['fmu']}, {sc['end']:g} s, {sc['points']} points "
                 f"(ratio: wall time to the FMU from C)")
         for r in sc["rows"]:
-            row(r["peer"], fmt_s(r["wall_s"]), fmt_ratio(r["ratio"]), fmt_dev(r["deviation"]),
-                r["note"])
+            row(r["peer"], fmt_s(r["wall_s"]), fmt_s(r["cpu_s"]), fmt_ratio(r["ratio"]),
+                fmt_dev(r["deviation"]), r["note"])
     section("Build and size")
     b = res["build"]
-    row("all FMUs, from scratch (generate, compile, zip)", fmt_s(b["total_s"]), "", "",
+    row("all FMUs, from scratch (generate, compile, zip)", fmt_s(b["total_s"]), "", "", "",
         f"median of {len(b['totals'])} builds")
     for name, kb in b["size_kb"].items():
-        row(f"{name}.fmu", f"{kb:.1f} kB", "", "",
+        row(f"{name}.fmu", f"{kb:.1f} kB", "", "", "",
             f"binary {b['binary_kb'][name]:.1f} kB; build {b['per_fmu_s'][name]:.2f} s")
     sw = res["sweep"]
     section(f"Sweep: the {WORM_DRIVE.fmu} scenario N times, {sw['swept']} "
-            "(ratio: cost per scenario to that of the largest N; speedup to 1 thread)")
+            "(ratio: wall time per scenario to that of the largest N)")
     for r in sw["rows"]:
         row(f"N = {r['n']}, {r['threads']} thread{'s' if r['threads'] > 1 else ''}",
-            fmt_s(r["wall_s"]), fmt_ratio(r["linearity"]), "",
+            fmt_s(r["wall_s"]), fmt_s(r["cpu_s"]), fmt_ratio(r["linearity"]), "",
             f"{r['per_scenario_us']:.0f} µs per scenario"
-            + (f"; speedup {r['speedup']:.2f}x" if r["threads"] > 1 else ""))
+            + (f"; speedup to 1 thread {r['speedup']:.2f}x; busy cores (CPU/wall) "
+               f"{r['cpu_s'] / r['wall_s']:.2f}" if r["threads"] > 1 else ""))
     section("Targets")
     for t in res["targets"]:
-        row(t["target"], t["value"], "", "", "met" if t["met"] else "**missed**")
+        row(t["target"], t["value"], "", "", "", "met" if t["met"] else "**missed**")
     L.append("")
     for key, sc in res["scenarios"].items():
         L.append(f"Scenario {sc['fmu']}: {sc['title']}; compared: {', '.join(sc['compare'])}; "
                  f"output grid {sc['grid']:g} s.")
-    if res.get("profile"):
-        L += ["", "Where the gear's CS step spends its instructions (callgrind, "
-              "self cost):", "", "| Function | Share | Instructions per step |", "|---|---|---|"]
-        for p in res["profile"]:
+    L.append("fmpy runs use the unzipped FMU (no unzip per run) and simulate_fmu's defaults "
+             "otherwise (it validates the model description each run). rumoca simulates a "
+             "wrapper that instantiates the twin WormGear.FMU.<Name> with the same parameters "
+             "and binds its inputs to the same constants. A sweep starts its threads anew, each "
+             "scenario is one instantiate-run-free in its thread, all on one loaded library; "
+             "the two-thread speedup needs the second core idle, which a shared machine does "
+             "not always grant.")
+    prof = res.get("profile")
+    if prof:
+        L += ["", "Where the gear's CS step spends its instructions (callgrind, the step loop only, "
+              f"self cost, largest first; {prof['instructions_per_step']:.0f} instructions and "
+              f"{prof['evaluations_per_step']:.2f} model evaluations per step):", "",
+              "| Function | Share | Instructions per step |", "|---|---|---|"]
+        for p in prof["rows"]:
             L.append(f"| {p['function']} | {p['share'] * 100:.1f} % | {p['per_step']:.0f} |")
+        L += ["", "Why the gear misses its targets: with the thermal model off its derivatives "
+              "(E_loss, E_heat, T) do not depend on its states, so over a communication step with "
+              "the inputs held they are constant and one evaluation plus an Euler update is the "
+              f"exact answer (that is the floor). The CS step instead evaluates the model "
+              f"{prof['evaluations_per_step']:.0f} times (once after the new inputs, then the six "
+              "trial stages of the Dormand-Prince step) and spends "
+              f"{prof['integrator_share'] * 100:.0f} % of its instructions in the integrator's own "
+              "stage, error-norm and step-size arithmetic; the FMI layer's argument checks in "
+              f"get/set/doStep take {prof['fmi_share'] * 100:.0f} %. What would close it: a model "
+              "hook that says whether the derivatives are free of the states (the gear: thermal "
+              "model off), and in cosim_integrate, when it says so, x += h*dx from the derivatives "
+              "already evaluated, with no stages and no error estimate."]
     return "\n".join(L) + "\n"
 
 
@@ -733,6 +792,7 @@ def main(argv=None) -> int:
         res["sweep"] = sweep(exe, models, sizes)
         res["targets"] = targets(res)
         gear_missed = not all(t["met"] for t in res["targets"][:2])
+        res["profile"] = None
         if not args.quick and not args.no_profile and gear_missed:
             res["profile"] = profile_gear_step(exe, models, work)
         ratios = [r[k]["wall"] / r[k]["cpu"] for r in res["c_step"].values()
