@@ -1,0 +1,188 @@
+"""Reliability of the FMUs under hostile hosts, through the C drivers of fmu/host:
+valgrind memcheck, the sanitizers, 64 instances on 8 threads, a long co-simulation with
+its energy balances, and bounded fuzzing.
+
+Budgets come from the environment (scripts/reliability.sh sets the CI values):
+  WORMGEAR_RELIABILITY_STRICT=1   a missing tool (valgrind, clang/libFuzzer) fails instead
+                                  of skipping
+  WORMGEAR_LONGRUN_STEPS          co-simulation steps of the long run (default 10^6)
+  WORMGEAR_FUZZ_SECONDS           fuzzing time per FMU (default 5)
+"""
+import json
+import os
+import re
+import shutil
+
+import pytest
+
+from wormgear import fmubuild, reliability as rel
+
+STRICT = os.environ.get("WORMGEAR_RELIABILITY_STRICT") == "1"
+LONGRUN_STEPS = int(float(os.environ.get("WORMGEAR_LONGRUN_STEPS", "1e6")))
+FUZZ_SECONDS = int(os.environ.get("WORMGEAR_FUZZ_SECONDS", "5"))
+NAMES = fmubuild.MODEL_NAMES
+
+
+def need(tool: str) -> str:
+    path = shutil.which(tool)
+    if path is None:
+        message = f"{tool} is not installed (scripts/reliability.sh installs it)"
+        if STRICT:
+            pytest.fail(message)
+        pytest.skip(message)
+    return path
+
+
+def need_clang() -> str:
+    cc = rel.clang()
+    if cc is None:
+        need("clang")
+    return cc
+
+
+def show(result) -> str:
+    return f"exit code {result.returncode}\n--- stdout\n{result.stdout[-4000:]}\n" \
+           f"--- stderr\n{result.stderr[-6000:]}"
+
+
+@pytest.fixture(scope="module")
+def unzipped(fmu_paths, tmp_path_factory) -> dict:
+    root = tmp_path_factory.mktemp("unzipped")
+    return {n: rel.unzip_fmu(fmu_paths[n], root / n) for n in NAMES}
+
+
+@pytest.fixture(scope="module")
+def drivers(tmp_path_factory) -> dict:
+    out = tmp_path_factory.mktemp("drivers")
+    return {name: rel.compile_driver(name, out / name, ["-O2"])
+            for name in ("memcheck_driver", "threads_driver", "longrun_driver")}
+
+
+@pytest.fixture(scope="module")
+def sanitized(unzipped, tmp_path_factory) -> dict:
+    """The FMUs rebuilt from their own sources with the sanitize variant's flags."""
+    root = tmp_path_factory.mktemp("sanitized")
+    return {n: rel.rebuild_fmu_binary(unzipped[n], root / n, rel.SANITIZE_FLAGS) for n in NAMES}
+
+
+# ------------------------------------------------------------------------ memcheck
+
+def test_memcheck_driver_passes(unzipped, drivers):
+    r = rel.run([drivers["memcheck_driver"], *unzipped.values()], timeout=300)
+    assert r.returncode == 0, show(r)
+    assert "memcheck: all checks passed" in r.stdout
+    for n in NAMES:
+        assert re.search(rf"memcheck: {n}: \d+ instances, .* 0 failed checks", r.stdout), r.stdout
+
+
+def test_valgrind_memcheck_zero_errors_zero_leaks(unzipped, tmp_path):
+    """Every FMU in ME and CS, states, serialization, bad parameters, bad calls, reset and
+    many instances under valgrind: no error of any kind, no byte leaked or left reachable."""
+    valgrind = need("valgrind")
+    driver = rel.compile_driver("memcheck_driver", tmp_path / "memcheck", ["-O0"])
+    r = rel.run([valgrind, "--error-exitcode=1", "--leak-check=full", "--show-leak-kinds=all",
+                 "--errors-for-leak-kinds=all", "--track-origins=yes", driver, *unzipped.values()],
+                timeout=1200)
+    assert r.returncode == 0, show(r)
+    assert "memcheck: all checks passed" in r.stdout
+    assert "ERROR SUMMARY: 0 errors from 0 contexts" in r.stderr, show(r)
+    assert "All heap blocks were freed -- no leaks are possible" in r.stderr, show(r)
+
+
+def test_memcheck_driver_under_asan_ubsan_with_leak_detection(sanitized, tmp_path):
+    """The same driver, compiled with ASan+UBSan, on the sanitized FMUs, LeakSanitizer on."""
+    driver = rel.compile_driver("memcheck_driver", tmp_path / "memcheck_asan",
+                                ["-O1", "-fno-omit-frame-pointer", "-fsanitize=address,undefined",
+                                 "-fno-sanitize-recover=all"])
+    env = rel.sanitizer_env(leaks=True)
+    env.pop("LD_PRELOAD")  # the driver links the runtime itself
+    r = rel.run([driver, *sanitized.values()], timeout=600, env=env)
+    assert r.returncode == 0, show(r)
+    assert "memcheck: all checks passed" in r.stdout
+    assert "Sanitizer" not in r.stderr, show(r)
+
+
+# ------------------------------------------------------------------------ threads
+
+def test_64_instances_on_8_threads_bit_identical_to_sequential(unzipped, drivers):
+    r = rel.run([drivers["threads_driver"], "--instances", 64, "--threads", 8, "--steps", 2000,
+                 *unzipped.values()], timeout=600)
+    assert r.returncode == 0, show(r)
+    assert "64 instances of 3 FMU(s), 2000 steps each, 8 threads: 0 mismatches" in r.stdout
+    print(r.stdout.strip())
+
+
+def test_threads_clean_under_thread_sanitizer(unzipped, tmp_path):
+    """The threaded run again with ThreadSanitizer on FMU and driver: no data race."""
+    tsan = ["-fsanitize=thread"]
+    fmus = [rel.rebuild_fmu_binary(unzipped[n], tmp_path / n, tsan) for n in NAMES]
+    driver = rel.compile_driver("threads_driver", tmp_path / "threads_tsan", ["-O1", *tsan])
+    env = dict(os.environ, TSAN_OPTIONS="halt_on_error=1:exitcode=66")
+    r = rel.run([driver, "--instances", 64, "--threads", 8, "--steps", 200, *fmus], timeout=600,
+                env=env)
+    assert r.returncode == 0, show(r)
+    assert "ThreadSanitizer" not in r.stderr, show(r)
+    assert "0 mismatches" in r.stdout
+
+
+# ------------------------------------------------------------------------ long run
+
+def run_long(driver, unzipped_torsen, steps: int, extra=()):
+    r = rel.run([driver, unzipped_torsen, "--steps", steps, *extra], timeout=3600)
+    try:
+        result = json.loads(r.stdout)
+    except json.JSONDecodeError:
+        pytest.fail(f"no JSON from the long-run driver\n{show(r)}")
+    return r, result
+
+
+def test_long_run_energy_balances_do_not_drift(unzipped, drivers):
+    """TorsenT1, temperature-dependent friction, drive and overrun, slipping axles, cooled
+    heat port: C_th*(T - T_start) = E_loss + E_heat and W_in = dE_kin + E_loss within 1e-9
+    relative after WORMGEAR_LONGRUN_STEPS co-simulation steps of 1 ms."""
+    r, res = run_long(drivers["longrun_driver"], unzipped["TorsenT1"], LONGRUN_STEPS)
+    print(json.dumps(res))
+    assert r.returncode == 0, show(r)
+    assert res["steps"] == LONGRUN_STEPS and res["failed_steps"] == 0
+    assert res["drift_thermal_max"] < 1e-9 and res["drift_mechanical_max"] < 1e-9
+    assert res["drift_thermal_final"] < 1e-9 and res["drift_mechanical_final"] < 1e-9
+    # the scenario really exercises what the balances are about
+    assert res["E_loss"] > 1e3                       # dissipation
+    assert res["E_heat"] < -1e3                      # cooling through the heat port
+    assert res["T_max"] - res["T_min"] > 10.0        # temperature-dependent friction in play
+    assert res["max_abs_w_L_minus_w_R"] > 1.0        # the differential slips
+
+
+# ------------------------------------------------------------------------ fuzzing
+
+@pytest.fixture(scope="module")
+def clang_fuzzer_ok(tmp_path_factory):
+    cc = need_clang()
+    probe = tmp_path_factory.mktemp("probe")
+    (probe / "p.c").write_text("#include <stdint.h>\n#include <stddef.h>\n"
+                               "int LLVMFuzzerTestOneInput(const uint8_t *d, size_t n)"
+                               "{(void)d;(void)n;return 0;}\n")
+    r = rel.run([cc, "-fsanitize=fuzzer", probe / "p.c", "-o", probe / "p"], timeout=120)
+    if r.returncode != 0:
+        message = f"clang has no libFuzzer runtime (install libclang-rt-dev):\n{r.stderr}"
+        if STRICT:
+            pytest.fail(message)
+        pytest.skip(message)
+    return cc
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_bounded_fuzzing_finds_nothing(unzipped, clang_fuzzer_ok, tmp_path, name):
+    """Random FMI call sequences and values (fmu/host/fuzz_fmu.c) for WORMGEAR_FUZZ_SECONDS:
+    no crash, leak, undefined behaviour, silent failure or broken state round trip."""
+    fuzzer = rel.compile_fuzzer(unzipped[name] / "sources", tmp_path / f"fuzz_{name}",
+                                cc=clang_fuzzer_ok)
+    corpus = tmp_path / "corpus"
+    corpus.mkdir()
+    r = rel.run([fuzzer, f"-max_total_time={FUZZ_SECONDS}", "-timeout=60", "-print_final_stats=1",
+                 "-seed=1", f"-artifact_prefix={tmp_path}/", corpus],
+                timeout=FUZZ_SECONDS + 300)
+    stats = rel.parse_fuzz_stats(r.stderr)
+    print(f"fuzz {name}: {stats}")
+    assert r.returncode == 0, show(r)
+    assert stats.get("runs", 0) > 100 * FUZZ_SECONDS, stats   # it really ran
