@@ -53,12 +53,17 @@ def main(argv=None) -> int:
             print(f"sanitize_tests: {e}", file=sys.stderr)
             return 2
         files = suite_files()
-        cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
-               "--fmu-dir", str(fmu_dir), *files, *args.pytest_args]
+        pytest_args = ["-q", "-p", "no:cacheprovider", "--fmu-dir", str(fmu_dir), *files,
+                       *args.pytest_args]
+        # The runtime is needed in this interpreter only: drop LD_PRELOAD once it is loaded,
+        # so that the tools the tests start (compilers, make, cmake) run uninstrumented.
+        bootstrap = ("import os, sys, pytest; os.environ.pop('LD_PRELOAD', None); "
+                     f"sys.exit(pytest.main({pytest_args!r}))")
+        cmd = [sys.executable, "-c", bootstrap]
         print(f"sanitize_tests: LD_PRELOAD={env['LD_PRELOAD']}")
         print(f"sanitize_tests: ASAN_OPTIONS={env['ASAN_OPTIONS']}")
         print(f"sanitize_tests: UBSAN_OPTIONS={env['UBSAN_OPTIONS']}")
-        print(f"sanitize_tests: {' '.join(cmd)}", flush=True)
+        print(f"sanitize_tests: pytest {' '.join(pytest_args)}", flush=True)
         t0 = time.perf_counter()
         rc = subprocess.call(cmd, cwd=REPO, env=env)
         print(f"sanitize_tests: {'clean' if rc == 0 else f'FAILED (exit code {rc})'} "
