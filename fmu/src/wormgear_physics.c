@@ -37,7 +37,9 @@ WgMesh wg_mesh(const WgParameters *g, double T)
 {
     WgMesh mesh;
     mesh.R_WG = wg_signed_ratio(g);
-    mesh.p_th = g->p_th;
+    /* Without meshing losses f = 1 for any p_th > 0; p_th is then not validated (not in
+     * effect), so a placeholder keeps tanh(4*p/p_th) from becoming 0/0 at p = 0. */
+    mesh.p_th = g->frictionModel == FrictionModel_NoMeshingLosses ? 1.0 : g->p_th;
     mesh.mu_WC = g->mu_WC;
     mesh.mu_SC = g->mu_SC;
     mesh.eta_WG = 1.0;
