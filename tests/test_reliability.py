@@ -186,3 +186,28 @@ def test_bounded_fuzzing_finds_nothing(unzipped, clang_fuzzer_ok, tmp_path, name
     print(f"fuzz {name}: {stats}")
     assert r.returncode == 0, show(r)
     assert stats.get("runs", 0) > 100 * FUZZ_SECONDS, stats   # it really ran
+
+
+# ------------------------------------------------------------------------ overflow
+
+@pytest.mark.xfail(strict=True, reason="known bug: cosim_integrate accepts a step whose new "
+                   "states overflow to +-inf (finite derivatives, y + h*k > DBL_MAX) and "
+                   "fmi2DoStep returns fmi2OK; found by fuzzing with -DFUZZ_FINITE_OUTPUTS")
+@pytest.mark.parametrize("name", NAMES)
+def test_a_step_that_overflows_is_not_reported_ok(fmu_paths, name):
+    """A finite but huge heat flow makes E_heat overflow within one step: the step must be
+    discarded (or refused), never reported fmi2OK with infinite outputs."""
+    import math
+
+    from fmpy.fmi1 import FMICallException
+
+    from fmu_helpers import Instance
+    with Instance(fmu_paths[name], "CS", {"frictionModel": 3, "Q_flow": -1.7976931348623157e308}) as inst:
+        inst.initialize()
+        try:
+            inst.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=2.0)
+        except FMICallException as e:
+            assert e.status in (2, 3)   # fmi2Discard or fmi2Error: fine
+            return
+        values = inst.get(*[v.name for v in inst.md.modelVariables if v.type == "Real"])
+        assert all(math.isfinite(x) for x in values)

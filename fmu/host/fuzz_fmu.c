@@ -262,6 +262,35 @@ static double step_size(Bytes *b)
     return (isfinite(h) && fabs(h) > 10.0) ? copysign(10.0, h) : h;
 }
 
+#ifdef FUZZ_FINITE_OUTPUTS
+/* After a step that returned fmi2OK, are all Real variables finite? (An optional, stricter
+ * property: compile with -DFUZZ_FINITE_OUTPUTS.) */
+static int all_reals_finite(Slot *s)
+{
+    fmi2ValueReference vr;
+    for (vr = 0; vr < (fmi2ValueReference)N_VARIABLES; vr++) {
+        fmi2Real x;
+        if (MODEL_VARIABLES[vr].type != VT_REAL) continue;
+        if (CALL(fmi2GetReal(s->c, &vr, 1, &x)) != fmi2OK) return 1;
+        if (!isfinite(x)) {
+            if (getenv("FUZZ_TRIAGE")) {   /* show the instance that got there */
+                fmi2ValueReference k;
+                for (k = 0; k < (fmi2ValueReference)N_VARIABLES; k++) {
+                    fmi2Real y = 0.0;
+                    fmi2Integer iy = 0;
+                    if (MODEL_VARIABLES[k].type == VT_REAL) fmi2GetReal(s->c, &k, 1, &y);
+                    else fmi2GetInteger(s->c, &k, 1, &iy);
+                    fprintf(stderr, "  %-20s %.17g\n", MODEL_VARIABLES[k].name,
+                            MODEL_VARIABLES[k].type == VT_REAL ? y : (double)iy);
+                }
+            }
+            return 0;
+        }
+    }
+    return 1;
+}
+#endif
+
 static void do_step(Bytes *b, Slot *s)
 {
     const uint8_t x = u8(b);
@@ -269,6 +298,9 @@ static void do_step(Bytes *b, Slot *s)
     const double tc = (x % 8 == 0) ? real_value(b) : s->t;
     const fmi2Status st = CALL(fmi2DoStep(s->c, tc, h, (x & 8) ? fmi2True : fmi2False));
     if (st == fmi2OK) s->t = tc + h;
+#ifdef FUZZ_FINITE_OUTPUTS
+    if (st == fmi2OK && !all_reals_finite(s)) __builtin_trap();
+#endif
 }
 
 /* Get a state, step, restore it, step again: the second step must repeat the first. */
