@@ -190,9 +190,8 @@ def test_bounded_fuzzing_finds_nothing(unzipped, clang_fuzzer_ok, tmp_path, name
 
 # ------------------------------------------------------------------------ overflow
 
-@pytest.mark.xfail(strict=True, reason="known bug: cosim_integrate accepts a step whose new "
-                   "states overflow to +-inf (finite derivatives, y + h*k > DBL_MAX) and "
-                   "fmi2DoStep returns fmi2OK; found by fuzzing with -DFUZZ_FINITE_OUTPUTS")
+# Found by fuzzing with -DFUZZ_FINITE_OUTPUTS: finite derivatives carried a state past
+# DBL_MAX and the step was accepted.
 @pytest.mark.parametrize("name", NAMES)
 def test_a_step_that_overflows_is_not_reported_ok(fmu_paths, name):
     """A finite but huge heat flow makes E_heat overflow within one step: the step must be

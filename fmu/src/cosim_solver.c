@@ -58,7 +58,7 @@ static int cosim_all_finite(const double v[], int n, int *bad)
 }
 
 /* Evaluate the stages 1..6 of a step of size h from w->y0, w->k[0].
- * Returns 0 on success, 1 if the model failed, 2 if a derivative was not finite. */
+ * Returns 0 on success, 1 if the model failed, 2 if a state or derivative was not finite. */
 static int cosim_stages(ModelEnv *env, ModelData *m, double h, CosimWork *w)
 {
     int s, j, i;
@@ -69,6 +69,8 @@ static int cosim_stages(ModelEnv *env, ModelData *m, double h, CosimWork *w)
             for (j = 0; j < s; j++) acc += cosim_a[s][j] * w->k[j][i];
             y[i] = w->y0[i] + h * acc;
         }
+        /* finite derivatives can still carry a state past DBL_MAX */
+        if (!cosim_all_finite(y, NX, NULL)) return 2;
         model_set_states(m, y);
         if (model_evaluate(env, m) != 0) return 1;
         model_get_derivatives(m, w->k[s]);
