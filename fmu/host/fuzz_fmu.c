@@ -143,6 +143,9 @@ static void fz_logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Sta
     if (text[0] == '\0') __builtin_trap();
     messages_in_call++;
     if (status >= fmi2Discard) failure_messages_in_call++;
+#ifdef FUZZ_TRACE
+    if (status >= fmi2Discard) fprintf(stderr, "    log: %s\n", text);
+#endif
 }
 
 static const fmi2CallbackFunctions CALLBACKS = {fz_logger, fz_allocate, fz_free, NULL, NULL};
@@ -169,7 +172,28 @@ static fmi2Status checked(fmi2Status s)
     return s;
 }
 
+#ifdef FUZZ_TRACE
+/* Triage build (-DFUZZ_TRACE): every call with its status and duration on stderr. */
+#include <time.h>
+static double trace_t0;
+static double trace_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+static fmi2Status traced(fmi2Status s, const char *what)
+{
+    fprintf(stderr, "%9.3f ms  %-8s %s\n", 1e3 * (trace_now() - trace_t0),
+            s == fmi2OK ? "OK" : s == fmi2Warning ? "Warning" : s == fmi2Discard ? "Discard"
+            : s == fmi2Error ? "Error" : "Fatal", what);
+    return s;
+}
+#define CALL(expr) (messages_in_call = 0, failure_messages_in_call = 0, trace_t0 = trace_now(), \
+                    traced(checked(expr), #expr))
+#else
 #define CALL(expr) (messages_in_call = 0, failure_messages_in_call = 0, checked(expr))
+#endif
 
 static void slot_free(Slot *s)
 {
@@ -262,6 +286,22 @@ static double step_size(Bytes *b)
     return (isfinite(h) && fabs(h) > 10.0) ? copysign(10.0, h) : h;
 }
 
+#if defined(FUZZ_FINITE_OUTPUTS) || defined(FUZZ_TRACE)
+/* Every variable of an instance on stderr (triage builds only). */
+static void dump_instance(Slot *s)
+{
+    fmi2ValueReference k;
+    for (k = 0; k < (fmi2ValueReference)N_VARIABLES; k++) {
+        fmi2Real y = 0.0;
+        fmi2Integer iy = 0;
+        if (MODEL_VARIABLES[k].type == VT_REAL) fmi2GetReal(s->c, &k, 1, &y);
+        else fmi2GetInteger(s->c, &k, 1, &iy);
+        fprintf(stderr, "  %-26s %.17g\n", MODEL_VARIABLES[k].name,
+                MODEL_VARIABLES[k].type == VT_REAL ? y : (double)iy);
+    }
+}
+#endif
+
 #ifdef FUZZ_FINITE_OUTPUTS
 /* After a step that returned fmi2OK, are all Real variables finite? (An optional, stricter
  * property: compile with -DFUZZ_FINITE_OUTPUTS.) */
@@ -273,17 +313,7 @@ static int all_reals_finite(Slot *s)
         if (MODEL_VARIABLES[vr].type != VT_REAL) continue;
         if (CALL(fmi2GetReal(s->c, &vr, 1, &x)) != fmi2OK) return 1;
         if (!isfinite(x)) {
-            if (getenv("FUZZ_TRIAGE")) {   /* show the instance that got there */
-                fmi2ValueReference k;
-                for (k = 0; k < (fmi2ValueReference)N_VARIABLES; k++) {
-                    fmi2Real y = 0.0;
-                    fmi2Integer iy = 0;
-                    if (MODEL_VARIABLES[k].type == VT_REAL) fmi2GetReal(s->c, &k, 1, &y);
-                    else fmi2GetInteger(s->c, &k, 1, &iy);
-                    fprintf(stderr, "  %-20s %.17g\n", MODEL_VARIABLES[k].name,
-                            MODEL_VARIABLES[k].type == VT_REAL ? y : (double)iy);
-                }
-            }
+            if (getenv("FUZZ_TRIAGE")) dump_instance(s);   /* the instance that got there */
             return 0;
         }
     }
@@ -298,6 +328,9 @@ static void do_step(Bytes *b, Slot *s)
     const double tc = (x % 8 == 0) ? real_value(b) : s->t;
     const fmi2Status st = CALL(fmi2DoStep(s->c, tc, h, (x & 8) ? fmi2True : fmi2False));
     if (st == fmi2OK) s->t = tc + h;
+#ifdef FUZZ_TRACE
+    if (st == fmi2Discard) dump_instance(s);
+#endif
 #ifdef FUZZ_FINITE_OUTPUTS
     if (st == fmi2OK && !all_reals_finite(s)) __builtin_trap();
 #endif
@@ -319,6 +352,9 @@ static void do_replay(Bytes *b, Slot *s)
     if (CALL(fmi2GetFMUstate(s->c, &st)) != fmi2OK) return;
     if (!st) __builtin_trap();
     s1 = CALL(fmi2DoStep(s->c, t0, h, fmi2False));
+#ifdef FUZZ_TRACE
+    if (s1 == fmi2Discard) dump_instance(s);
+#endif
     g1 = CALL(fmi2GetReal(s->c, vr, n, y1));
     if (CALL(fmi2SetFMUstate(s->c, st)) != fmi2OK) __builtin_trap();
     s2 = CALL(fmi2DoStep(s->c, t0, h, fmi2False));

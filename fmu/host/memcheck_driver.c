@@ -518,6 +518,10 @@ int main(int argc, char **argv)
         Fmu f;
         size_t v;
         long failures_before = atomic_load(&du_failures);
+        long blocks_before = atomic_load(&du_total_blocks);
+        long messages_before = 0, errors_before = atomic_load(&du_log_count[3]);
+        int s;
+        for (s = 0; s < 5; s++) messages_before += atomic_load(&du_log_count[s]);
         if (fmu_open(&f, argv[a])) {
             rc = 1;
             continue;
@@ -531,12 +535,15 @@ int main(int argc, char **argv)
         many_instances_scenario(&f);
         CHECK(atomic_load(&du_live_blocks) == 0, "%s: %ld blocks allocated through the "
               "callbacks were never freed", f.id, atomic_load(&du_live_blocks));
-        printf("memcheck: %s: %ld instances, %ld allocations, %ld messages (%ld errors), "
-               "%ld failed checks\n", f.id, atomic_load(&f.instances), atomic_load(&du_total_blocks),
-               atomic_load(&du_log_count[0]) + atomic_load(&du_log_count[1])
-                   + atomic_load(&du_log_count[2]) + atomic_load(&du_log_count[3])
-                   + atomic_load(&du_log_count[4]),
-               atomic_load(&du_log_count[3]), atomic_load(&du_failures) - failures_before);
+        {
+            long messages = -messages_before;
+            for (s = 0; s < 5; s++) messages += atomic_load(&du_log_count[s]);
+            printf("memcheck: %s: %ld instances, %ld allocations, %ld messages (%ld errors), "
+                   "%ld failed checks\n", f.id, atomic_load(&f.instances),
+                   atomic_load(&du_total_blocks) - blocks_before, messages,
+                   atomic_load(&du_log_count[3]) - errors_before,
+                   atomic_load(&du_failures) - failures_before);
+        }
         fmu_close(&f);
     }
     if (atomic_load(&du_failures)) rc = 1;
