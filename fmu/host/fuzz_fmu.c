@@ -16,6 +16,9 @@
  *     serialize to the same bytes, or a replay from a restored state is not bit-identical;
  *   - after freeing everything, a block allocated through the callbacks is left.
  */
+#ifdef FUZZ_TRACE
+#define _POSIX_C_SOURCE 200809L   /* clock_gettime */
+#endif
 #include <float.h>
 #include <math.h>
 #include <stdint.h>
