@@ -48,11 +48,16 @@ if [ ${#missing[@]} -gt 0 ]; then
     pkgs=()
     for m in "${missing[@]}"; do
         case $m in
-            clang) pkgs+=(clang) ;;
+            clang) pkgs+=(clang libclang-rt-dev) ;;   # libFuzzer's runtime is only recommended
             *) pkgs+=("$m") ;;
         esac
     done
-    apt-get install -y -qq --no-install-recommends "${pkgs[@]}" >/dev/null
+    if ! apt-get install -y -qq --no-install-recommends "${pkgs[@]}" >/dev/null; then
+        # no unversioned libclang-rt-dev here: the versioned one is tried below
+        base=()
+        for p in "${pkgs[@]}"; do [ "$p" = libclang-rt-dev ] || base+=("$p"); done
+        apt-get install -y -qq --no-install-recommends "${base[@]}" >/dev/null
+    fi
     if ! have_libfuzzer; then
         # Debian/Ubuntu ship libFuzzer's runtime in libclang-rt-<major>-dev
         major=$(clang --version | sed -n 's/.*clang version \([0-9]*\).*/\1/p' | head -n1)
