@@ -71,6 +71,16 @@ if [ ! -x "$PY" ]; then
     make -s .venv/.installed
 fi
 
+# Sanitizer runtimes of this generation (gcc 12, clang 14) cannot map their shadow memory
+# when the kernel randomizes mmap with more than 28 bits (vm.mmap_rnd_bits, raised by
+# newer kernels): then the sanitized runs go without address randomization (setarch -R).
+RUN=()
+if [ "$(cat /proc/sys/vm/mmap_rnd_bits 2>/dev/null || echo 0)" -gt 28 ] \
+        && setarch "$(uname -m)" -R true 2>/dev/null; then
+    RUN=(setarch "$(uname -m)" -R)
+    say "vm.mmap_rnd_bits > 28: sanitized runs without ASLR"
+fi
+
 work=$(mktemp -d -t wormgear-reliability-XXXXXX)
 trap 'rm -rf "$work"' EXIT
 
@@ -79,14 +89,14 @@ say "building the FMUs (release and sanitize)"
 "$PY" scripts/build_fmus.py --out "$work/release" >/dev/null
 "$PY" scripts/build_fmus.py --variant sanitize --out "$work/sanitize" >/dev/null
 say "FMU test suite under AddressSanitizer + UndefinedBehaviorSanitizer"
-"$PY" scripts/sanitize_tests.py --fmu-dir "$work/sanitize"
+"${RUN[@]}" "$PY" scripts/sanitize_tests.py --fmu-dir "$work/sanitize"
 
 # --- 2. drivers, long run, fuzzing, planted faults -------------------------------------
 say "valgrind, threads, long run ($LONGRUN_STEPS steps), fuzzing (${FUZZ_SECONDS} s per FMU)"
 WORMGEAR_RELIABILITY_STRICT=1 \
 WORMGEAR_LONGRUN_STEPS="$LONGRUN_STEPS" \
 WORMGEAR_FUZZ_SECONDS="$FUZZ_SECONDS" \
-    "$PY" -m pytest -q -s -p no:cacheprovider --durations=0 --fmu-dir "$work/release" \
+    "${RUN[@]}" "$PY" -m pytest -q -s -p no:cacheprovider --durations=0 --fmu-dir "$work/release" \
         tests/test_reliability.py tests/test_reliability_mutants.py \
     || { say "FAILED"; exit 1; }
 say "all reliability checks passed"
