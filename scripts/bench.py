@@ -497,25 +497,36 @@ def rumoca_rows(sc: Scenario, sizes: Sizes, add) -> None:
 # ------------------------------------------------------------------ sweep
 
 def sweep(exe: dict, models: dict, sizes: Sizes) -> dict:
+    """The sweep on 1 and 2 threads. The two thread counts alternate, one repetition each
+    (every driver call warms up first), so that both see the same machine: a competitor
+    that takes a core for a while slows both, not only one."""
     sc = WORM_DRIVE
     m = models[sc.fmu]
     threads = [1, 2] if (os.cpu_count() or 1) >= 2 else [1]
     name, lo, hi = SWEEP_VALUE
     rows = []
     for n in sizes.sweep:
+        log(f"sweep N = {n}, threads {threads}")
+        walls = {j: [] for j in threads}
+        cpus = {j: [] for j in threads}
+        for _ in range(sizes.sweep_reps):
+            for j in threads:
+                r = run_driver([exe["fmu"], "sweep", m.dir, sc.fmu, *m.value_args(sc.params),
+                                *sum((["-u", f"{k}={v!r}"] for k, v in sc.inputs.items()
+                                      if k != name), []),
+                                "-o", "w_S", "-h", repr(sc.grid), "-T", repr(sizes.end_time),
+                                "-N", str(n), "-j", str(j), "-r", "1",
+                                "-s", f"{name}={lo!r},{hi!r}"])
+                first, last = r["extra"]["first w_S"], r["extra"]["last w_S"]
+                if not (math.isfinite(first) and math.isfinite(last)
+                        and (n == 1 or first != last)):
+                    raise RuntimeError("the sweep did not vary its scenarios")
+                walls[j].append(r["wall"])
+                cpus[j].append(r["cpu"])
         for j in threads:
-            log(f"sweep N = {n}, {j} thread(s)")
-            r = run_driver([exe["fmu"], "sweep", m.dir, sc.fmu, *m.value_args(sc.params),
-                            *sum((["-u", f"{k}={v!r}"] for k, v in sc.inputs.items()
-                                  if k != name), []),
-                            "-o", "w_S", "-h", repr(sc.grid), "-T", repr(sizes.end_time),
-                            "-N", str(n), "-j", str(j), "-r", str(sizes.sweep_reps),
-                            "-s", f"{name}={lo!r},{hi!r}"])
-            first, last = r["extra"]["first w_S"], r["extra"]["last w_S"]
-            if not (math.isfinite(first) and math.isfinite(last) and (n == 1 or first != last)):
-                raise RuntimeError("the sweep did not vary its scenarios")
-            rows.append(dict(n=n, threads=j, wall_s=r["wall"] * 1e-9, cpu_s=r["cpu"] * 1e-9,
-                             per_scenario_us=r["wall"] * 1e-3 / n))
+            wall, cpu = median(walls[j]), median(cpus[j])
+            rows.append(dict(n=n, threads=j, wall_s=wall * 1e-9, cpu_s=cpu * 1e-9,
+                             per_scenario_us=wall * 1e-3 / n, reps=walls[j]))
     big = max(sizes.sweep)
     base = {row["threads"]: row["per_scenario_us"] for row in rows if row["n"] == big}
     one = {row["n"]: row["wall_s"] for row in rows if row["threads"] == 1}

@@ -10,15 +10,18 @@
  *                                         constant inputs, instantiation to free instance;
  *                                         prints ns per run, writes the outputs (-w)
  *   bench_fmu sweep    DIR ID [options]  N such runs (-N), one parameter swept (-s), on -j
- *                                         threads; prints ns per sweep
+ *                                         threads (thread j pinned to the j-th usable
+ *                                         CPU, Linux); prints ns per sweep
  *
  * DIR is the unzipped FMU, ID its model identifier; options as in bench_common.h. Every
  * repetition prints one line "rep <wall> <cpu>" (ns); the caller takes the medians. Exits
  * nonzero on any FMI status worse than fmi2Warning.
  */
+#define _GNU_SOURCE   /* CPU affinity of the sweep threads (Linux) */
 #include "bench_common.h"
 
 #include <pthread.h>
+#include <sched.h>
 
 #include "fmu_host.h"
 
@@ -282,23 +285,69 @@ static void *bench_sweep_part(void *arg)
     return NULL;
 }
 
+#ifdef __linux__
+/* The CPUs this process may use, read once (pinning the calling thread narrows it). */
+static cpu_set_t bench_cpus;
+static int bench_cpus_known = 0;
+
+/* Thread j runs on the j-th usable CPU (round robin), so the threads of a sweep start on
+ * different cores at once instead of waiting for the scheduler to spread them. */
+static void bench_cpu_of(int j, cpu_set_t *one)
+{
+    int cpu, k = -1, n;
+    if (!bench_cpus_known) {
+        if (sched_getaffinity(0, sizeof(bench_cpus), &bench_cpus) != 0) CPU_ZERO(&bench_cpus);
+        bench_cpus_known = 1;
+    }
+    n = CPU_COUNT(&bench_cpus);
+    CPU_ZERO(one);
+    if (n == 0) return;
+    for (cpu = 0; cpu < CPU_SETSIZE; cpu++) {
+        if (CPU_ISSET(cpu, &bench_cpus) && ++k == j % n) {
+            CPU_SET(cpu, one);
+            return;
+        }
+    }
+}
+#endif
+
 static void bench_sweep_once(const Bench *b, double *finals)
 {
     const BenchOptions *o = b->o;
     pthread_t threads[64];
     SweepPart parts[64];
     int j, nt = o->threads > 64 ? 64 : o->threads;
+#ifdef __linux__
+    cpu_set_t one;
+    if (nt > 1) {
+        bench_cpu_of(0, &one);
+        if (CPU_COUNT(&one)) pthread_setaffinity_np(pthread_self(), sizeof(one), &one);
+    }
+#endif
     for (j = 0; j < nt; j++) {
+        pthread_attr_t attr;
         parts[j].b = b;
         parts[j].first = j;
         parts[j].stride = nt;
         parts[j].finals = finals;
-        if (j > 0 && pthread_create(&threads[j], NULL, bench_sweep_part, &parts[j]) != 0) {
+        if (j == 0) continue;
+        pthread_attr_init(&attr);
+#ifdef __linux__
+        bench_cpu_of(j, &one);
+        if (CPU_COUNT(&one)) pthread_attr_setaffinity_np(&attr, sizeof(one), &one);
+#endif
+        if (pthread_create(&threads[j], &attr, bench_sweep_part, &parts[j]) != 0) {
             bench_die("cannot start a thread", NULL);
         }
+        pthread_attr_destroy(&attr);
     }
     bench_sweep_part(&parts[0]);   /* the calling thread takes the first share */
     for (j = 1; j < nt; j++) pthread_join(threads[j], NULL);
+#ifdef __linux__
+    if (nt > 1 && bench_cpus_known && CPU_COUNT(&bench_cpus)) {
+        pthread_setaffinity_np(pthread_self(), sizeof(bench_cpus), &bench_cpus);
+    }
+#endif
 }
 
 static int mode_sweep(const Bench *b)
