@@ -1139,6 +1139,11 @@ int model_evaluate(ModelEnv *env, ModelData *m)
     m->y = m->x[3] + (m->flag ? 1.0 : 0.0) + m->count;
     return 0;
 }
+int model_derivatives_state_free(const ModelData *m)
+{
+    (void)m;  /* every mode feeds the states back: the adaptive path is under test */
+    return 0;
+}
 """
 
 PROBE_ALL_C = '#include "model_data.c"\n#include "model.c"\n' \

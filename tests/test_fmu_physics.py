@@ -272,8 +272,10 @@ def test_thermal_trajectory_matches_oracle(fmu_paths):
 
 def test_constant_efficiency_keeps_temperature(fmu_paths):
     r = co_simulate(fmu_paths["SunPlanetWormGear"], GearParameters().fmu_start_values(),
-                    {"w_P": 200.0, "tau_S": -40.0, "Q_flow": 500.0}, 1.0, 0.1, ["T", "E_heat", "E_loss"])
+                    {"w_P": 200.0, "tau_S": -40.0, "Q_flow": 500.0}, 1.0, 0.1, ["T", "E_heat", "E_loss", "P_loss"])
     assert np.all(r["T"] == 293.15) and np.all(r["E_heat"] == 0.0) and r["E_loss"][-1] > 0
+    # constant derivatives: each step is one exact Euler step (the solver's fast path)
+    np.testing.assert_allclose(r["E_loss"], r["P_loss"][0] * r["time"], rtol=1e-14)
 
 
 # ----------------------------------------------------------------- every FMU, both interfaces

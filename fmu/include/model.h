@@ -61,5 +61,8 @@ int model_validate(ModelEnv *env, const ModelData *m);   /* parameters, at exit 
 int model_initialize(ModelEnv *env, ModelData *m);       /* states from start parameters */
 /* From parameters, inputs and states: every output, local and derivative field. */
 int model_evaluate(ModelEnv *env, ModelData *m);
+/* 1 if, with these parameters, no derivative depends on a state: a co-simulation step
+ * with held inputs is then one exact Euler step (the co-simulation solver's fast path). */
+int model_derivatives_state_free(const ModelData *m);
 
 #endif

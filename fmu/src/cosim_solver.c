@@ -123,6 +123,19 @@ CosimResult cosim_integrate(ModelEnv *env, ModelData *m, double t0, double t_end
         w->nominal[i] = (isfinite(n) && n > 0.0) ? n : 1.0;
     }
 
+    if (model_derivatives_state_free(m)) {
+        /* constant derivatives over the step: Euler is exact, and m stays evaluated */
+        for (i = 0; i < NX; i++) w->y1[i] = w->y0[i] + span * w->k[0][i];
+        if (cosim_all_finite(w->y1, NX, &report->bad_state)) {
+            model_set_states(m, w->y1);
+            report->n_accepted = 1;
+            report->t_reached = t_end;
+            report->h_last = span;
+            return COSIM_OK;
+        }
+        report->bad_state = -1;  /* overflow: let the adaptive steps find how far it gets */
+    }
+
     h = (isfinite(*h_hint) && *h_hint > 0.0 && *h_hint < span) ? *h_hint : span;
 
     for (;;) {

@@ -38,3 +38,10 @@ int model_evaluate(ModelEnv *env, ModelData *m)
     m->der_E_heat = thermal ? m->Q_flow : 0.0;
     return 0;
 }
+
+int model_derivatives_state_free(const ModelData *m)
+{
+    /* With speeds and torque as inputs only the temperature, through the efficiency
+     * tables, feeds a state back into the derivatives. */
+    return m->frictionModel != FrictionModel_TemperatureDependentEfficiency;
+}

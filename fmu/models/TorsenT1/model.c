@@ -135,3 +135,9 @@ int model_evaluate(ModelEnv *env, ModelData *m)
     m->der_W_in = m->tau_case_drive * m->w_C + m->tau_left * m->w_L + m->tau_right * m->w_R;
     return 0;
 }
+
+int model_derivatives_state_free(const ModelData *m)
+{
+    (void)m;  /* the inertias' speeds are states */
+    return 0;
+}

@@ -105,3 +105,9 @@ int model_evaluate(ModelEnv *env, ModelData *m)
     m->der_W_in = m->tau_worm * w_P + m->tau_sun * m->w_S;
     return 0;
 }
+
+int model_derivatives_state_free(const ModelData *m)
+{
+    (void)m;  /* the inertias' speeds are states */
+    return 0;
+}
