@@ -73,7 +73,7 @@ typedef double (*WgResidual)(void *context, double x, double *dg_dx);
 /*
  * Safeguarded Newton: brackets a root starting from x0 (scale: a typical |x|), then
  * Newton steps kept inside the bracket, bisection where Newton fails. Converged when the
- * step is below 1e-12 relative. Returns 0 and sets *x on success.
+ * step is below 1e-15 relative (round-off). Returns 0 and sets *x on success.
  */
 int wg_solve(WgResidual g, void *context, double x0, double scale, double *x);
 

@@ -207,7 +207,10 @@ int wg_validate(ModelEnv *env, const WgParameters *g)
 
 int wg_solve(WgResidual g, void *context, double x0, double scale, double *x)
 {
-    const double tol = 1e-12;
+    /* Converge to round-off, not just 1e-12: the result then hardly depends on the start
+     * value, so the derivatives are a function of the states, as Model Exchange
+     * integrators (which difference them) need. */
+    const double tol = 1e-15;
     double a = x0, b = x0, g_a, g_b = 0.0, xn, gx, dg, step;
     int i, bracketed = 0;
 
