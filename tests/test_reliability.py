@@ -210,3 +210,30 @@ def test_a_step_that_overflows_is_not_reported_ok(fmu_paths, name):
             return
         values = inst.get(*[v.name for v in inst.md.modelVariables if v.type == "Real"])
         assert all(math.isfinite(x) for x in values)
+
+
+@pytest.mark.xfail(strict=True, reason="known bug: an output that overflows (E_kin = inf from "
+                   "w_d_start = 1e160) is reported with fmi2OK and stored in the FMU state, "
+                   "and fmi2DeSerializeFMUstate then refuses that state as corrupt; found by "
+                   "the fuzzer's serialize round-trip property")
+@pytest.mark.parametrize("kind", ["CS", "ME"])
+def test_every_state_the_fmu_reports_deserializes(fmu_paths, kind):
+    """Either the FMU refuses values whose outputs overflow, or a state it handed out (with
+    whatever values) serializes and deserializes."""
+    import math
+
+    from fmpy.fmi1 import FMICallException
+
+    from fmu_helpers import Instance
+    with Instance(fmu_paths["TorsenT1"], kind, {"w_d_start": 1e160}) as inst:
+        try:
+            inst.initialize()
+        except FMICallException:
+            return                              # refused: fine
+        if math.isfinite(inst.get("E_kin")):
+            return                              # no overflow: fine
+        state = inst.fmu.getFMUstate()
+        blob = inst.fmu.serializeFMUstate(state)
+        inst.fmu.freeFMUstate(state)
+        again = inst.fmu.deSerializeFMUstate(blob)   # raises while the bug is there
+        inst.fmu.freeFMUstate(again)

@@ -113,6 +113,7 @@ static fmi2ValueReference value_reference(Bytes *b)
 static long live_blocks;
 static int messages_in_call, failure_messages_in_call;
 static int silent;   /* the instance called has no logger: failures cannot be explained */
+static char last_failure[4096];   /* the text of the last Discard/Error/Fatal message */
 
 static void *fz_allocate(size_t n, size_t size)
 {
@@ -145,7 +146,10 @@ static void fz_logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Sta
     va_end(args);
     if (text[0] == '\0') __builtin_trap();
     messages_in_call++;
-    if (status >= fmi2Discard) failure_messages_in_call++;
+    if (status >= fmi2Discard) {
+        failure_messages_in_call++;
+        memcpy(last_failure, text, sizeof(last_failure));
+    }
 #ifdef FUZZ_TRACE
     if (status >= fmi2Discard) fprintf(stderr, "    log: %s\n", text);
 #endif
@@ -448,8 +452,19 @@ static void do_state(Bytes *b, Slot *s)
         blob = (fmi2Byte *)malloc(size);
         blob_size = size;
         if (CALL(fmi2SerializeFMUstate(s->c, s->states[k], blob, size)) != fmi2OK) __builtin_trap();
-        /* what serializes must deserialize, and restore to the same bytes */
-        if (CALL(fmi2DeSerializeFMUstate(s->c, blob, size, &fresh)) != fmi2OK) __builtin_trap();
+        /* what serializes must deserialize, and restore to the same bytes
+         * (-DFUZZ_SKIP_NONFINITE_ROUNDTRIP: not for states holding an overflowed value,
+         * a known FMU bug, so that a measuring run can go on past it) */
+        if (CALL(fmi2DeSerializeFMUstate(s->c, blob, size, &fresh)) != fmi2OK) {
+#ifdef FUZZ_SKIP_NONFINITE_ROUNDTRIP
+            if (strstr(last_failure, "non-finite")) break;
+#endif
+#ifdef FUZZ_TRACE
+            fprintf(stderr, "serialized state refused; the instance now:\n");
+            dump_instance(s);
+#endif
+            __builtin_trap();
+        }
         if (CALL(fmi2SerializedFMUstateSize(s->c, fresh, &size2)) != fmi2OK || size2 != size) {
             __builtin_trap();
         }
