@@ -390,6 +390,18 @@ turn. The sun speed, the worm and carrier torques and the loss follow in closed 
       final parameter Types.Efficiency eta_WG_table_used[size(eta_WG_table, 1)] =
         Functions.guardedEfficiencies(eta_WG_table, nTable);
       final parameter Types.Angle rightAngle = asin(1.0) "90 deg";
+      final parameter Types.Efficiency eta_WG_start = if frictionModel == Types.FrictionModel.NoMeshingLosses then 1
+        elseif fromGeometry then eta_WG_geometry_used elseif givenEfficiencies then eta_WG_used
+        else Functions.interpolateHeld(T_start, T_table_used, eta_WG_table_used, nTable)
+        "Worm-to-sun efficiency in effect at T_start";
+      final parameter Types.Efficiency eta_GW_start = if frictionModel == Types.FrictionModel.NoMeshingLosses then 1
+        elseif fromGeometry then eta_GW_geometry elseif givenEfficiencies then eta_GW
+        else Functions.interpolateHeld(T_start, T_table_used, eta_GW_table, nTable)
+        "Sun-to-worm efficiency in effect at T_start";
+    public
+      final parameter Real f_min_start(final unit="1") = Functions.meshFactorMin(eta_WG_start, eta_GW_start)
+        "Smallest mesh factor at T_start (a bench with inertias needs J_S*f_min_start + J_P*ratio^2 > 0)";
+    protected
       final parameter Boolean fromGeometry = frictionModel == Types.FrictionModel.ConstantEfficiency
         and frictionParameterization == Types.FrictionParameterization.FrictionCoefficientAndGeometry
         annotation (Evaluate=true);
@@ -902,21 +914,14 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
       Sources.Torque sunTorque(tau=tau_sun) annotation (Placement(transformation(extent={{80,-10},{60,10}})));
       Thermal.PrescribedHeatFlow heatFlow(Q_flow=Q_flow) if useHeatPort
         annotation (Placement(transformation(extent={{-40,-60},{-20,-40}})));
-      final parameter Real f_min(final unit="1") = if frictionModel == Types.FrictionModel.NoMeshingLosses then 1
-        else Functions.meshFactorMin(
-          Functions.efficiencies(frictionModel, frictionParameterization, alpha, lambda, k, eta_WG, eta_GW,
-            T_table, eta_WG_table, eta_GW_table, nTable, T_start),
-          Functions.efficiencies(frictionModel, frictionParameterization, alpha, lambda, k, eta_WG, eta_GW,
-            T_table, eta_WG_table, eta_GW_table, nTable, T_start, gearToWorm=true))
-        "Smallest mesh factor at the start temperature";
     equation
       assert(J_P > 0, getInstanceName() + ": parameter J_P = " + String(J_P)
         + " is out of range: the worm inertia must be > 0.");
       assert(J_S > 0, getInstanceName() + ": parameter J_S = " + String(J_S)
         + " is out of range: the sun inertia must be > 0.");
-      assert(not (J_P > 0 and J_S > 0) or J_S*f_min + J_P*ratio^2 > 0, getInstanceName()
+      assert(not (J_P > 0 and J_S > 0) or J_S*gear.f_min_start + J_P*ratio^2 > 0, getInstanceName()
         + ": parameters J_S, J_P, ratio give a non-positive reduced inertia J_S*f_min + J_P*ratio^2 = "
-        + String(J_S*f_min + J_P*ratio^2) + ": it must be > 0 (raise J_P or lower J_S).");
+        + String(J_S*gear.f_min_start + J_P*ratio^2) + ": it must be > 0 (raise J_P or lower J_S).");
       der(E_loss) = P_loss;
       der(E_heat) = if useHeatPort then Q_flow else 0;
       der(W_in) = tau_worm*w_P + tau_sun*w_S;

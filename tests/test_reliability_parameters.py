@@ -52,10 +52,6 @@ ACCEPTED = [
 # goes). The WormDrive twin evaluates f_min, the worst mesh factor used by its reduced-
 # inertia assert, from invalid efficiencies before the asserts run: rumoca stops with
 # "d.f_min cannot be evaluated: division by zero" instead of the assert's message.
-KNOWN = {
-    ("WormDrive", case): "WormGear.FMU.WormDrive: f_min is divided by zero before the asserts"
-    for case in ("lambda_zero", "eta_WG_zero", "T_table_not_increasing", "eta_WG_table_zero")
-}
 
 
 @pytest.fixture(scope="module")
@@ -145,10 +141,8 @@ def is_enumeration_out_of_range(md, values: dict) -> bool:
 
 
 @pytest.mark.parametrize("fmu,case,values,name", CASES, ids=[f"{c[0]}-{c[1]}" for c in CASES])
-def test_rejected_by_fmu_and_modelica_twin_alike(request, fmu_paths, descriptions, fmu, case,
+def test_rejected_by_fmu_and_modelica_twin_alike(fmu_paths, descriptions, fmu, case,
                                                  values, name):
-    if (fmu, case) in KNOWN:
-        request.applymarker(pytest.mark.xfail(reason=KNOWN[fmu, case], strict=True))
     md = descriptions[fmu]
     fmu_errors = fmu_verdict(fmu_paths[fmu], values)
     assert fmu_errors is not None, f"{fmu} accepts {values}"
