@@ -212,10 +212,8 @@ def test_a_step_that_overflows_is_not_reported_ok(fmu_paths, name):
         assert all(math.isfinite(x) for x in values)
 
 
-@pytest.mark.xfail(strict=True, reason="known bug: an output that overflows (E_kin = inf from "
-                   "w_d_start = 1e160) is reported with fmi2OK and stored in the FMU state, "
-                   "and fmi2DeSerializeFMUstate then refuses that state as corrupt; found by "
-                   "the fuzzer's serialize round-trip property")
+# Found by the fuzzer's serialize round-trip property: an output that overflowed (E_kin =
+# inf from w_d_start = 1e160) was reported with fmi2OK, and its state could not be restored.
 @pytest.mark.parametrize("kind", ["CS", "ME"])
 def test_every_state_the_fmu_reports_deserializes(fmu_paths, kind):
     """Either the FMU refuses values whose outputs overflow, or a state it handed out (with

@@ -68,6 +68,10 @@ void wg_gear_from_sun_torque(const WgMesh *mesh, double w_P, double w_C, double 
 /* The gear with the relative sun speed and the sun mesh torque given. */
 void wg_gear_from_mesh_torque(const WgMesh *mesh, double w_rel, double tau_Sm, WgGear *out);
 
+/* 0 if every Real output is finite; otherwise logs the first that is not, returns 1.
+ * The models end model_evaluate with it, so an overflow is an error, never a result. */
+int wg_outputs_finite(ModelEnv *env, const ModelData *m);
+
 /* Scalar equation g(x) = 0 with its derivative, for wg_solve. */
 typedef double (*WgResidual)(void *context, double x, double *dg_dx);
 /*

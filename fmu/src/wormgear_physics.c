@@ -106,6 +106,23 @@ void wg_gear_from_sun_torque(const WgMesh *mesh, double w_P, double w_C, double 
     wg_gear_from_mesh_torque(mesh, w_rel, tau_S - mesh->mu_SC * w_rel, out);
 }
 
+int wg_outputs_finite(ModelEnv *env, const ModelData *m)
+{
+    int i;
+    for (i = 0; i < N_VARIABLES; i++) {
+        const VariableInfo *v = &MODEL_VARIABLES[i];
+        if (v->type == VT_REAL && v->causality == CA_OUTPUT) {
+            const double value = *(const double *)((const char *)m + v->offset);
+            if (!isfinite(value)) {
+                model_error(env, "Output %s = %g is not finite: the motion or energy overflows "
+                            "(check the inputs, start values and parameters).", v->name, value);
+                return 1;
+            }
+        }
+    }
+    return 0;
+}
+
 /* ------------------------------------------------------------------ validation */
 
 #define WG_CHECK(cond, ...)                    \

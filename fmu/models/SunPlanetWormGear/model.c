@@ -23,7 +23,6 @@ int model_evaluate(ModelEnv *env, ModelData *m)
     const int thermal = wg_thermal(&g);
     const WgMesh mesh = wg_mesh(&g, m->T);
     WgGear gear;
-    (void)env;
     wg_gear_from_sun_torque(&mesh, m->w_P, m->w_C, m->tau_S, &gear);
     m->w_S = m->w_C + gear.w_rel;
     m->tau_P = gear.tau_P;
@@ -36,7 +35,7 @@ int model_evaluate(ModelEnv *env, ModelData *m)
     m->der_T = thermal ? (gear.P_loss + m->Q_flow) / m->C_th : 0.0;
     m->der_E_loss = gear.P_loss;
     m->der_E_heat = thermal ? m->Q_flow : 0.0;
-    return 0;
+    return wg_outputs_finite(env, m);
 }
 
 int model_derivatives_state_free(const ModelData *m)

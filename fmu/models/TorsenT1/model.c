@@ -133,7 +133,7 @@ int model_evaluate(ModelEnv *env, ModelData *m)
     m->der_E_loss = m->P_loss;
     m->der_E_heat = thermal ? m->Q_flow : 0.0;
     m->der_W_in = m->tau_case_drive * m->w_C + m->tau_left * m->w_L + m->tau_right * m->w_R;
-    return 0;
+    return wg_outputs_finite(env, m);
 }
 
 int model_derivatives_state_free(const ModelData *m)

@@ -103,7 +103,7 @@ int model_evaluate(ModelEnv *env, ModelData *m)
     m->der_E_loss = gear.P_loss;
     m->der_E_heat = thermal ? m->Q_flow : 0.0;
     m->der_W_in = m->tau_worm * w_P + m->tau_sun * m->w_S;
-    return 0;
+    return wg_outputs_finite(env, m);
 }
 
 int model_derivatives_state_free(const ModelData *m)
