@@ -441,7 +441,8 @@ static void bad_call_scenario(Fmu *f)
     EXPECT_OK(f->api.DoStep(cs, 0.0, 1e-3, fmi2True));
     free(buffer);
 
-    /* a step the integrator cannot take (non-finite derivatives from huge inputs) */
+    /* a step the model cannot take: huge inputs overflow outputs or derivatives (fmi2Error
+     * or fmi2Discard); the state saved before restores the instance either way */
     if (f->n_inputs) {
         double huge[MAX_VARS];
         fmi2Status st;
@@ -449,7 +450,7 @@ static void bad_call_scenario(Fmu *f)
         EXPECT_OK(f->api.SetReal(cs, f->inputs, f->n_inputs, huge));
         st = f->api.DoStep(cs, 1e-3, 1e-3, fmi2True);
         f->api.GetReal(cs, f->reals, 1, r);
-        if (st == fmi2Discard) {
+        if (st == fmi2Discard || st == fmi2Error) {
             EXPECT_NOT_OK(f->api.DoStep(cs, 1e-3, 1e-3, fmi2True));
             EXPECT_OK(f->api.SetFMUstate(cs, s));  /* rollback */
             EXPECT_OK(f->api.DoStep(cs, 0.0, 1e-3, fmi2True));
