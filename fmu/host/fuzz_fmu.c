@@ -113,7 +113,6 @@ static fmi2ValueReference value_reference(Bytes *b)
 static long live_blocks;
 static int messages_in_call, failure_messages_in_call;
 static int silent;   /* the instance called has no logger: failures cannot be explained */
-static char last_failure[4096];   /* the text of the last Discard/Error/Fatal message */
 
 static void *fz_allocate(size_t n, size_t size)
 {
@@ -146,10 +145,7 @@ static void fz_logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Sta
     va_end(args);
     if (text[0] == '\0') __builtin_trap();
     messages_in_call++;
-    if (status >= fmi2Discard) {
-        failure_messages_in_call++;
-        memcpy(last_failure, text, sizeof(last_failure));
-    }
+    if (status >= fmi2Discard) failure_messages_in_call++;
 #ifdef FUZZ_TRACE
     if (status >= fmi2Discard) fprintf(stderr, "    log: %s\n", text);
 #endif
@@ -421,6 +417,25 @@ static void do_me(Bytes *b, Slot *s)
     }
 }
 
+#ifdef FUZZ_SKIP_NONFINITE_ROUNDTRIP
+/* White-box (the layer's serialized layout): does a serialized state hold a non-finite
+ * Real variable? */
+static int blob_has_nonfinite_value(const fmi2Byte *blob, size_t size)
+{
+    const size_t values = sizeof(WglSerialHeader) + strlen(INSTANTIATION_TOKEN)
+                          + offsetof(WglValues, data);
+    int i;
+    for (i = 0; i < (int)N_VARIABLES; i++) {
+        double x;
+        const size_t at = values + MODEL_VARIABLES[i].offset;
+        if (MODEL_VARIABLES[i].type != VT_REAL || at + sizeof(x) > size) continue;
+        memcpy(&x, blob + at, sizeof(x));
+        if (!isfinite(x)) return 1;
+    }
+    return 0;
+}
+#endif
+
 static void do_state(Bytes *b, Slot *s)
 {
     const uint8_t op = u8(b);
@@ -457,7 +472,7 @@ static void do_state(Bytes *b, Slot *s)
          * a known FMU bug, so that a measuring run can go on past it) */
         if (CALL(fmi2DeSerializeFMUstate(s->c, blob, size, &fresh)) != fmi2OK) {
 #ifdef FUZZ_SKIP_NONFINITE_ROUNDTRIP
-            if (strstr(last_failure, "non-finite")) break;
+            if (blob_has_nonfinite_value(blob, size)) break;
 #endif
 #ifdef FUZZ_TRACE
             fprintf(stderr, "serialized state refused; the instance now:\n");
