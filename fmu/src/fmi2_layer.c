@@ -978,9 +978,15 @@ static const char *wgl_values_problem(const ModelEnv *inst, const WglValues *v)
         return "its time is not finite";
     }
     for (i = 0; i < (int)N_VARIABLES; i++) {
+        const VariableInfo *var = &MODEL_VARIABLES[i];
         double x;
-        if (MODEL_VARIABLES[i].type != VT_REAL) continue;
-        memcpy(&x, (const char *)&v->data + MODEL_VARIABLES[i].offset, sizeof(double));
+        if (var->type != VT_REAL) continue;
+        /* A state saved before its outputs were (re)computed, e.g. after an evaluation
+         * that failed on an overflowing output, may hold anything there: they are
+         * recomputed before use. What the model reads must be finite. */
+        if (v->dirty && !var->is_state &&
+            (var->causality == CA_OUTPUT || var->causality == CA_LOCAL)) continue;
+        memcpy(&x, (const char *)&v->data + var->offset, sizeof(double));
         if (!isfinite(x)) return "it holds a non-finite variable value";
     }
     return NULL;
