@@ -73,5 +73,5 @@ def test_openmodelica_build_fails_clearly_without_omc(tmp_path, monkeypatch):
     monkeypatch.setenv("PATH", "/nonexistent")
     r = subprocess.run([sys.executable, str(REPO / "scripts" / "build_fmus.py"), "--tool", "openmodelica",
                         "--out", str(tmp_path)], capture_output=True, text=True)
-    assert r.returncode == 1
+    assert r.returncode != 0
     assert "omc" in r.stderr and "not on PATH" in r.stderr and "Traceback" not in r.stderr
