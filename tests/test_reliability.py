@@ -235,3 +235,27 @@ def test_every_state_the_fmu_reports_deserializes(fmu_paths, kind):
         inst.fmu.freeFMUstate(state)
         again = inst.fmu.deSerializeFMUstate(blob)   # raises while the bug is there
         inst.fmu.freeFMUstate(again)
+
+
+@pytest.mark.xfail(strict=True, reason="known bug: after a failed evaluation (here: E_kin = inf "
+                   "refused at fmi2ExitInitializationMode) the instance keeps the non-finite "
+                   "outputs; fmi2GetFMUstate and fmi2SerializeFMUstate accept them in the "
+                   "error state, fmi2DeSerializeFMUstate refuses them as corrupt. Found by "
+                   "fuzzing. When fixed, also drop FUZZ_SKIP_NONFINITE_ROUNDTRIP from "
+                   "wormgear.reliability.FUZZ_KNOWN_BUG_OPTIONS")
+@pytest.mark.parametrize("kind", ["CS", "ME"])
+def test_a_state_taken_in_the_error_state_deserializes(fmu_paths, kind):
+    """fmi2GetFMUstate is legal in the error state; what it hands out must come back."""
+    from fmpy.fmi1 import FMICallException
+
+    from fmu_helpers import Instance
+    with Instance(fmu_paths["TorsenT1"], kind, {"w_d_start": 1e160}) as inst:
+        inst.fmu.setupExperiment()
+        inst.fmu.enterInitializationMode()
+        with pytest.raises(FMICallException):
+            inst.fmu.exitInitializationMode()   # the overflow is refused: error state
+        state = inst.fmu.getFMUstate()
+        blob = inst.fmu.serializeFMUstate(state)
+        inst.fmu.freeFMUstate(state)
+        again = inst.fmu.deSerializeFMUstate(blob)   # raises while the bug is there
+        inst.fmu.freeFMUstate(again)

@@ -475,8 +475,19 @@ static void do_state(Bytes *b, Slot *s)
             if (blob_has_nonfinite_value(blob, size)) break;
 #endif
 #ifdef FUZZ_TRACE
-            fprintf(stderr, "serialized state refused; the instance now:\n");
-            dump_instance(s);
+            {
+                /* the reason, from an instance that logs (this one may have no logger) */
+                fmi2FMUstate probe = NULL;
+                fmi2Component c = fmi2Instantiate("probe", s->type, INSTANTIATION_TOKEN, NULL,
+                                                  &CALLBACKS, fmi2False, fmi2False);
+                fprintf(stderr, "serialized state refused; a logging instance says:\n");
+                if (c && fmi2DeSerializeFMUstate(c, blob, size, &probe) == fmi2OK) {
+                    fmi2FreeFMUstate(c, &probe);
+                }
+                if (c) fmi2FreeInstance(c);
+                fprintf(stderr, "the instance now:\n");
+                dump_instance(s);
+            }
 #endif
             __builtin_trap();
         }

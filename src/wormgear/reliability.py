@@ -161,7 +161,16 @@ def clang() -> str | None:
     return None
 
 
-def compile_fuzzer(src_dir: Path, out: Path, mutant: bool = False, cc: str | None = None) -> Path:
+# Harness options that step around FMU bugs which are known and tracked by a strict-xfail
+# test, so that the fuzzer looks for new problems. Remove an option with its bug:
+#   FUZZ_SKIP_NONFINITE_ROUNDTRIP - a state holding non-finite values (taken in the error
+#     state after a failed evaluation) does not deserialize
+#     (test_reliability.py::test_a_state_taken_in_the_error_state_deserializes)
+FUZZ_KNOWN_BUG_OPTIONS = ["-DFUZZ_SKIP_NONFINITE_ROUNDTRIP"]
+
+
+def compile_fuzzer(src_dir: Path, out: Path, mutant: bool = False, cc: str | None = None,
+                   options=tuple(FUZZ_KNOWN_BUG_OPTIONS)) -> Path:
     """The libFuzzer harness fmu/host/fuzz_fmu.c with one FMU's sources compiled in."""
     cc = cc or clang()
     if cc is None:
@@ -176,7 +185,8 @@ def compile_fuzzer(src_dir: Path, out: Path, mutant: bool = False, cc: str | Non
     else:
         include = ["-I", src_dir]
     cmd = [cc, "-g", "-O1", "-fsanitize=fuzzer,address,undefined,float-cast-overflow",
-           "-fno-sanitize-recover=all", "-Wall", "-Wextra", *include, harness, "-o", out, "-lm"]
+           "-fno-sanitize-recover=all", "-Wall", "-Wextra", *options, *include, harness, "-o",
+           out, "-lm"]
     r = run(cmd, timeout=600)
     if r.returncode != 0:
         raise RuntimeError(f"compiling the fuzzer failed:\n{' '.join(map(str, cmd))}\n{r.stderr}")
