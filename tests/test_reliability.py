@@ -237,12 +237,8 @@ def test_every_state_the_fmu_reports_deserializes(fmu_paths, kind):
         inst.fmu.freeFMUstate(again)
 
 
-@pytest.mark.xfail(strict=True, reason="known bug: after a failed evaluation (here: E_kin = inf "
-                   "refused at fmi2ExitInitializationMode) the instance keeps the non-finite "
-                   "outputs; fmi2GetFMUstate and fmi2SerializeFMUstate accept them in the "
-                   "error state, fmi2DeSerializeFMUstate refuses them as corrupt. Found by "
-                   "fuzzing. When fixed, also drop FUZZ_SKIP_NONFINITE_ROUNDTRIP from "
-                   "wormgear.reliability.FUZZ_KNOWN_BUG_OPTIONS")
+# Found by fuzzing: such a state (E_kin = inf refused at fmi2ExitInitializationMode) did
+# not deserialize; the layer now checks only what the model reads in a state saved dirty.
 @pytest.mark.parametrize("kind", ["CS", "ME"])
 def test_a_state_taken_in_the_error_state_deserializes(fmu_paths, kind):
     """fmi2GetFMUstate is legal in the error state; what it hands out must come back."""

@@ -162,11 +162,9 @@ def clang() -> str | None:
 
 
 # Harness options that step around FMU bugs which are known and tracked by a strict-xfail
-# test, so that the fuzzer looks for new problems. Remove an option with its bug:
-#   FUZZ_SKIP_NONFINITE_ROUNDTRIP - a state holding non-finite values (taken in the error
-#     state after a failed evaluation) does not deserialize
-#     (test_reliability.py::test_a_state_taken_in_the_error_state_deserializes)
-FUZZ_KNOWN_BUG_OPTIONS = ["-DFUZZ_SKIP_NONFINITE_ROUNDTRIP"]
+# test, so that the fuzzer looks for new problems (fmu/host/fuzz_fmu.c has, for example,
+# -DFUZZ_SKIP_NONFINITE_ROUNDTRIP). Remove an option with its bug; none is open now.
+FUZZ_KNOWN_BUG_OPTIONS: list = []
 
 
 def compile_fuzzer(src_dir: Path, out: Path, mutant: bool = False, cc: str | None = None,
