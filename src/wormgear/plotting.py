@@ -171,6 +171,21 @@ def _shade_slip(ax, result):
 
 # --------------------------------------------------------------------------- maps
 
+def _mark_locking(ax, X, Y, m, lock_label, boundary_color, boundary_label):
+    """Hatch the self-locking and rejected regions of a map, draw the eta_GW = 0 boundary;
+    return the legend handles."""
+    from matplotlib.lines import Line2D
+    handles = [_lock_hatch(ax, X, Y, m.self_locking, lock_label)]
+    if np.any(~m.worm_drives):
+        handles.append(_lock_hatch(ax, X, Y, ~m.worm_drives, "worm cannot drive (rejected)",
+                                   color="darkred", hatch="xx"))
+    boundary = np.ma.masked_invalid(m.eta_GW)
+    if boundary.count() and boundary.min() <= 0 <= boundary.max():
+        ax.contour(X, Y, boundary, levels=[0.0], colors=boundary_color, linewidths=2.2)
+    handles.append(Line2D([], [], color=boundary_color, lw=2.2, label=boundary_label))
+    return handles
+
+
 def _lock_hatch(ax, X, Y, mask, label, color="0.25", hatch="///"):
     """Hatch the cells where mask is true and return a legend proxy."""
     from matplotlib.patches import Patch
@@ -190,7 +205,6 @@ def _lock_hatch(ax, X, Y, mask, label, color="0.25", hatch="///"):
 def plot_efficiency_map(m, path: Path) -> Path:
     """eta_WG and eta_GW over lead angle x friction coefficient, self-locking marked."""
     plt = _plt()
-    from matplotlib.lines import Line2D
     X, Y = np.meshgrid(m.lam_deg, m.k)
     fig, axes = plt.subplots(1, 2, figsize=(13, 5.2), sharey=True)
     specs = [("eta_WG: worm drives the sun", m.eta_WG, "viridis", (0.0, 1.0)),
@@ -204,15 +218,8 @@ def plot_efficiency_map(m, path: Path) -> Path:
         levels = [0.2, 0.4, 0.6, 0.8, 0.9] if vmin == 0 else [-0.6, -0.4, -0.2, 0.2, 0.4, 0.6, 0.8]
         cs = ax.contour(X, Y, finite, levels=levels, colors="k", linewidths=0.6, alpha=0.6)
         ax.clabel(cs, fontsize=7, fmt="%.1f")
-        handles = [_lock_hatch(ax, X, Y, m.self_locking, "self-locking (eta_GW <= 0)")]
-        if np.any(~m.worm_drives):
-            handles.append(_lock_hatch(ax, X, Y, ~m.worm_drives, "worm cannot drive (rejected)",
-                                       color="darkred", hatch="xx"))
-        boundary = np.ma.masked_invalid(m.eta_GW)
-        if boundary.count() and boundary.min() <= 0 <= boundary.max():
-            ax.contour(X, Y, boundary, levels=[0.0], colors="k", linewidths=2.2)
-        handles.append(Line2D([], [], color="k", lw=2.2,
-                              label="boundary k = cos(alpha) tan(lambda)"))
+        handles = _mark_locking(ax, X, Y, m, "self-locking (eta_GW <= 0)", "k",
+                                "boundary k = cos(alpha) tan(lambda)")
         ax.set_title(title, fontsize=11)
         ax.set_xlabel("lead angle lambda [deg]")
         ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2,
@@ -231,7 +238,6 @@ def plot_bias_map(m, path: Path, tbr_max: float = 20.0) -> Path:
     """Torsen torque bias ratio 1/(eta_WG*eta_GW) over lead angle x friction coefficient."""
     plt = _plt()
     from matplotlib.colors import LogNorm
-    from matplotlib.lines import Line2D
     X, Y = np.meshgrid(m.lam_deg, m.k)
     tbr = np.where(m.self_locking | ~m.worm_drives, np.nan, m.bias_ratio)
     fig, ax = plt.subplots(figsize=(9, 6))
@@ -246,15 +252,8 @@ def plot_bias_map(m, path: Path, tbr_max: float = 20.0) -> Path:
     cs = ax.contour(X, Y, np.ma.masked_invalid(tbr), levels=levels,
                     colors="k", linewidths=0.7, alpha=0.7)
     ax.clabel(cs, fontsize=8, fmt="%g")
-    handles = [_lock_hatch(ax, X, Y, m.self_locking, "locks: eta_GW <= 0, no differential action")]
-    if np.any(~m.worm_drives):
-        handles.append(_lock_hatch(ax, X, Y, ~m.worm_drives, "worm cannot drive (rejected)",
-                                   color="darkred", hatch="xx"))
-    boundary = np.ma.masked_invalid(m.eta_GW)
-    if boundary.count() and boundary.min() <= 0 <= boundary.max():
-        ax.contour(X, Y, boundary, levels=[0.0], colors="C0", linewidths=2.2)
-    handles.append(Line2D([], [], color="C0", lw=2.2,
-                          label="self-locking boundary k = cos(alpha) tan(lambda)"))
+    handles = _mark_locking(ax, X, Y, m, "locks: eta_GW <= 0, no differential action", "C0",
+                            "self-locking boundary k = cos(alpha) tan(lambda)")
     ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2,
                   fontsize=8, frameon=False)
     ax.set_xlabel("lead angle lambda [deg]")
