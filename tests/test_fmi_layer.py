@@ -1056,6 +1056,7 @@ PROBE_DATA_H = r"""
 #define MODEL_IDENTIFIER_STRING "LayerProbe"
 #define INSTANTIATION_TOKEN "%GUID%"
 #define NX 4
+#define NZ 0
 #define N_VARIABLES 18
 typedef struct {
     double u; double k; int mode; double limit; int flag; int count; double c2;
@@ -1144,6 +1145,9 @@ int model_derivatives_state_free(const ModelData *m)
     (void)m;  /* every mode feeds the states back: the adaptive path is under test */
     return 0;
 }
+void model_event_indicators(const ModelData *m, double z[]) { (void)m, (void)z; }
+int model_event_update(ModelEnv *env, ModelData *m) { (void)env, (void)m; return 0; }
+void model_begin_step(ModelData *m) { (void)m; }
 """
 
 PROBE_ALL_C = '#include "model_data.c"\n#include "model.c"\n' \

@@ -65,4 +65,19 @@ int model_evaluate(ModelEnv *env, ModelData *m);
  * with held inputs is then one exact Euler step (the co-simulation solver's fast path). */
 int model_derivatives_state_free(const ModelData *m);
 
+/*
+ * Hybrid models (NZ > 0 event indicators, declared in model.toml). Between events the
+ * discrete fields of ModelData (modes) are frozen; the indicators are continuous there
+ * and an event is due where one of them changes sign.
+ *   model_event_indicators: the NZ indicators (valid after model_evaluate);
+ *   model_event_update: at an event (and after initialization) make the discrete fields
+ *     consistent with the states and inputs; may reset states. Returns 1 if it changed a
+ *     continuous state, 0 if not, -1 on failure (after model_error).
+ *   model_begin_step: called at the start of every co-simulation step, after the host set
+ *     the inputs (a hook for inputs that the step must follow, such as a prescribed speed).
+ */
+void model_event_indicators(const ModelData *m, double z[]);
+int model_event_update(ModelEnv *env, ModelData *m);
+void model_begin_step(ModelData *m);
+
 #endif

@@ -59,14 +59,23 @@ WgMesh wg_mesh(const WgParameters *g, double T);
 
 /* Smooth efficiency factor f(p) and its derivative df/dp. */
 double wg_mesh_factor(const WgMesh *mesh, double p, double *df_dp);
-/* Smallest value f takes over all p (the worst sun-drives factor). */
-double wg_mesh_factor_min(const WgMesh *mesh);
+/*
+ * Smallest slope d(p*f)/dp of the smooth law over all p: the least rate at which the
+ * torque the mesh passes on grows with the torque it carries. Where it is positive the
+ * mesh torques of the benches are unique (docs/well-posedness.md); it does not depend on
+ * p_th. wg_reachable_slope_min takes it over every efficiency pair the friction model can
+ * reach (each point and segment of the temperature tables).
+ */
+double wg_mesh_slope_min(double eta_WG, double eta_GW);
+double wg_reachable_slope_min(const WgParameters *g);
 
 /* The gear with worm speed, carrier speed and sun torque given (explicit). */
 void wg_gear_from_sun_torque(const WgMesh *mesh, double w_P, double w_C, double tau_S,
                              WgGear *out);
 /* The gear with the relative sun speed and the sun mesh torque given. */
 void wg_gear_from_mesh_torque(const WgMesh *mesh, double w_rel, double tau_Sm, WgGear *out);
+/* The same with the mesh factor f given (the stick/slip limit of the law). */
+void wg_gear_with_factor(const WgMesh *mesh, double w_rel, double tau_Sm, double f, WgGear *out);
 
 /* 0 if every Real output is finite; otherwise logs the first that is not, returns 1.
  * The models end model_evaluate with it, so an overflow is an error, never a result. */
@@ -77,7 +86,9 @@ typedef double (*WgResidual)(void *context, double x, double *dg_dx);
 /*
  * Safeguarded Newton: brackets a root starting from x0 (scale: a typical |x|), then
  * Newton steps kept inside the bracket, bisection where Newton fails. Converged when the
- * step is below 1e-15 relative (round-off). Returns 0 and sets *x on success.
+ * step is below 1e-15 relative (round-off). Returns 0 and sets *x on success. The result
+ * depends on x0 and g only: callers pass an x0 computed from the same state and inputs
+ * (never a previous solution), so derivatives are a function of state and inputs.
  */
 int wg_solve(WgResidual g, void *context, double x0, double scale, double *x);
 

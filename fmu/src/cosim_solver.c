@@ -1,12 +1,6 @@
 /*
- * Co-simulation integrator: Dormand-Prince 5(4) with error and step size control.
- *
- * The 5th-order solution is propagated (local extrapolation); the embedded 4th-order one
- * only estimates the error. The method is exact for solutions that are polynomials of
- * degree <= 4 in time (constant acceleration, constant power), because then both
- * solutions are exact and the error estimate is pure round-off, so the first trial step
- * (the whole communication interval) is accepted. Stiffer problems are kept stable by the
- * error control shrinking the step.
+ * Co-simulation integrator: Dormand-Prince 5(4) for non-stiff motion, SDIRK4 for stiff
+ * motion, both with error and step size control, and state events (cosim_solver.h).
  *
  * The model is autonomous over a communication step (inputs held constant), so stage
  * times are not needed; time is bookkeeping only.
@@ -17,6 +11,8 @@
 
 #include "model.h"
 #include "cosim_solver.h"
+
+/* ------------------------------------------------------------------ Dormand-Prince 5(4) */
 
 /* Butcher tableau: row s gives the weights of k[0..s-1] for stage s; row 6 is also the
  * 5th-order solution, so k[6] is the derivative at the new point (first same as last). */
@@ -36,14 +32,40 @@ static const double cosim_e[7] = {
     -1.0 / 40.0
 };
 
-/* Step size controller (a PI controller on the error norm). */
-#define COSIM_SAFETY     0.9
-#define COSIM_ALPHA      0.17    /* 1/5 - 0.75*beta */
-#define COSIM_BETA       0.04
-#define COSIM_FAC_MIN    0.2
-#define COSIM_FAC_MAX    10.0
-#define COSIM_FAC_FAIL   0.25    /* after a failed or non-finite stage */
-#define COSIM_ERR_FLOOR  1.0e-4
+/* ------------------------------------------------------------------ SDIRK4 */
+
+/* Hairer & Wanner, Solving ODEs II, Table IV.6.5 (gamma = 1/4). The last row is the
+ * solution (stiffly accurate); sdirk_e is it minus the embedded order-3 weights. */
+#define SDIRK_GAMMA 0.25
+static const double sdirk_a[5][4] = {
+    { 0.0, 0.0, 0.0, 0.0 },
+    { 1.0 / 2.0, 0.0, 0.0, 0.0 },
+    { 17.0 / 50.0, -1.0 / 25.0, 0.0, 0.0 },
+    { 371.0 / 1360.0, -137.0 / 2720.0, 15.0 / 544.0, 0.0 },
+    { 25.0 / 24.0, -49.0 / 48.0, 125.0 / 16.0, -85.0 / 12.0 }
+};
+static const double sdirk_e[5] = {
+    25.0 / 24.0 - 59.0 / 48.0, -49.0 / 48.0 + 17.0 / 96.0, 125.0 / 16.0 - 225.0 / 32.0, 0.0,
+    0.25
+};
+
+/* ------------------------------------------------------------------ control */
+
+#define COSIM_SAFETY      0.9
+#define COSIM_ALPHA       0.17    /* Dormand-Prince PI controller: 1/5 - 0.75*beta */
+#define COSIM_BETA        0.04
+#define COSIM_FAC_MIN     0.2
+#define COSIM_FAC_MAX     10.0
+#define COSIM_FAC_FAIL    0.25    /* after a failed or non-finite stage */
+#define COSIM_ERR_FLOOR   1.0e-4
+#define COSIM_STIFF_HL    3.25    /* h*|lambda| beyond which Dormand-Prince is held by stability */
+#define COSIM_STIFF_STEPS 15
+#define COSIM_EASY_HJ     2.0     /* h*|J| below which the explicit method would do */
+#define COSIM_EASY_STEPS  20
+#define COSIM_NEWTON_MAX  10
+#define COSIM_EVENT_RTOL  1.0e-12
+
+enum { STEP_OK = 0, STEP_MODEL_FAILED = 1, STEP_NOT_FINITE = 2, STEP_NO_CONVERGENCE = 3 };
 
 static int cosim_all_finite(const double v[], int n, int *bad)
 {
@@ -57,11 +79,40 @@ static int cosim_all_finite(const double v[], int n, int *bad)
     return 1;
 }
 
-/* Evaluate the stages 1..6 of a step of size h from w->y0, w->k[0].
- * Returns 0 on success, 1 if the model failed, 2 if a state or derivative was not finite. */
-static int cosim_stages(ModelEnv *env, ModelData *m, double h, CosimWork *w)
+/* dy = f(y): set the states, evaluate the model, read the derivatives. */
+static int cosim_eval(ModelEnv *env, ModelData *m, const double y[], double dy[])
 {
-    int s, j, i;
+    /* finite derivatives can still carry a state past DBL_MAX */
+    if (!cosim_all_finite(y, NX, NULL)) return STEP_NOT_FINITE;
+    model_set_states(m, y);
+    if (model_evaluate(env, m) != 0) return STEP_MODEL_FAILED;
+    model_get_derivatives(m, dy);
+    return cosim_all_finite(dy, NX, NULL) ? STEP_OK : STEP_NOT_FINITE;
+}
+
+static double cosim_scale(const CosimWork *w, int i, double a, double b)
+{
+    return COSIM_ATOL * w->nominal[i] + COSIM_RTOL * fmax(fabs(a), fabs(b));
+}
+
+/* Max-norm of v scaled by the tolerances at y0 and y1; NaN if not computable. */
+static double cosim_norm(const CosimWork *w, const double v[])
+{
+    double norm = 0.0;
+    int i;
+    for (i = 0; i < NX; i++) {
+        const double r = fabs(v[i]) / cosim_scale(w, i, w->y0[i], w->y1[i]);
+        if (!(r <= norm)) norm = r;   /* also propagates NaN */
+    }
+    return norm;
+}
+
+/* One Dormand-Prince step of size h from y0 (derivative k[0]); on STEP_OK y1 holds the
+ * solution, k[6] = f(y1), m is evaluated at y1 and *err is the scaled error estimate. */
+static int dp5_step(ModelEnv *env, ModelData *m, double h, CosimWork *w, double *err)
+{
+    double e[NX];
+    int s, j, i, r;
     for (s = 1; s < 7; s++) {
         double *y = (s == 6) ? w->y1 : w->ys;
         for (i = 0; i < NX; i++) {
@@ -69,40 +120,235 @@ static int cosim_stages(ModelEnv *env, ModelData *m, double h, CosimWork *w)
             for (j = 0; j < s; j++) acc += cosim_a[s][j] * w->k[j][i];
             y[i] = w->y0[i] + h * acc;
         }
-        /* finite derivatives can still carry a state past DBL_MAX */
-        if (!cosim_all_finite(y, NX, NULL)) return 2;
-        model_set_states(m, y);
-        if (model_evaluate(env, m) != 0) return 1;
-        model_get_derivatives(m, w->k[s]);
-        if (!cosim_all_finite(w->k[s], NX, NULL)) return 2;
+        r = cosim_eval(env, m, y, w->k[s]);
+        if (r != STEP_OK) return r;
+    }
+    for (i = 0; i < NX; i++) {
+        double acc = 0.0;
+        for (j = 0; j < 7; j++) acc += cosim_e[j] * w->k[j][i];
+        e[i] = h * acc;
+    }
+    *err = cosim_norm(w, e);
+    return STEP_OK;
+}
+
+/* h*|lambda| of the step just taken, from its last two stages (Hairer's test): ys holds
+ * the stage-6 point, k[5] its derivative. */
+static double dp5_stiffness(double h, const CosimWork *w)
+{
+    double num = 0.0, den = 0.0;
+    int i;
+    for (i = 0; i < NX; i++) {
+        const double dk = w->k[6][i] - w->k[5][i], dy = w->y1[i] - w->ys[i];
+        const double s = cosim_scale(w, i, w->y0[i], w->y1[i]);
+        num += (dk / s) * (dk / s);
+        den += (dy / s) * (dy / s);
+    }
+    return den > 0.0 ? h * sqrt(num / den) : 0.0;
+}
+
+/* Forward-difference Jacobian of f at y0 (f(y0) = k[0]). */
+static int cosim_jacobian(ModelEnv *env, ModelData *m, CosimWork *w)
+{
+    double y[NX], f[NX];
+    int i, j, r;
+    memcpy(y, w->y0, sizeof(y));
+    for (j = 0; j < NX; j++) {
+        double delta = sqrt(DBL_EPSILON) * fmax(fabs(w->y0[j]), w->nominal[j]);
+        y[j] = w->y0[j] + delta;
+        r = cosim_eval(env, m, y, f);
+        if (r != STEP_OK) {               /* the other side may be inside the domain */
+            delta = -delta;
+            y[j] = w->y0[j] + delta;
+            r = cosim_eval(env, m, y, f);
+            if (r != STEP_OK) return r;
+        }
+        delta = y[j] - w->y0[j];          /* the increment actually represented */
+        for (i = 0; i < NX; i++) w->jac[i][j] = (f[i] - w->k[0][i]) / delta;
+        y[j] = w->y0[j];
+    }
+    return STEP_OK;
+}
+
+/* Factor I - c*J with partial pivoting; 1 if singular. */
+static int cosim_factor(CosimWork *w, double c)
+{
+    int i, j, k;
+    for (i = 0; i < NX; i++) {
+        for (j = 0; j < NX; j++) w->lu[i][j] = (i == j ? 1.0 : 0.0) - c * w->jac[i][j];
+    }
+    for (k = 0; k < NX; k++) {
+        int p = k;
+        for (i = k + 1; i < NX; i++) {
+            if (fabs(w->lu[i][k]) > fabs(w->lu[p][k])) p = i;
+        }
+        w->piv[k] = p;
+        if (!(fabs(w->lu[p][k]) > 0.0) || !isfinite(w->lu[p][k])) return 1;
+        if (p != k) {
+            for (j = 0; j < NX; j++) {
+                const double t = w->lu[k][j];
+                w->lu[k][j] = w->lu[p][j];
+                w->lu[p][j] = t;
+            }
+        }
+        for (i = k + 1; i < NX; i++) {
+            const double l = w->lu[i][k] / w->lu[k][k];
+            w->lu[i][k] = l;
+            for (j = k + 1; j < NX; j++) w->lu[i][j] -= l * w->lu[k][j];
+        }
     }
     return 0;
 }
 
-/* Max-norm of the error estimate, scaled by the tolerances; NaN if not computable. */
-static double cosim_error_norm(double h, const CosimWork *w)
+static void cosim_solve(const CosimWork *w, double b[])
 {
-    double err = 0.0;
     int i, j;
     for (i = 0; i < NX; i++) {
-        double e = 0.0, scale, r;
-        for (j = 0; j < 7; j++) e += cosim_e[j] * w->k[j][i];
-        e *= h;
-        scale = COSIM_ATOL * w->nominal[i]
-              + COSIM_RTOL * fmax(fabs(w->y0[i]), fabs(w->y1[i]));
-        r = fabs(e) / scale;
-        if (!(r <= err)) err = r;   /* also propagates NaN */
+        const int p = w->piv[i];
+        if (p != i) {
+            const double t = b[i];
+            b[i] = b[p];
+            b[p] = t;
+        }
+        for (j = 0; j < i; j++) b[i] -= w->lu[i][j] * b[j];
     }
-    return err;
+    for (i = NX - 1; i >= 0; i--) {
+        for (j = i + 1; j < NX; j++) b[i] -= w->lu[i][j] * b[j];
+        b[i] /= w->lu[i][i];
+    }
 }
 
+/* One SDIRK4 step of size h from y0, with the Jacobian in w->jac. Same results as
+ * dp5_step. Newton on each stage with the factored I - h*gamma*J; the stage derivative is
+ * taken from the converged stage value, which keeps stiff components exact. */
+static int sdirk_step(ModelEnv *env, ModelData *m, double h, CosimWork *w, double *err)
+{
+    /* Newton is converged well below the tolerance (as in Hairer's RADAU5) */
+    const double newton_tol = fmax(10.0 * DBL_EPSILON / COSIM_RTOL, fmin(0.03, sqrt(COSIM_RTOL)));
+    const double hg = h * SDIRK_GAMMA;
+    double base[NX], y[NX], f[NX], dy[NX], e[NX];
+    int s, j, i, it, r;
+
+    if (cosim_factor(w, hg) != 0) return STEP_NO_CONVERGENCE;
+    for (s = 0; s < 5; s++) {
+        const double *guess = (s == 0) ? w->k[0] : w->stage[s - 1];
+        double norm_prev = 0.0;
+        int converged = 0;
+        for (i = 0; i < NX; i++) {
+            double acc = 0.0;
+            for (j = 0; j < s; j++) acc += sdirk_a[s][j] * w->stage[j][i];
+            base[i] = w->y0[i] + h * acc;
+            y[i] = base[i] + hg * guess[i];
+        }
+        for (it = 0; it < COSIM_NEWTON_MAX && !converged; it++) {
+            double norm = 0.0;
+            r = cosim_eval(env, m, y, f);
+            if (r != STEP_OK) return r;
+            for (i = 0; i < NX; i++) dy[i] = base[i] + hg * f[i] - y[i];
+            cosim_solve(w, dy);
+            for (i = 0; i < NX; i++) {
+                const double q = fabs(dy[i]) / cosim_scale(w, i, w->y0[i], y[i]);
+                y[i] += dy[i];
+                if (!(q <= norm)) norm = q;
+            }
+            if (!isfinite(norm)) return STEP_NOT_FINITE;
+            if (it > 0) {
+                const double rate = norm / norm_prev;
+                if (rate >= 0.9) return STEP_NO_CONVERGENCE;
+                converged = rate / (1.0 - rate) * norm <= newton_tol;
+            } else {
+                converged = norm <= newton_tol * 1e-3;
+            }
+            norm_prev = norm;
+        }
+        if (!converged) return STEP_NO_CONVERGENCE;
+        for (i = 0; i < NX; i++) w->stage[s][i] = (y[i] - base[i]) / hg;
+    }
+    memcpy(w->y1, y, sizeof(y));
+    r = cosim_eval(env, m, w->y1, w->k[6]);
+    if (r != STEP_OK) return r;
+    /* the embedded estimate, filtered by (I - h*gamma*J)^-1 so that stiff components do
+     * not inflate it (Shampine) */
+    for (i = 0; i < NX; i++) {
+        double acc = 0.0;
+        for (j = 0; j < 5; j++) acc += sdirk_e[j] * w->stage[j][i];
+        e[i] = h * acc;
+    }
+    cosim_solve(w, e);
+    *err = cosim_norm(w, e);
+    return STEP_OK;
+}
+
+static double cosim_jacobian_norm(const CosimWork *w)
+{
+    double norm = 0.0;
+    int i, j;
+    for (i = 0; i < NX; i++) {
+        double row = 0.0;
+        for (j = 0; j < NX; j++) row += fabs(w->jac[i][j]);
+        norm = fmax(norm, row);
+    }
+    return norm;
+}
+
+/* ------------------------------------------------------------------ events */
+
+/* FMI 2.0 domains of an indicator: z > 0 and z <= 0. */
+static int cosim_domain_changed(const double z0[], const double z1[])
+{
+    int i;
+    for (i = 0; i < NZ; i++) {
+        if ((z0[i] > 0.0) != (z1[i] > 0.0)) return 1;
+    }
+    return 0;
+}
+
+static int cosim_step(ModelEnv *env, ModelData *m, int implicit, double h, CosimWork *w,
+                      double *err)
+{
+    return implicit ? sdirk_step(env, m, h, w, err) : dp5_step(env, m, h, w, err);
+}
+
+/* An indicator changed its domain within the accepted step of size h: find the earliest
+ * point where one did, by bisection on the step size (each trial a fresh step from y0, so
+ * the result depends on y0 and h only). On return y1 and m are at that point, just past
+ * the change; *h holds the step to it. */
+static int cosim_locate(ModelEnv *env, ModelData *m, int implicit, double t, double *h,
+                        CosimWork *w)
+{
+    const double tol = COSIM_EVENT_RTOL * fmax(1.0, fabs(t) + *h);
+    double lo = 0.0, hi = *h, err;
+    int r, at_hi = 1;
+    while (hi - lo > tol) {
+        const double mid = 0.5 * (lo + hi);
+        r = cosim_step(env, m, implicit, mid, w, &err);
+        if (r != STEP_OK) break;
+        model_event_indicators(m, w->z1);
+        if (cosim_domain_changed(w->z0, w->z1)) {
+            hi = mid, at_hi = 1;
+        } else {
+            lo = mid, at_hi = 0;
+        }
+    }
+    if (!at_hi) {
+        r = cosim_step(env, m, implicit, hi, w, &err);
+        if (r != STEP_OK) return r;
+        model_event_indicators(m, w->z1);
+    }
+    *h = hi;
+    return STEP_OK;
+}
+
+/* ------------------------------------------------------------------ the integrator */
+
 CosimResult cosim_integrate(ModelEnv *env, ModelData *m, double t0, double t_end,
-                            double *h_hint, CosimWork *w, CosimReport *report,
+                            double *h_hint, int *stiff, CosimWork *w, CosimReport *report,
                             int *consistent)
 {
     const double span = t_end - t0;
     double t = t0, h, h_asked, err_prev = COSIM_ERR_FLOOR;
-    int rejected_before = 0, model_failed_last = 0, i;
+    int rejected_before = 0, model_failed_last = 0, have_jacobian = 0, i;
+    int implicit = (*stiff != 0), streak = 0;
     long n_steps = 0;
     CosimResult result = COSIM_OK;
 
@@ -122,8 +368,9 @@ CosimResult cosim_integrate(ModelEnv *env, ModelData *m, double t0, double t_end
         double n = fabs(w->nominal[i]);
         w->nominal[i] = (isfinite(n) && n > 0.0) ? n : 1.0;
     }
+    if (NZ > 0) model_event_indicators(m, w->z0);
 
-    if (model_derivatives_state_free(m)) {
+    if (NZ == 0 && model_derivatives_state_free(m)) {
         /* constant derivatives over the step: Euler is exact, and m stays evaluated */
         for (i = 0; i < NX; i++) w->y1[i] = w->y0[i] + span * w->k[0][i];
         if (cosim_all_finite(w->y1, NX, &report->bad_state)) {
@@ -142,8 +389,8 @@ CosimResult cosim_integrate(ModelEnv *env, ModelData *m, double t0, double t_end
         /* below 16 ulps of t the step cannot advance time reliably; the second floor
          * bounds the work on a communication step that starts at t = 0 */
         double h_min = 16.0 * DBL_EPSILON * fabs(t);
-        double err, fac;
-        int last = 0, stage_result;
+        double err = 0.0, fac;
+        int last = 0, step_result;
 
         if (h_min < 1.0e-15 * span) h_min = 1.0e-15 * span;
         if (!(h >= h_min)) {
@@ -163,9 +410,15 @@ CosimResult cosim_integrate(ModelEnv *env, ModelData *m, double t0, double t_end
         }
         report->h_last = h;
 
-        stage_result = cosim_stages(env, m, h, w);
-        if (stage_result != 0) {
-            model_failed_last = (stage_result == 1);
+        if (implicit && !have_jacobian) {
+            step_result = cosim_jacobian(env, m, w);
+            have_jacobian = (step_result == STEP_OK);
+        } else {
+            step_result = STEP_OK;
+        }
+        if (step_result == STEP_OK) step_result = cosim_step(env, m, implicit, h, w, &err);
+        if (step_result != STEP_OK) {
+            model_failed_last = (step_result == STEP_MODEL_FAILED);
             rejected_before = 1;
             report->n_rejected++;
             h *= COSIM_FAC_FAIL;
@@ -173,9 +426,9 @@ CosimResult cosim_integrate(ModelEnv *env, ModelData *m, double t0, double t_end
         }
         model_failed_last = 0;
 
-        err = cosim_error_norm(h, w);
         if (!(err <= 1.0)) {
-            fac = isfinite(err) ? fmax(COSIM_FAC_MIN, COSIM_SAFETY * pow(err, -0.2))
+            fac = isfinite(err) ? fmax(COSIM_FAC_MIN,
+                                       COSIM_SAFETY * pow(err, implicit ? -0.25 : -0.2))
                                 : COSIM_FAC_FAIL;
             rejected_before = 1;
             report->n_rejected++;
@@ -183,15 +436,65 @@ CosimResult cosim_integrate(ModelEnv *env, ModelData *m, double t0, double t_end
             continue;
         }
 
-        /* accepted: the stage-6 evaluation of m is the one at the new point */
+        if (NZ > 0) {
+            model_event_indicators(m, w->z1);
+            if (cosim_domain_changed(w->z0, w->z1)) {
+                int changed;
+                if (cosim_locate(env, m, implicit, t, &h, w) != STEP_OK) {
+                    model_failed_last = 1;
+                    rejected_before = 1;
+                    report->n_rejected++;
+                    h *= COSIM_FAC_FAIL;
+                    continue;
+                }
+                t += h;
+                if (t > t_end) t = t_end;
+                report->n_accepted++;
+                report->n_events++;
+                report->t_reached = t;
+                changed = model_event_update(env, m);
+                if (changed < 0 || model_evaluate(env, m) != 0) {
+                    memcpy(w->y0, w->y1, sizeof(w->y0));
+                    result = COSIM_MODEL_FAILED;
+                    break;
+                }
+                model_get_states(m, w->y0);
+                model_get_derivatives(m, w->k[0]);
+                model_event_indicators(m, w->z0);
+                have_jacobian = 0;
+                err_prev = COSIM_ERR_FLOOR;
+                rejected_before = 0;
+                if (t_end - t <= 16.0 * DBL_EPSILON * fmax(1.0, fabs(t_end))) {
+                    *h_hint = h_asked;
+                    return COSIM_OK;
+                }
+                h = fmin(h_asked, t_end - t);
+                continue;
+            }
+            memcpy(w->z0, w->z1, sizeof(w->z0));
+        }
+
+        /* accepted: m is evaluated at the new point */
         t = last ? t_end : t + h;
         memcpy(w->y0, w->y1, sizeof(w->y0));
         memcpy(w->k[0], w->k[6], sizeof(w->k[0]));
         report->n_accepted++;
         report->t_reached = t;
 
+        /* which method for the next step */
+        if (!implicit) {
+            streak = dp5_stiffness(h, w) > COSIM_STIFF_HL ? streak + 1 : 0;
+            if (streak >= COSIM_STIFF_STEPS) implicit = 1, streak = 0, err_prev = COSIM_ERR_FLOOR;
+        } else {
+            streak = h * cosim_jacobian_norm(w) < COSIM_EASY_HJ ? streak + 1 : 0;
+            if (streak >= COSIM_EASY_STEPS) implicit = 0, streak = 0, err_prev = COSIM_ERR_FLOOR;
+        }
+        have_jacobian = 0;
+
         if (err == 0.0) {
             fac = COSIM_FAC_MAX;
+        } else if (implicit) {
+            fac = fmin(5.0, fmax(COSIM_FAC_MIN, COSIM_SAFETY * pow(err, -0.25)));
         } else {
             fac = COSIM_SAFETY * pow(err, -COSIM_ALPHA) * pow(err_prev, COSIM_BETA);
             if (fac < COSIM_FAC_MIN) fac = COSIM_FAC_MIN;
@@ -204,6 +507,7 @@ CosimResult cosim_integrate(ModelEnv *env, ModelData *m, double t0, double t_end
         if (last) {
             /* a step cut short to land on t_end says little about the next one */
             *h_hint = fmax(h * fac, h_asked);
+            *stiff = implicit;
             return COSIM_OK;
         }
         h *= fac;
@@ -211,6 +515,7 @@ CosimResult cosim_integrate(ModelEnv *env, ModelData *m, double t0, double t_end
 
     /* failure: go back to the last accepted point and make m consistent there */
     *h_hint = 0.0;
+    *stiff = implicit;
     model_set_states(m, w->y0);
     *consistent = (model_evaluate(env, m) == 0);
     return result;

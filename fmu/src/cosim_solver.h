@@ -1,7 +1,16 @@
 /*
- * The co-simulation integrator of the FMI layer: an adaptive embedded Runge-Kutta method
- * (Dormand-Prince 5(4)) that advances the continuous states of one model over one
- * communication step, with the inputs held constant.
+ * The co-simulation integrator of the FMI layer: advances the continuous states of one
+ * model over one communication step, with the inputs held constant.
+ *
+ *  - Dormand-Prince 5(4), explicit, for non-stiff motion (exact for polynomial solutions of
+ *    degree <= 4, so constant-acceleration and constant-power cases cost one step);
+ *  - SDIRK4 (Hairer-Wanner, gamma = 1/4: L-stable, stiffly accurate, order 4 with an
+ *    embedded order 3), with a difference Jacobian, where the motion is stiff (a creeping
+ *    self-locking gear, a Torsen holding torque at a small p_th). The explicit method
+ *    detects stiffness (its step is held by stability, h*|lambda| > 3.25, for 15 steps in
+ *    a row) and hands over; the implicit one hands back once h*|J| < 2 for 20 steps;
+ *  - state events of hybrid models (NZ > 0): located by bisection on the step size to
+ *    1e-12 relative time, then model_event_update switches the modes.
  *
  * Private to fmu/src: used by fmi2_layer.c only. Depends on the model contract (model.h)
  * and on nothing else, so it can be read and tested on its own.
@@ -18,6 +27,8 @@
 /* Upper bound on internal steps (accepted + rejected) within one communication step. */
 #define COSIM_MAX_STEPS 1000000L
 
+#define COSIM_NZ (NZ > 0 ? NZ : 1)
+
 /* Outcome of cosim_integrate(). */
 typedef enum {
     COSIM_OK = 0,          /* reached t_end */
@@ -29,11 +40,17 @@ typedef enum {
 
 /* Scratch memory of one instance (values only; not part of an FMU state). */
 typedef struct {
-    double k[7][NX];      /* stage derivatives; k[0] at the step start, k[6] at its end */
+    double k[7][NX];      /* explicit stages; k[0] at the step start, k[6] at its end */
     double y0[NX];        /* states at the start of the current internal step */
-    double y1[NX];        /* 5th-order solution of the current internal step */
+    double y1[NX];        /* solution of the current internal step */
     double ys[NX];        /* stage states */
     double nominal[NX];   /* nominal values, for the absolute tolerance */
+    double jac[NX][NX];   /* implicit method: difference Jacobian at y0 */
+    double lu[NX][NX];    /* LU factors of I - h*gamma*J */
+    int piv[NX];
+    double stage[5][NX];  /* implicit stage derivatives */
+    double z0[COSIM_NZ];  /* event indicators at y0 */
+    double z1[COSIM_NZ];  /* event indicators at y1 */
 } CosimWork;
 
 /* Diagnostics of a call, for the layer's log messages. */
@@ -42,6 +59,7 @@ typedef struct {
     double h_last;        /* last internal step size tried */
     long n_accepted;
     long n_rejected;
+    long n_events;        /* state events handled */
     int bad_state;        /* COSIM_NOT_FINITE: index of the offending derivative */
 } CosimReport;
 
@@ -55,9 +73,11 @@ typedef struct {
  *
  * *h_hint: on entry the step size proposed by the previous call (<= 0: none, the first
  * trial is the whole interval); on return the proposal for the next call.
+ * *stiff: on entry the method to start with (0 explicit, 1 implicit); on return the one
+ * in use at the end. Both belong to the FMU state, so a step depends on nothing else.
  */
 CosimResult cosim_integrate(ModelEnv *env, ModelData *m, double t0, double t_end,
-                            double *h_hint, CosimWork *w, CosimReport *report,
+                            double *h_hint, int *stiff, CosimWork *w, CosimReport *report,
                             int *consistent);
 
 #endif

@@ -106,7 +106,7 @@ static const char *const wgl_category_names[WGL_N_CATEGORIES] = {
 
 #define WGL_INSTANCE_MAGIC 0x57474931u   /* "WGI1" */
 #define WGL_STATE_MAGIC    0x57475331u   /* "WGS1" */
-#define WGL_SERIAL_VERSION 1u
+#define WGL_SERIAL_VERSION 2u
 
 /* The value part of an instance: everything that determines its future, and nothing else.
  * An FMU state is a copy of exactly this. */
@@ -115,7 +115,8 @@ typedef struct {
     int dirty;                    /* inputs, states, time or parameters changed since the
                                      last model_evaluate */
     int params_valid;             /* parameters passed model_validate since they changed */
-    int reserved;
+    int stiff;                    /* Co-Simulation: 1 while the integrator uses its implicit
+                                     method (it switches by itself) */
     double time;
     double last_successful_time;  /* Co-Simulation: end of the last completed step */
     double h_hint;                /* Co-Simulation: the integrator's next step proposal */
@@ -325,6 +326,17 @@ static fmi2Status wgl_model_failed(ModelEnv *inst, const char *fn, const char *w
                      inst->v.time);
 }
 
+/* Model Exchange, in event or continuous-time mode: the model has no solution at the
+ * time, states and inputs the host gave (an integrator's trial point, say). The instance
+ * stays as it was, so the host can retry elsewhere (FMI 2.0: fmi2Discard). */
+static fmi2Status wgl_model_discarded(ModelEnv *inst, const char *fn)
+{
+    wgl_log(inst, fmi2Discard, WGL_LOG_DISCARD, "%s: the model has no solution at t = %.17g "
+            "with the states and inputs given (see above); try another point, e.g. a "
+            "smaller integrator step.", fn, inst->v.time);
+    return fmi2Discard;
+}
+
 /* Bring every output, local and derivative up to date (lazy evaluation). The model is
  * never evaluated with parameters that have not passed model_validate. */
 static fmi2Status wgl_update(ModelEnv *inst, const char *fn)
@@ -343,6 +355,9 @@ static fmi2Status wgl_update(ModelEnv *inst, const char *fn)
         }
     }
     if (model_evaluate(inst, &inst->v.data) != 0) {
+        if (inst->v.mode & (WGL_EVENT_MODE | WGL_CONTINUOUS_TIME)) {
+            return wgl_model_discarded(inst, fn);
+        }
         return wgl_model_failed(inst, fn, "the model could not be evaluated");
     }
     inst->v.dirty = 0;
@@ -977,6 +992,7 @@ static const char *wgl_values_problem(const ModelEnv *inst, const WglValues *v)
     if (!isfinite(v->time) || !isfinite(v->last_successful_time) || !isfinite(v->h_hint)) {
         return "its time is not finite";
     }
+    if (v->stiff != 0 && v->stiff != 1) return "its integrator method is invalid";
     for (i = 0; i < (int)N_VARIABLES; i++) {
         const VariableInfo *var = &MODEL_VARIABLES[i];
         double x;
@@ -1100,13 +1116,24 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo)
     if (eventInfo == NULL) {
         return wgl_error(inst, "fmi2NewDiscreteStates: eventInfo must not be NULL.");
     }
-    /* smooth physics: no discrete states, no time or state events */
-    eventInfo->newDiscreteStatesNeeded = fmi2False;
-    eventInfo->terminateSimulation = fmi2False;
-    eventInfo->nominalsOfContinuousStatesChanged = fmi2False;
-    eventInfo->valuesOfContinuousStatesChanged = fmi2False;
-    eventInfo->nextEventTimeDefined = fmi2False;
-    eventInfo->nextEventTime = 0.0;
+    {
+        /* the modes follow from the states and inputs at once: one update settles them */
+        const int changed = model_event_update(inst, &inst->v.data);
+        if (changed < 0) {
+            return wgl_model_failed(inst, "fmi2NewDiscreteStates", "the modes could not be updated");
+        }
+        inst->v.dirty = 1;
+        eventInfo->newDiscreteStatesNeeded = fmi2False;
+        eventInfo->terminateSimulation = fmi2False;
+        eventInfo->nominalsOfContinuousStatesChanged = fmi2False;
+        eventInfo->valuesOfContinuousStatesChanged = changed ? fmi2True : fmi2False;
+        eventInfo->nextEventTimeDefined = fmi2False;
+        eventInfo->nextEventTime = 0.0;
+        if (changed) {
+            wgl_log(inst, fmi2OK, WGL_LOG_EVENTS, "fmi2NewDiscreteStates: the continuous states "
+                    "changed at t = %.17g.", inst->v.time);
+        }
+    }
     return fmi2OK;
 }
 
@@ -1187,15 +1214,20 @@ fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real derivatives[], size_t nx
 
 fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], size_t ni)
 {
-    (void)eventIndicators;
-    {
-        WGL_BEGIN("fmi2GetEventIndicators", WGL_MASK_ME_EVAL, WGL_FOR_ME);
-        if (ni != 0) {
-            return wgl_error(inst, "fmi2GetEventIndicators: ni = %lu, but the model has no "
-                             "event indicators.", (unsigned long)ni);
-        }
-        return fmi2OK;
+    fmi2Status status;
+    WGL_BEGIN("fmi2GetEventIndicators", WGL_MASK_ME_EVAL, WGL_FOR_ME);
+    if (ni != (size_t)NZ) {
+        return wgl_error(inst, "fmi2GetEventIndicators: ni = %lu, but the model has %d event "
+                         "indicators.", (unsigned long)ni, (int)NZ);
     }
+    if (NZ == 0) return fmi2OK;
+    if (eventIndicators == NULL) {
+        return wgl_error(inst, "fmi2GetEventIndicators: the array argument must not be NULL.");
+    }
+    status = wgl_update(inst, "fmi2GetEventIndicators");
+    if (status != fmi2OK) return status;
+    model_event_indicators(&inst->v.data, eventIndicators);
+    return fmi2OK;
 }
 
 fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx)
@@ -1298,11 +1330,20 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
         }
         status = wgl_update(inst, fn);
         if (status != fmi2OK) return status;
+        /* the inputs of this step may have changed the modes (an input event) */
+        model_begin_step(&inst->v.data);
+        if (model_event_update(inst, &inst->v.data) < 0) {
+            return wgl_model_failed(inst, fn, "the modes could not be updated");
+        }
+        if (model_evaluate(inst, &inst->v.data) != 0) {
+            inst->v.dirty = 1;
+            return wgl_model_failed(inst, fn, "the model could not be evaluated");
+        }
 
         inst->capture = 1;
         inst->captured = 0;
         result = cosim_integrate(inst, &inst->v.data, tc, t_end, &inst->v.h_hint,
-                                 &inst->work, &report, &consistent);
+                                 &inst->v.stiff, &inst->work, &report, &consistent);
         inst->capture = 0;
 
         inst->v.time = (result == COSIM_OK) ? t_end : report.t_reached;

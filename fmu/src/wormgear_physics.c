@@ -70,27 +70,75 @@ double wg_mesh_factor(const WgMesh *mesh, double p, double *df_dp)
     return 1.0 + 0.5 * ((A + B) * h + (A - B) * h * h);
 }
 
-double wg_mesh_factor_min(const WgMesh *mesh)
+/* g(u) = d(p*f)/dp at u = 4*p/p_th: the slope, with respect to the mesh torque, of the
+ * torque the mesh passes on. p_th drops out, so g depends on the efficiencies only. */
+static double wg_mesh_slope_at(double A, double B, double u)
 {
-    const double A = 1.0 / mesh->eta_WG - 1.0, B = 1.0 - mesh->eta_GW;
-    double f_min = mesh->eta_GW;  /* h = -1 */
-    if (A > B) {                  /* convex in h: the vertex may lie inside (-1, 1) */
-        const double h = -(A + B) / (2.0 * (A - B));
-        if (h > -1.0) {
-            const double f = 1.0 + 0.5 * ((A + B) * h + (A - B) * h * h);
-            if (f < f_min) f_min = f;
+    const double h = tanh(u);
+    return 1.0 + 0.5 * ((A + B) * h + (A - B) * h * h)
+         + u * (0.5 * (A + B) + (A - B) * h) * (1.0 - h * h);
+}
+
+double wg_mesh_slope_min(double eta_WG, double eta_GW)
+{
+    const double A = 1.0 / eta_WG - 1.0, B = 1.0 - eta_GW;
+    const double du = 0.05;
+    /* beyond |u| = 16 the slope equals its limits eta_GW and 1/eta_WG to 1e-13 */
+    double g_min = fmin(eta_GW, 1.0 / eta_WG), u_best = 0.0, g_best = HUGE_VAL;
+    double lo, hi, x1, x2, g1, g2;
+    int i;
+    for (i = -320; i <= 320; i++) {
+        const double g = wg_mesh_slope_at(A, B, i * du);
+        if (g < g_best) g_best = g, u_best = i * du;
+    }
+    /* golden-section refinement around the best sample (g is smooth, unimodal there) */
+    lo = u_best - du, hi = u_best + du;
+    x1 = hi - 0.6180339887498949 * (hi - lo), x2 = lo + 0.6180339887498949 * (hi - lo);
+    g1 = wg_mesh_slope_at(A, B, x1), g2 = wg_mesh_slope_at(A, B, x2);
+    for (i = 0; i < 80; i++) {
+        if (g1 < g2) {
+            hi = x2, x2 = x1, g2 = g1;
+            x1 = hi - 0.6180339887498949 * (hi - lo), g1 = wg_mesh_slope_at(A, B, x1);
+        } else {
+            lo = x1, x1 = x2, g1 = g2;
+            x2 = lo + 0.6180339887498949 * (hi - lo), g2 = wg_mesh_slope_at(A, B, x2);
         }
     }
-    return f_min;
+    g_best = fmin(g_best, fmin(g1, g2));
+    return fmin(g_min, g_best);
+}
+
+double wg_reachable_slope_min(const WgParameters *g)
+{
+    const WgMesh mesh = wg_mesh(g, g->T_start);
+    double s_min;
+    int i, j;
+    if (!wg_thermal(g)) return wg_mesh_slope_min(mesh.eta_WG, mesh.eta_GW);
+    /* the tables are linear between their points and held beyond: sample each segment */
+    s_min = HUGE_VAL;
+    for (i = 0; i + 1 < g->nTable; i++) {
+        for (j = 0; j <= 16; j++) {
+            const double w = j / 16.0;
+            const double eWG = (1.0 - w) * g->eta_WG_table[i] + w * g->eta_WG_table[i + 1];
+            const double eGW = (1.0 - w) * g->eta_GW_table[i] + w * g->eta_GW_table[i + 1];
+            s_min = fmin(s_min, wg_mesh_slope_min(eWG, eGW));
+        }
+    }
+    return s_min;
 }
 
 void wg_gear_from_mesh_torque(const WgMesh *mesh, double w_rel, double tau_Sm, WgGear *out)
+{
+    wg_gear_with_factor(mesh, w_rel, tau_Sm, wg_mesh_factor(mesh, -tau_Sm * w_rel, NULL), out);
+}
+
+void wg_gear_with_factor(const WgMesh *mesh, double w_rel, double tau_Sm, double f, WgGear *out)
 {
     const double w_P = mesh->R_WG * w_rel;
     out->w_rel = w_rel;
     out->tau_Sm = tau_Sm;
     out->p = -tau_Sm * w_rel;
-    out->f = wg_mesh_factor(mesh, out->p, NULL);
+    out->f = f;
     out->tau_Pm = -tau_Sm * out->f / mesh->R_WG;
     out->tau_S = tau_Sm + mesh->mu_SC * w_rel;
     out->tau_P = out->tau_Pm + mesh->mu_WC * w_P;

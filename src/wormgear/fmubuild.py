@@ -111,6 +111,8 @@ class Declaration:
     description: str
     stop_time: float
     step_size: float
+    tolerance: float
+    nz: int               # number of event indicators
     enumerations: dict
     scalars: list
     fields: list          # (c_type, field declarator, comment) of the ModelData struct
@@ -211,6 +213,7 @@ def load_declaration(name: str, models_dir: Path = MODELS_DIR) -> Declaration:
             raise DeclarationError(f"{name}: {s.name} has unit {s.unit} with no definition")
     return Declaration(name, model["guid"], model.get("description", ""),
                        float(model.get("stop_time", 1.0)), float(model.get("step_size", 1e-3)),
+                       float(model.get("tolerance", 1e-8)), int(model.get("event_indicators", 0)),
                        enums, scalars, fields, states, derivatives)
 
 
@@ -231,7 +234,8 @@ def model_description_xml(d: Declaration) -> str:
         f'<fmiModelDescription fmiVersion="2.0" modelName="{d.name}" guid="{d.guid}"'
         f' description={quoteattr(d.description)} version="{VERSION}"'
         f' generationTool="WormGear fmubuild" generationDateAndTime="{now.isoformat().replace("+00:00", "Z")}"'
-        ' variableNamingConvention="structured" numberOfEventIndicators="0">')
+        ' variableNamingConvention="structured"'
+        f' numberOfEventIndicators="{d.nz}">')
     common = ('canGetAndSetFMUstate="true" canSerializeFMUstate="true"'
               ' providesDirectionalDerivative="false"')
     sources = '<SourceFiles><File name="all.c"/></SourceFiles>'
@@ -265,7 +269,7 @@ def model_description_xml(d: Declaration) -> str:
         out.append(f'    <Category name="{cat}" description="{desc}"/>')
     out.append("  </LogCategories>")
     out.append(f'  <DefaultExperiment startTime="0.0" stopTime="{d.stop_time!r}"'
-               f' stepSize="{d.step_size!r}"/>')
+               f' tolerance="{d.tolerance!r}" stepSize="{d.step_size!r}"/>')
     out.append("  <ModelVariables>")
     for vr, s in enumerate(d.scalars):
         attrs = (f'name={quoteattr(s.name)} valueReference="{vr}" causality="{s.causality}"'
@@ -332,6 +336,7 @@ def model_data_h(d: Declaration) -> str:
            f'#define MODEL_IDENTIFIER_STRING "{d.name}"',
            f'#define INSTANTIATION_TOKEN "{d.guid}"',
            f"#define NX {d.nx}",
+           f"#define NZ {d.nz}",
            f"#define N_VARIABLES {len(d.scalars)}", ""]
     for e in d.enumerations.values():
         lits = ", ".join(f"{e.short}_{lit} = {i}" for i, (lit, _) in enumerate(e.items, start=1))

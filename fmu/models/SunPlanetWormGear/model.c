@@ -44,3 +44,20 @@ int model_derivatives_state_free(const ModelData *m)
      * tables, feeds a state back into the derivatives. */
     return m->frictionModel != FrictionModel_TemperatureDependentEfficiency;
 }
+
+/* Smooth model: no event indicators, no modes, nothing to follow within a step. */
+void model_event_indicators(const ModelData *m, double z[])
+{
+    (void)m, (void)z;
+}
+
+int model_event_update(ModelEnv *env, ModelData *m)
+{
+    (void)env, (void)m;
+    return 0;
+}
+
+void model_begin_step(ModelData *m)
+{
+    (void)m;
+}

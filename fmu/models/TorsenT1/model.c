@@ -5,34 +5,183 @@
  * With w_d = (w_L - w_R)/2 the suns turn at +w_d and -w_d relative to the case.
  *
  * The inertias give one linear relation aL*tau_SL + aR*tau_SR = c between the sun torques;
- * the worm coupling gives the nonlinear one, solved for tau_SL:
- *   tau_SLm*f(p_L) - tau_SRm*f(p_R) - 2*mu_WC*R^2*w_d = 0.
+ * the worm coupling gives the other:
+ *   tau_SLm*f_L - tau_SRm*f_R - 2*mu_WC*R^2*w_d = 0.
+ *
+ * Two formulations, chosen once from the parameters (docs/well-posedness.md):
+ *  - smooth: f = f(p) of the smooth law. The coupling equation rises along the inertia
+ *    line with slope >= (1 + aL/aR)*g_min, g_min = min d(p*f)/dp, so its root is unique in
+ *    every state when g_min > 0; it starts from the lossless solution (no warm start).
+ *  - stick/slip (g_min <= 0, every self-locking and high-bias set): the law's p_th -> 0
+ *    limit. Slipping, each f is 1/eta_WG or eta_GW by the direction of the mesh power,
+ *    and the coupling is solved in closed form; locked (w_d = 0), the axles turn as one
+ *    and each f may take any value in [eta_GW, 1/eta_WG]. Events switch the modes.
  */
 #include <math.h>
 #include "wormgear_physics.h"
 
+/* aL*tau_SL + aR*tau_SR = c, the sun torques that the case and axle inertias allow */
+typedef struct {
+    double aL, aR, c;
+} InertiaLine;
+
+/* friction bounds of the stick/slip limit: f in [f_lo, f_hi] */
+typedef struct {
+    double f_lo, f_hi;
+} FrictionCone;
+
+static int speed_drive(const ModelData *m)
+{
+    return m->caseDrive == CaseDrive_Speed;
+}
+
+/* Speed drive: in Model Exchange the case follows the input w_case; within a
+ * co-simulation step it ramps from there with a_case (the state w_C, reset each step). */
+static double case_speed(const ModelData *m)
+{
+    return (speed_drive(m) && !m->follow_case_state) ? m->w_case : m->w_C;
+}
+
+static InertiaLine inertia_line(const ModelData *m)
+{
+    InertiaLine l;
+    if (speed_drive(m)) {
+        l.aL = 1.0 / m->J_L;
+        l.aR = 1.0 / m->J_R;
+        l.c = m->tau_left / m->J_L + m->tau_right / m->J_R - 2.0 * m->a_case;
+    } else {
+        l.aL = 1.0 + m->J_C / (2.0 * m->J_L);
+        l.aR = 1.0 + m->J_C / (2.0 * m->J_R);
+        l.c = 0.5 * m->J_C * (m->tau_left / m->J_L + m->tau_right / m->J_R) - m->tau_case;
+    }
+    return l;
+}
+
+static double slip_acceleration(const ModelData *m, double tau_SL, double tau_SR)
+{
+    return 0.5 * ((m->tau_left - tau_SL) / m->J_L - (m->tau_right - tau_SR) / m->J_R);
+}
+
+/* ------------------------------------------------------------------ smooth law */
+
 typedef struct {
     const WgMesh *mesh;
-    double w_d, aL, aR, c;
+    InertiaLine line;
+    double w_d;
 } CouplingEquation;
 
 static double coupling_residual(void *context, double tau_SL, double *dg_dx)
 {
     const CouplingEquation *e = (const CouplingEquation *)context;
     const WgMesh *mesh = e->mesh;
-    const double tau_SR = (e->c - e->aL * tau_SL) / e->aR;
+    const double tau_SR = (e->line.c - e->line.aL * tau_SL) / e->line.aR;
     const double tau_SLm = tau_SL - mesh->mu_SC * e->w_d, tau_SRm = tau_SR + mesh->mu_SC * e->w_d;
     const double p_L = -tau_SLm * e->w_d, p_R = tau_SRm * e->w_d;
     double dfL, dfR;
     const double f_L = wg_mesh_factor(mesh, p_L, &dfL), f_R = wg_mesh_factor(mesh, p_R, &dfR);
-    if (dg_dx) *dg_dx = f_L + p_L * dfL + (e->aL / e->aR) * (f_R + p_R * dfR);
+    if (dg_dx) *dg_dx = f_L + p_L * dfL + (e->line.aL / e->line.aR) * (f_R + p_R * dfR);
     return tau_SLm * f_L - tau_SRm * f_R - 2.0 * mesh->mu_WC * mesh->R_WG * mesh->R_WG * e->w_d;
 }
 
-static int speed_drive(const ModelData *m)
+/* The lossless solution (f = 1), a start that depends on the state and inputs only. */
+static double lossless_tau_SL(const WgMesh *mesh, const InertiaLine *l, double w_d)
 {
-    return m->caseDrive == CaseDrive_Speed;
+    const double k = 2.0 * (mesh->mu_SC + mesh->mu_WC * mesh->R_WG * mesh->R_WG) * w_d;
+    return (l->c + l->aR * k) / (l->aL + l->aR);
 }
+
+/* ------------------------------------------------------------------ stick/slip limit */
+
+static FrictionCone friction_cone(const WgMesh *mesh)
+{
+    FrictionCone cone;
+    cone.f_lo = mesh->eta_GW;
+    cone.f_hi = 1.0 / mesh->eta_WG;
+    return cone;
+}
+
+/* Locked: w_d = 0 and a_d = 0 give both sun torques. */
+static void locked_torques(const ModelData *m, const InertiaLine *l, double *tau_SL, double *tau_SR)
+{
+    const double e = m->tau_left / m->J_L - m->tau_right / m->J_R;
+    *tau_SL = (l->c + l->aR * m->J_R * e) / (l->aL + l->aR * m->J_R / m->J_L);
+    *tau_SR = m->J_R * (*tau_SL / m->J_L - e);
+}
+
+/* How much friction torque the lock has in reserve [N.m]: >= 0 while some f_L, f_R in the
+ * cone balance the worms (tau_SL*f_L = tau_SR*f_R), the overlap of the two intervals of
+ * worm-side torques. Continuous in the inputs: the event indicator of the locked mode. */
+static double lock_reserve(const FrictionCone *cone, double tau_SL, double tau_SR)
+{
+    const double lo_L = fmin(tau_SL * cone->f_lo, tau_SL * cone->f_hi);
+    const double hi_L = fmax(tau_SL * cone->f_lo, tau_SL * cone->f_hi);
+    const double lo_R = fmin(tau_SR * cone->f_lo, tau_SR * cone->f_hi);
+    const double hi_R = fmax(tau_SR * cone->f_lo, tau_SR * cone->f_hi);
+    return fmin(hi_L, hi_R) - fmax(lo_L, lo_R);
+}
+
+/* Slipping in direction s (sign of w_d): the mesh power of the left gear is
+ * p_L = -tau_SLm*w_d, of the right p_R = tau_SRm*w_d; where it is positive the worm drives
+ * (f = 1/eta_WG), elsewhere the sun drives (f = eta_GW). */
+static void slip_factors(const FrictionCone *cone, int s, double tau_SLm, double tau_SRm,
+                         double *f_L, double *f_R)
+{
+    *f_L = (tau_SLm * s < 0.0) ? cone->f_hi : cone->f_lo;
+    *f_R = (tau_SRm * s > 0.0) ? cone->f_hi : cone->f_lo;
+}
+
+/* The coupling with constant efficiencies is piecewise linear and rising in tau_SL (both
+ * f > 0, which validation guarantees whenever the differential can slip): find the piece
+ * that holds its root, between the kinks where a mesh torque changes sign, and solve it. */
+static double slip_tau_SL(const WgMesh *mesh, const FrictionCone *cone, const InertiaLine *l,
+                          int s, double w_d)
+{
+    const double mu = mesh->mu_SC * w_d;
+    const double K = 2.0 * mesh->mu_WC * mesh->R_WG * mesh->R_WG * w_d;
+    const double kink_L = mu;                          /* tau_SLm = 0 */
+    const double kink_R = (l->c + l->aR * mu) / l->aL; /* tau_SRm = 0 */
+    const double lo = fmin(kink_L, kink_R), hi = fmax(kink_L, kink_R);
+    double probes[3], f_L, f_R;
+    int i;
+    probes[0] = lo - 1.0 - fabs(lo);
+    probes[1] = 0.5 * (lo + hi);
+    probes[2] = hi + 1.0 + fabs(hi);
+    for (i = 0; i < 3; i++) {
+        /* on one piece the signs of both mesh torques are those at its probe */
+        const double x = probes[i];
+        double tau, lower, upper;
+        slip_factors(cone, s, x - mu, (l->c - l->aL * x) / l->aR + mu, &f_L, &f_R);
+        tau = (K + f_L * mu + f_R * (l->c / l->aR + mu)) / (f_L + f_R * l->aL / l->aR);
+        lower = (i == 0) ? -HUGE_VAL : (i == 1 ? lo : hi);
+        upper = (i == 0) ? lo : (i == 1 ? hi : HUGE_VAL);
+        if (tau >= lower && tau <= upper) return tau;
+    }
+    /* round-off at a kink: the kink itself is the root */
+    return fabs(kink_L - probes[1]) < fabs(kink_R - probes[1]) ? kink_L : kink_R;
+}
+
+/* The direction in which a locked differential starts to slip: the one whose slip
+ * acceleration agrees with it (0 if neither does: the lock holds). */
+static int unlock_direction(const ModelData *m, const WgMesh *mesh, const InertiaLine *l)
+{
+    const FrictionCone cone = friction_cone(mesh);
+    double best = 0.0;
+    int s, dir = 0;
+    for (s = 1; s >= -1; s -= 2) {
+        const double tau_SL = slip_tau_SL(mesh, &cone, l, s, 0.0);
+        const double tau_SR = (l->c - l->aL * tau_SL) / l->aR;
+        const double push = s * slip_acceleration(m, tau_SL, tau_SR);
+        if (push > best) best = push, dir = s;
+    }
+    return dir;
+}
+
+static int can_self_lock(const WgMesh *mesh)
+{
+    return mesh->eta_GW <= 0.0;
+}
+
+/* ------------------------------------------------------------------ contract */
 
 int model_validate(ModelEnv *env, const ModelData *m)
 {
@@ -55,20 +204,92 @@ int model_validate(ModelEnv *env, const ModelData *m)
         model_error(env, "Parameter J_R = %g is out of range: the right axle inertia must be > 0.", m->J_R);
         bad++;
     }
+    if (!isfinite(m->w_d_start) || !isfinite(m->w_C_start)) {
+        model_error(env, "Parameters w_C_start = %g, w_d_start = %g must be finite.",
+                    m->w_C_start, m->w_d_start);
+        bad++;
+    }
+    if (bad == 0) {
+        const WgMesh mesh = wg_mesh(&g, g.T_start);
+        if (can_self_lock(&mesh) && m->w_d_start != 0.0) {
+            model_error(env, "Parameter w_d_start = %g is out of range: with eta_GW = %g <= 0 "
+                        "no sun can drive its worm, so the differential cannot slip; it must "
+                        "start locked (w_d_start = 0).", m->w_d_start, mesh.eta_GW);
+            bad++;
+        }
+    }
     return bad;
+}
+
+/* Zero the slip (the differential jams or the slip has just reached zero), conserving the
+ * angular momentum of case and axles; the kinetic energy it takes is dissipated. */
+static void stop_slip(ModelData *m)
+{
+    const double d = m->w_d, J_sum = m->J_L + m->J_R;
+    if (d == 0.0) return;
+    if (speed_drive(m)) {
+        /* the drive keeps the case speed and supplies the momentum */
+        const double w = case_speed(m);
+        m->W_in -= (m->J_L - m->J_R) * d * w;
+        m->E_loss += 0.5 * J_sum * d * d;
+    } else {
+        const double J_all = m->J_C + J_sum, w = m->w_C;
+        const double w_new = w + (m->J_L - m->J_R) * d / J_all;
+        const double before = 0.5 * (m->J_C * w * w + m->J_L * (w + d) * (w + d)
+                                     + m->J_R * (w - d) * (w - d));
+        m->w_C = w_new;
+        m->E_loss += before - 0.5 * J_all * w_new * w_new;
+    }
+    m->w_d = 0.0;
+}
+
+int model_event_update(ModelEnv *env, ModelData *m)
+{
+    const WgParameters g = WG_PARAMETERS_OF(m);
+    WgMesh mesh;
+    InertiaLine line;
+    FrictionCone cone;
+    double tau_SL, tau_SR;
+    int changed = 0, dir;
+    (void)env;
+    if (!m->stick_slip) return 0;
+    if (!m->locked && m->w_d * m->slip_dir > 0.0) return 0;  /* slipping on */
+    mesh = wg_mesh(&g, m->T);
+    if (m->w_d != 0.0) {
+        stop_slip(m);
+        changed = 1;
+    }
+    line = inertia_line(m);
+    cone = friction_cone(&mesh);
+    locked_torques(m, &line, &tau_SL, &tau_SR);
+    dir = lock_reserve(&cone, tau_SL, tau_SR) >= 0.0 ? 0 : unlock_direction(m, &mesh, &line);
+    m->locked = (dir == 0);
+    if (dir != 0) m->slip_dir = dir;
+    return changed;
 }
 
 int model_initialize(ModelEnv *env, ModelData *m)
 {
-    (void)env;
+    const WgParameters g = WG_PARAMETERS_OF(m);
     m->w_C = speed_drive(m) ? m->w_case : m->w_C_start;
     m->w_d = m->w_d_start;
     m->T = m->T_start;
     m->E_loss = 0.0;
     m->E_heat = 0.0;
     m->W_in = 0.0;
-    m->tau_SL_guess = 0.0;
-    return 0;
+    m->follow_case_state = 0;
+    m->stick_slip = wg_reachable_slope_min(&g) <= 0.0;
+    m->locked = 0;
+    m->slip_dir = m->w_d_start < 0.0 ? -1 : 1;
+    return model_event_update(env, m) < 0;
+}
+
+void model_begin_step(ModelData *m)
+{
+    if (speed_drive(m)) {
+        m->w_C = m->w_case;
+        m->follow_case_state = 1;
+    }
 }
 
 int model_evaluate(ModelEnv *env, ModelData *m)
@@ -76,36 +297,44 @@ int model_evaluate(ModelEnv *env, ModelData *m)
     const WgParameters g = WG_PARAMETERS_OF(m);
     const int thermal = wg_thermal(&g);
     const WgMesh mesh = wg_mesh(&g, m->T);
-    const double d = m->w_d;
-    CouplingEquation e;
+    const InertiaLine line = inertia_line(m);
+    const double d = m->w_d, w_C = case_speed(m);
     WgGear left, right;
-    double tau_SL, tau_SR, a_C, a_d, tau_fast, tau_slow;
+    double tau_SL, tau_SR, a_C, a_d, tau_fast, tau_slow, num, den;
 
-    if (speed_drive(m)) {
-        /* The case follows the input; its state only mirrors it. */
-        m->w_C = m->w_case;
-        e.aL = 1.0 / m->J_L;
-        e.aR = 1.0 / m->J_R;
-        e.c = m->tau_left / m->J_L + m->tau_right / m->J_R - 2.0 * m->a_case;
+    if (m->stick_slip) {
+        const FrictionCone cone = friction_cone(&mesh);
+        double f_L = 1.0, f_R = 1.0;
+        if (m->locked) {
+            locked_torques(m, &line, &tau_SL, &tau_SR);
+            m->lock_reserve = lock_reserve(&cone, tau_SL, tau_SR);
+        } else {
+            tau_SL = slip_tau_SL(&mesh, &cone, &line, m->slip_dir, d);
+            tau_SR = (line.c - line.aL * tau_SL) / line.aR;
+            slip_factors(&cone, m->slip_dir, tau_SL - mesh.mu_SC * d, tau_SR + mesh.mu_SC * d,
+                         &f_L, &f_R);
+            m->lock_reserve = 0.0;
+        }
+        wg_gear_with_factor(&mesh, d, tau_SL - mesh.mu_SC * d, f_L, &left);
+        wg_gear_with_factor(&mesh, -d, tau_SR + mesh.mu_SC * d, f_R, &right);
     } else {
-        e.aL = 1.0 + m->J_C / (2.0 * m->J_L);
-        e.aR = 1.0 + m->J_C / (2.0 * m->J_R);
-        e.c = 0.5 * m->J_C * (m->tau_left / m->J_L + m->tau_right / m->J_R) - m->tau_case;
+        CouplingEquation e;
+        e.mesh = &mesh;
+        e.line = line;
+        e.w_d = d;
+        if (wg_solve(coupling_residual, &e, lossless_tau_SL(&mesh, &line, d),
+                     fabs(m->tau_case) + fabs(m->tau_left) + fabs(m->tau_right) + 1.0, &tau_SL) != 0) {
+            model_error(env, "The worm coupling equation has no solution at w_d = %g rad/s, "
+                        "tau_left = %g N.m, tau_right = %g N.m.", d, m->tau_left, m->tau_right);
+            return 1;
+        }
+        tau_SR = (line.c - line.aL * tau_SL) / line.aR;
+        wg_gear_from_mesh_torque(&mesh, d, tau_SL - mesh.mu_SC * d, &left);
+        wg_gear_from_mesh_torque(&mesh, -d, tau_SR + mesh.mu_SC * d, &right);
+        m->lock_reserve = 0.0;
     }
-    e.mesh = &mesh;
-    e.w_d = d;
-    if (wg_solve(coupling_residual, &e, m->tau_SL_guess,
-                 fabs(m->tau_case) + fabs(m->tau_left) + fabs(m->tau_right) + 1.0, &tau_SL) != 0) {
-        model_error(env, "The worm coupling equation has no solution at w_d = %g rad/s, "
-                    "tau_left = %g N.m, tau_right = %g N.m.", d, m->tau_left, m->tau_right);
-        return 1;
-    }
-    m->tau_SL_guess = tau_SL;
-    tau_SR = (e.c - e.aL * tau_SL) / e.aR;
-    wg_gear_from_mesh_torque(&mesh, d, tau_SL - mesh.mu_SC * d, &left);
-    wg_gear_from_mesh_torque(&mesh, -d, tau_SR + mesh.mu_SC * d, &right);
 
-    a_d = 0.5 * ((m->tau_left - tau_SL) / m->J_L - (m->tau_right - tau_SR) / m->J_R);
+    a_d = (m->stick_slip && m->locked) ? 0.0 : slip_acceleration(m, tau_SL, tau_SR);
     if (speed_drive(m)) {
         a_C = m->a_case;
         m->tau_case_drive = m->J_C * a_C - tau_SL - tau_SR;
@@ -113,27 +342,42 @@ int model_evaluate(ModelEnv *env, ModelData *m)
         a_C = (m->tau_case + tau_SL + tau_SR) / m->J_C;
         m->tau_case_drive = m->tau_case;
     }
-    m->w_L = m->w_C + d;
-    m->w_R = m->w_C - d;
+    if (speed_drive(m) && !m->follow_case_state) m->w_C = w_C;  /* the state mirrors the input */
+    m->w_L = w_C + d;
+    m->w_R = w_C - d;
     m->w_P = mesh.R_WG * d;
     m->tau_axle_L = -tau_SL;
     m->tau_axle_R = -tau_SR;
+    /* slipping: slower over faster axle; not slipping: larger over smaller torque */
     tau_fast = d > 0.0 ? m->tau_axle_L : m->tau_axle_R;
     tau_slow = d > 0.0 ? m->tau_axle_R : m->tau_axle_L;
-    m->bias_ratio = (d == 0.0 || tau_fast == 0.0) ? 1.0 : tau_slow / tau_fast;
+    if (d != 0.0) {
+        num = tau_slow, den = tau_fast;
+    } else if (fabs(m->tau_axle_L) >= fabs(m->tau_axle_R)) {
+        num = m->tau_axle_L, den = m->tau_axle_R;
+    } else {
+        num = m->tau_axle_R, den = m->tau_axle_L;
+    }
+    m->bias_ratio = den != 0.0 ? num / den : 0.0;
     m->P_loss = left.P_loss + right.P_loss;
     m->p_mesh_L = left.p;
     m->p_mesh_R = right.p;
     m->eta_WG_eff = mesh.eta_WG;
     m->eta_GW_eff = mesh.eta_GW;
-    m->E_kin = 0.5 * (m->J_C * m->w_C * m->w_C + m->J_L * m->w_L * m->w_L + m->J_R * m->w_R * m->w_R);
+    m->E_kin = 0.5 * (m->J_C * w_C * w_C + m->J_L * m->w_L * m->w_L + m->J_R * m->w_R * m->w_R);
     m->der_w_C = a_C;
     m->der_w_d = a_d;
     m->der_T = thermal ? (m->P_loss + m->Q_flow) / m->C_th : 0.0;
     m->der_E_loss = m->P_loss;
     m->der_E_heat = thermal ? m->Q_flow : 0.0;
-    m->der_W_in = m->tau_case_drive * m->w_C + m->tau_left * m->w_L + m->tau_right * m->w_R;
+    m->der_W_in = m->tau_case_drive * w_C + m->tau_left * m->w_L + m->tau_right * m->w_R;
     return wg_outputs_finite(env, m);
+}
+
+void model_event_indicators(const ModelData *m, double z[])
+{
+    /* locked: the friction reserve; slipping: the slip in its direction */
+    z[0] = !m->stick_slip ? 1.0 : (m->locked ? m->lock_reserve : m->w_d * m->slip_dir);
 }
 
 int model_derivatives_state_free(const ModelData *m)

@@ -3,6 +3,10 @@
  * One mechanical degree of freedom (w_P = R_WG*w_S); the sun mesh torque x solves
  *   x*(J_S*f(p(x)) + J_P*R^2) = J_P*R^2*(tau_sun - mu_SC*w_S) - J_S*R_WG*(tau_worm - mu_WC*w_P)
  * with p(x) = -x*w_S, obtained by eliminating the acceleration from both inertias.
+ * Its left side rises with slope J_S*g(p) + J_P*R^2, g = d(p*f)/dp, so the root is unique
+ * for every state and input exactly when J_S*g_min + J_P*R^2 > 0: model_validate demands
+ * that (docs/well-posedness.md), and the solve starts from the lossless solution, so the
+ * result is a function of the state and the inputs alone.
  */
 #include <math.h>
 #include "wormgear_physics.h"
@@ -35,14 +39,16 @@ int model_validate(ModelEnv *env, const ModelData *m)
         bad++;
     }
     if (bad == 0) {
-        /* The reduced inertia J_S*f + J_P*R^2 must stay positive for every f the mesh law
-         * takes, or a self-locking gear would have no unique motion. */
+        /* Unique motion: the mesh torque equation must rise for every mesh power. */
         const WgMesh mesh = wg_mesh(&g, g.T_start);
-        const double reduced = m->J_S * wg_mesh_factor_min(&mesh) + m->J_P * m->ratio * m->ratio;
+        const double g_min = wg_reachable_slope_min(&g);
+        const double reduced = m->J_S * g_min + m->J_P * m->ratio * m->ratio;
         if (!(reduced > 0.0)) {
-            model_error(env, "Parameters J_S = %g, J_P = %g, ratio = %g with eta_GW = %g give a "
-                        "non-positive reduced inertia J_S*f_min + J_P*ratio^2 = %g: it must be > 0 "
-                        "(raise J_P or lower J_S).", m->J_S, m->J_P, m->ratio, mesh.eta_GW, reduced);
+            model_error(env, "Parameters J_S = %g, J_P = %g, ratio = %g with eta_WG = %g, "
+                        "eta_GW = %g give J_S*g_min + J_P*ratio^2 = %g (g_min = %g, the least "
+                        "slope of the mesh law): it must be > 0, or the mesh torque has several "
+                        "or no solutions (raise J_P or lower J_S).", m->J_S, m->J_P, m->ratio,
+                        mesh.eta_WG, mesh.eta_GW, reduced, g_min);
             bad++;
         }
     }
@@ -58,7 +64,6 @@ int model_initialize(ModelEnv *env, ModelData *m)
     m->E_loss = 0.0;
     m->E_heat = 0.0;
     m->W_in = 0.0;
-    m->tau_Sm_guess = 0.0;
     return 0;
 }
 
@@ -77,13 +82,13 @@ int model_evaluate(ModelEnv *env, ModelData *m)
     e.J_S = m->J_S;
     e.JR2 = m->J_P * R * R;
     e.b = e.JR2 * (m->tau_sun - mesh.mu_SC * m->w_S) - m->J_S * R * (m->tau_worm - mesh.mu_WC * w_P);
-    if (wg_solve(drive_residual, &e, m->tau_Sm_guess,
+    /* start: the lossless solution (f = 1) of the same state and inputs */
+    if (wg_solve(drive_residual, &e, e.b / (e.J_S + e.JR2),
                  fabs(m->tau_sun) + fabs(R * m->tau_worm) + 1.0, &x) != 0) {
         model_error(env, "The mesh torque equation has no solution at w_S = %g rad/s, "
                     "tau_worm = %g N.m, tau_sun = %g N.m.", m->w_S, m->tau_worm, m->tau_sun);
         return 1;
     }
-    m->tau_Sm_guess = x;
     wg_gear_from_mesh_torque(&mesh, m->w_S, x, &gear);
     m->w_P = w_P;
     m->phi_P = R * (m->phi_S - m->phi_S_start);
@@ -110,4 +115,21 @@ int model_derivatives_state_free(const ModelData *m)
 {
     (void)m;  /* the inertias' speeds are states */
     return 0;
+}
+
+/* Smooth model: no event indicators, no modes, nothing to follow within a step. */
+void model_event_indicators(const ModelData *m, double z[])
+{
+    (void)m, (void)z;
+}
+
+int model_event_update(ModelEnv *env, ModelData *m)
+{
+    (void)env, (void)m;
+    return 0;
+}
+
+void model_begin_step(ModelData *m)
+{
+    (void)m;
 }
