@@ -50,6 +50,34 @@ carry a friction torque at <code>p = 0</code>.</li>
 </html>"));
     end SeedCorrections;
 
+    class WellPosedness "Self-locking: unique mesh torques for every accepted parameter set"
+      extends WormGear.Icons.Information;
+      annotation (Documentation(info="<html>
+<p>The mesh law makes the friction torque depend on the torque the mesh carries, through the
+mesh power <code>p</code>. With inertia on both sides of a mesh that can leave no consistent
+mesh torque, or several (the Painlev&eacute; paradox of friction). The slope of the torque a
+mesh passes on, <code>g = d(p*f)/dp</code>, decides: its least value <code>g_min</code> over
+all <code>p</code> depends on the efficiencies only
+(<a href=\"modelica://WormGear.Functions.meshSlopeMin\">meshSlopeMin</a>); it is negative for
+every self-locking gear and for <code>eta_GW</code> below about 0.2.</p>
+<ul>
+<li><b>Worm drive with inertias</b> (<code>WormGear.FMU.WormDrive</code>): the mesh torque
+<code>x</code> solves <code>x*(J_S*f + J_P*R^2) = b</code>, whose left side rises with slope
+<code>J_S*g + J_P*R^2</code>. It is unique for every state and input exactly when
+<code>J_S*g_min + J_P*ratio^2 &gt; 0</code>; the bench asserts that.</li>
+<li><b>Torsen T-1</b> (massless worms, <code>Components.TorsenT1</code>): the worm coupling
+rises along the inertia relation with slope of at least <code>(1 + aL/aR)*g_min</code>.
+With <code>g_min &gt; 0</code> the smooth law is used unchanged. Otherwise the differential
+uses the law's limit <code>p_th -&gt; 0</code> with stick and slip modes switched by events,
+as the Modelica Standard Library's LossyGear does: locked, the axles turn as one and the
+friction takes any value in <code>[eta_GW, 1/eta_WG]</code>; slipping, the factors are
+<code>1/eta_WG</code> and <code>eta_GW</code> by the direction of each mesh power. A
+self-locking differential (<code>eta_GW &lt;= 0</code>) is then a solid axle in drive and
+coast; a near-locking one locks below its bias ratio and slips at it above.</li>
+</ul>
+</html>"));
+    end WellPosedness;
+
     class ReleaseNotes "Release notes"
       extends WormGear.Icons.Information;
       annotation (Documentation(info="<html>
@@ -68,6 +96,7 @@ and thermal components of <code>Modelica.Mechanics.Rotational</code> and
 <ul>
 <li><a href=\"modelica://WormGear.UsersGuide.SignConventions\">Sign conventions</a></li>
 <li><a href=\"modelica://WormGear.UsersGuide.SeedCorrections\">Corrections to the seed description</a></li>
+<li><a href=\"modelica://WormGear.UsersGuide.WellPosedness\">Self-locking and unique mesh torques</a></li>
 <li><a href=\"modelica://WormGear.Components.SunPlanetWormGear\">The gear: equations and parameters</a></li>
 </ul>
 </html>"));
@@ -347,7 +376,7 @@ turn. The sun speed, the worm and carrier torques and the loss follow in closed 
 
     model SunPlanetWormGear "Sun-planet worm gear: carrier, worm (planet) and sun, with meshing and viscous losses and an optional thermal model"
       extends WormGear.Interfaces.PartialSunPlanetGear;
-      extends WormGear.Interfaces.PartialGearParameters;
+      extends WormGear.Interfaces.PartialMeshEfficiency;
       Interfaces.HeatPort_a heatPort(final T=T, final Q_flow=Q_flow) if useHeatPort
         "Thermal port at the gear temperature (temperature-dependent efficiency only)"
         annotation (Placement(transformation(extent={{-10,-110},{10,-90}})));
@@ -369,92 +398,8 @@ turn. The sun speed, the worm and carrier torques and the loss follow in closed 
         "Gear temperature (stays T_start unless the efficiency depends on temperature)";
       Types.HeatFlowRate Q_flow "Heat flowing into the gear through the heat port";
 
-    protected
-      final parameter Boolean validGeometry = alpha > 0 and alpha < rightAngle and lambda > 0
-        and lambda < rightAngle and k > 0 "= true, if alpha, lambda and k are in range";
-      final parameter Types.Efficiency eta_WG_geometry = if validGeometry then
-        Functions.wormToSunEfficiency(alpha, lambda, k) else 1
-        "Worm-to-sun efficiency from thread geometry and friction";
-      final parameter Types.Efficiency eta_GW_geometry = if validGeometry then
-        Functions.sunToWormEfficiency(alpha, lambda, k) else 1
-        "Sun-to-worm efficiency from thread geometry and friction";
-      // The equations use the values below. They equal the parameters whenever those are
-      // valid; an invalid value is replaced by a harmless one only so that the model stays
-      // computable until the asserts stop the simulation with a message that names it.
-      final parameter Real R_WG_used(final unit="1") = if ratio > 0 then R_WG else 1;
-      final parameter Types.Power p_th_used = if p_th > 0 then p_th else 1;
-      final parameter Types.HeatCapacity C_th_used = if C_th > 0 then C_th else 1;
-      final parameter Types.Efficiency eta_WG_used = if eta_WG > 0 then eta_WG else 1;
-      final parameter Types.Efficiency eta_WG_geometry_used = if eta_WG_geometry > 0 then eta_WG_geometry else 1;
-      final parameter Types.Temperature T_table_used[size(T_table, 1)] = Functions.guardedAbscissae(T_table, nTable);
-      final parameter Types.Efficiency eta_WG_table_used[size(eta_WG_table, 1)] =
-        Functions.guardedEfficiencies(eta_WG_table, nTable);
-      final parameter Types.Angle rightAngle = asin(1.0) "90 deg";
-      final parameter Types.Efficiency eta_WG_start = if frictionModel == Types.FrictionModel.NoMeshingLosses then 1
-        elseif fromGeometry then eta_WG_geometry_used elseif givenEfficiencies then eta_WG_used
-        else Functions.interpolateHeld(T_start, T_table_used, eta_WG_table_used, nTable)
-        "Worm-to-sun efficiency in effect at T_start";
-      final parameter Types.Efficiency eta_GW_start = if frictionModel == Types.FrictionModel.NoMeshingLosses then 1
-        elseif fromGeometry then eta_GW_geometry elseif givenEfficiencies then eta_GW
-        else Functions.interpolateHeld(T_start, T_table_used, eta_GW_table, nTable)
-        "Sun-to-worm efficiency in effect at T_start";
-    public
-      final parameter Real f_min_start(final unit="1") = Functions.meshFactorMin(eta_WG_start, eta_GW_start)
-        "Smallest mesh factor at T_start (a bench with inertias needs J_S*f_min_start + J_P*ratio^2 > 0)";
-    protected
-      final parameter Boolean fromGeometry = frictionModel == Types.FrictionModel.ConstantEfficiency
-        and frictionParameterization == Types.FrictionParameterization.FrictionCoefficientAndGeometry
-        annotation (Evaluate=true);
-      final parameter Boolean givenEfficiencies = frictionModel == Types.FrictionModel.ConstantEfficiency
-        and frictionParameterization == Types.FrictionParameterization.Efficiencies
-        annotation (Evaluate=true);
 
     equation
-      // parameter validation: each message names the instance, the parameter and its range
-      assert(ratio > 0, getInstanceName() + ": parameter ratio = " + String(ratio)
-        + " is out of range: the gear ratio must be > 0.");
-      assert(mu_WC >= 0, getInstanceName() + ": parameter mu_WC = " + String(mu_WC)
-        + " is out of range: the viscous coefficient must be >= 0.");
-      assert(mu_SC >= 0, getInstanceName() + ": parameter mu_SC = " + String(mu_SC)
-        + " is out of range: the viscous coefficient must be >= 0.");
-      assert(frictionModel == Types.FrictionModel.NoMeshingLosses or p_th > 0, getInstanceName()
-        + ": parameter p_th = " + String(p_th) + " is out of range: the power threshold must be > 0.");
-      assert(not fromGeometry or alpha > 0 and alpha < rightAngle, getInstanceName()
-        + ": parameter alpha = " + String(alpha) + " rad is out of range: the normal pressure angle must be in (0, 90) deg.");
-      assert(not fromGeometry or lambda > 0 and lambda < rightAngle, getInstanceName()
-        + ": parameter lambda = " + String(lambda) + " rad is out of range: the lead angle must be in (0, 90) deg.");
-      assert(not fromGeometry or k > 0, getInstanceName() + ": parameter k = " + String(k)
-        + " is out of range: the friction coefficient must be > 0.");
-      assert(not fromGeometry or not validGeometry or eta_WG_geometry > 0, getInstanceName()
-        + ": parameters k, lambda, alpha give eta_WG = " + String(eta_WG_geometry)
-        + " <= 0: the worm cannot drive the sun; k*tan(lambda) must be < cos(alpha).");
-      assert(not givenEfficiencies or eta_WG > 0 and eta_WG <= 1, getInstanceName()
-        + ": parameter eta_WG = " + String(eta_WG) + " is out of range: it must be in (0, 1].");
-      assert(not givenEfficiencies or eta_GW >= -1 and eta_GW <= 1, getInstanceName()
-        + ": parameter eta_GW = " + String(eta_GW)
-        + " is out of range: it must be in [-1, 1] (negative: self-locking).");
-      assert(not useHeatPort or size(eta_WG_table, 1) == size(T_table, 1), getInstanceName()
-        + ": parameter eta_WG_table has " + String(size(eta_WG_table, 1)) + " points, T_table has "
-        + String(size(T_table, 1)) + ": the table lengths must be equal.");
-      assert(not useHeatPort or size(eta_GW_table, 1) == size(T_table, 1), getInstanceName()
-        + ": parameter eta_GW_table has " + String(size(eta_GW_table, 1)) + " points, T_table has "
-        + String(size(T_table, 1)) + ": the table lengths must be equal.");
-      assert(not useHeatPort or nTable >= 2 and nTable <= size(T_table, 1), getInstanceName()
-        + ": parameter nTable = " + String(nTable) + " is out of range: the temperature tables need 2 to "
-        + String(size(T_table, 1)) + " points.");
-      assert(not useHeatPort or Functions.allPositive(T_table, nTable), getInstanceName()
-        + ": parameter T_table is out of range: temperatures must be > 0 K.");
-      assert(not useHeatPort or Functions.strictlyIncreasing(T_table, nTable), getInstanceName()
-        + ": parameter T_table must be strictly increasing.");
-      assert(not useHeatPort or Functions.allWithin(eta_WG_table, nTable, 0, 1), getInstanceName()
-        + ": parameter eta_WG_table is out of range: every value must be in (0, 1].");
-      assert(not useHeatPort or Functions.allWithin(eta_GW_table, nTable, 0, 1), getInstanceName()
-        + ": parameter eta_GW_table is out of range: every value must be in (0, 1].");
-      assert(not useHeatPort or C_th > 0, getInstanceName() + ": parameter C_th = " + String(C_th)
-        + " is out of range: the thermal mass must be > 0.");
-      assert(not useHeatPort or T_start > 0, getInstanceName() + ": parameter T_start = "
-        + String(T_start) + " is out of range: the temperature must be > 0 K.");
-
       // kinematics, exact at position level (phi_P is measured relative to the carrier)
       R_WG_used*(sun.phi - carrier.phi) = worm.phi;
       w_P = der(worm.phi);
@@ -468,23 +413,6 @@ turn. The sun speed, the worm and carrier torques and the loss follow in closed 
       tau_C = -tau_S;
       tau_P = tau_Pm + mu_WC*w_P;
       tau_S = tau_Sm + mu_SC*(w_S - w_C);
-
-      // efficiencies by friction model
-      if frictionModel == Types.FrictionModel.NoMeshingLosses then
-        eta_WG_eff = 1;
-        eta_GW_eff = 1;
-      elseif frictionModel == Types.FrictionModel.ConstantEfficiency then
-        if frictionParameterization == Types.FrictionParameterization.FrictionCoefficientAndGeometry then
-          eta_WG_eff = eta_WG_geometry_used;
-          eta_GW_eff = eta_GW_geometry;
-        else
-          eta_WG_eff = eta_WG_used;
-          eta_GW_eff = eta_GW;
-        end if;
-      else
-        eta_WG_eff = Functions.interpolateHeld(T, T_table_used, eta_WG_table_used, nTable);
-        eta_GW_eff = Functions.interpolateHeld(T, T_table_used, eta_GW_table, nTable);
-      end if;
 
       // smooth, event-free mesh law
       p_mesh = -tau_Sm*(w_S - w_C);
@@ -586,54 +514,101 @@ unconnected heat port is adiabatic.</p>
     end SunPlanetWormGear;
 
     model TorsenT1 "Torsen T-1 differential: two sun-planet worm gears on one case, worms coupled 1:1 reversing"
-      extends WormGear.Interfaces.PartialGearParameters(ratio=4, eta_WG=0.75, eta_GW=0.5);
+      extends WormGear.Interfaces.PartialMeshEfficiency(ratio=4, eta_WG=0.75, eta_GW=0.5);
       Interfaces.Flange_a housing "Differential case: the carrier of both gears"
         annotation (Placement(transformation(extent={{-10,90},{10,110}})));
       Interfaces.Flange_b left "Left axle: the sun of the left gear"
         annotation (Placement(transformation(extent={{-110,-10},{-90,10}})));
       Interfaces.Flange_b right "Right axle: the sun of the right gear"
         annotation (Placement(transformation(extent={{90,-10},{110,10}})));
-      Interfaces.HeatPort_a heatPort if useHeatPort
+      Interfaces.HeatPort_a heatPort(final T=T, final Q_flow=Q_flow) if useHeatPort
         "Thermal port of the differential (temperature-dependent efficiency only)"
         annotation (Placement(transformation(extent={{-10,-110},{10,-90}})));
 
-      SunPlanetWormGear gearL(final ratio=ratio, final threadType=threadType,
-        final frictionModel=frictionModel, final frictionParameterization=frictionParameterization,
-        final alpha=alpha, final lambda=lambda, final k=k, final eta_WG=eta_WG, final eta_GW=eta_GW,
-        final T_table=T_table, final eta_WG_table=eta_WG_table, final eta_GW_table=eta_GW_table,
-        final nTable=nTable, final p_th=p_th, final mu_WC=mu_WC, final mu_SC=mu_SC,
-        final C_th=C_th/2, final T_start=T_start) "Gear of the left axle"
-        annotation (Placement(transformation(extent={{-40,-10},{-20,10}})));
-      SunPlanetWormGear gearR(final ratio=ratio, final threadType=threadType,
-        final frictionModel=frictionModel, final frictionParameterization=frictionParameterization,
-        final alpha=alpha, final lambda=lambda, final k=k, final eta_WG=eta_WG, final eta_GW=eta_GW,
-        final T_table=T_table, final eta_WG_table=eta_WG_table, final eta_GW_table=eta_GW_table,
-        final nTable=nTable, final p_th=p_th, final mu_WC=mu_WC, final mu_SC=mu_SC,
-        final C_th=C_th/2, final T_start=T_start, T(fixed=not useHeatPort)) "Gear of the right axle"
-        annotation (Placement(transformation(extent={{20,-10},{40,10}})));
-      IdealGear wormCoupling(final ratio=-1) "Couples the worms 1:1 reversing, without mass or loss"
-        annotation (Placement(transformation(extent={{-10,30},{10,50}})));
+      final parameter Boolean stickSlip = slopeMin <= 0
+        "= true, if the mesh torques of the smooth law are not unique for these efficiencies: the stick/slip limit of the law is used";
+      final parameter Boolean selfLocking = stickSlip and eta_GW_start <= 0
+        "= true, if no sun can drive its worm: the differential never slips";
 
-      Types.AngularVelocity w_d = 0.5*(left_w - right_w) "Half speed difference (w_L - w_R)/2";
-      Types.Torque tau_axle_L = -gearL.tau_S "Torque the differential applies to the left axle";
-      Types.Torque tau_axle_R = -gearR.tau_S "Torque the differential applies to the right axle";
+      Types.AngularVelocity w_C "Case speed";
+      Types.AngularVelocity w_L "Left axle speed";
+      Types.AngularVelocity w_R "Right axle speed";
+      Types.AngularVelocity w_d "Half speed difference (w_L - w_R)/2: the left sun turns at +w_d, the right at -w_d relative to the case";
+      Types.AngularAcceleration a_d "Slip acceleration der(w_d)";
+      Types.Torque tau_SL "Torque acting on the left sun from the left axle";
+      Types.Torque tau_SR "Torque acting on the right sun from the right axle";
+      Types.Torque tau_axle_L = -tau_SL "Torque the differential applies to the left axle";
+      Types.Torque tau_axle_R = -tau_SR "Torque the differential applies to the right axle";
+      Types.Torque tau_SLm "Mesh part of the left sun torque";
+      Types.Torque tau_SRm "Mesh part of the right sun torque";
+      Types.Power p_mesh_L "Mesh power flow indicator of the left gear";
+      Types.Power p_mesh_R "Mesh power flow indicator of the right gear";
+      Real f_L(final unit="1") "Mesh factor of the left gear";
+      Real f_R(final unit="1") "Mesh factor of the right gear";
+      Types.Power P_loss "Dissipated power of both gears (>= 0)";
       Real bias_ratio(final unit="1") = Functions.biasRatio(w_d, tau_axle_L, tau_axle_R)
-        "Axle torque of the slower axle over that of the faster (1 without slip)";
-      Types.Power P_loss = gearL.P_loss + gearR.P_loss "Dissipated power of both gears";
-      Types.Temperature T = gearL.T "Differential temperature";
-      Types.HeatFlowRate Q_flow = gearL.Q_flow + gearR.Q_flow "Heat flowing into the differential";
+        "Torque bias ratio: slower over faster axle torque while slipping, larger over smaller without slip";
+      Types.HeatFlowRate Q_flow "Heat flowing into the differential through its heat port";
+      Integer slipDirection(start=0, fixed=true)
+        "Stick/slip limit: 0 while locked, +1 or -1 while slipping (w_d > 0 or < 0)";
+      Boolean locked = stickSlip and slipDirection == 0 "= true, while the differential is locked";
+      Types.Torque lockReserve = Functions.lockReserve(tau_SL, tau_SR, eta_GW_eff, 1/eta_WG_eff)
+        "Friction torque the lock holds in reserve (stick/slip limit; >= 0 while it holds)";
     protected
-      Types.AngularVelocity left_w = gearL.w_S "Left axle speed";
-      Types.AngularVelocity right_w = gearR.w_S "Right axle speed";
+      Real s "Path variable: the slip acceleration while slipping, the worm torque imbalance the lock takes while locked";
     equation
-      connect(housing, gearL.carrier) annotation (Line(points={{0,100},{0,70},{-50,70},{-50,0},{-40,0}}));
-      connect(housing, gearR.carrier) annotation (Line(points={{0,100},{0,70},{50,70},{50,0},{40,0}}));
-      connect(gearL.sun, left) annotation (Line(points={{-20,0},{-10,0},{-10,-30},{-100,-30},{-100,0}}));
-      connect(gearR.sun, right) annotation (Line(points={{20,0},{10,0},{10,-30},{100,-30},{100,0}}));
-      connect(gearL.worm, wormCoupling.flange_a) annotation (Line(points={{-30,10},{-30,40},{-10,40}}));
-      connect(wormCoupling.flange_b, gearR.worm) annotation (Line(points={{10,40},{30,40},{30,10}}));
-      connect(gearL.heatPort, heatPort) annotation (Line(points={{-30,-10},{-30,-60},{0,-60},{0,-100}}));
-      connect(gearR.heatPort, heatPort) annotation (Line(points={{30,-10},{30,-60},{0,-60},{0,-100}}));
+      assert(not selfLocking or time > 0 or w_d == 0, getInstanceName() + ": with eta_GW = "
+        + String(eta_GW_start) + " <= 0 no sun can drive its worm, so the differential cannot slip; "
+        + "it must start locked (equal axle speeds).");
+
+      // kinematics: the suns turn at +w_d and -w_d relative to the case (worms coupled 1:1 reversing)
+      left.phi + right.phi = 2*housing.phi;
+      w_C = der(housing.phi);
+      w_L = der(left.phi);
+      w_R = der(right.phi);
+      w_d = 0.5*(w_L - w_R);
+      a_d = der(w_d);
+
+      // torques: massless gears, the case reacts both suns
+      tau_SL = left.tau;
+      tau_SR = right.tau;
+      housing.tau + tau_SL + tau_SR = 0;
+      tau_SLm = tau_SL - mu_SC*w_d;
+      tau_SRm = tau_SR + mu_SC*w_d;
+      p_mesh_L = -tau_SLm*w_d;
+      p_mesh_R = tau_SRm*w_d;
+
+      // mesh factors: the smooth law, or its limit p_th -> 0 (by the direction of each mesh power)
+      if frictionModel == Types.FrictionModel.NoMeshingLosses then
+        f_L = 1;
+        f_R = 1;
+      elseif stickSlip then
+        f_L = if locked then 1 elseif tau_SLm*slipDirection < 0 then 1/eta_WG_eff else eta_GW_eff;
+        f_R = if locked then 1 elseif tau_SRm*slipDirection > 0 then 1/eta_WG_eff else eta_GW_eff;
+      else
+        f_L = Functions.meshFactor(p_mesh_L, eta_WG_eff, eta_GW_eff, p_th_used);
+        f_R = Functions.meshFactor(p_mesh_R, eta_WG_eff, eta_GW_eff, p_th_used);
+      end if;
+
+      // massless worms, coupled without loss: equal worm torques; or the lock takes the imbalance
+      tau_SLm*f_L - tau_SRm*f_R - 2*mu_WC*R_WG_used^2*w_d = if locked then s else 0;
+      a_d = if locked then 0 else s;
+      P_loss = p_mesh_L*(f_L - 1) + p_mesh_R*(f_R - 1) + 2*(mu_SC + mu_WC*R_WG_used^2)*w_d^2;
+
+      // stick/slip: unlock when the reserve is used up, lock when the slip reaches zero
+      when pre(slipDirection) == 0 and stickSlip and lockReserve < 0 then
+        slipDirection = Functions.unlockDirection(tau_SL, tau_SR, eta_GW_eff, 1/eta_WG_eff);
+      elsewhen pre(slipDirection) <> 0 and w_d*pre(slipDirection) < 0 then
+        slipDirection = 0;
+      end when;
+
+      // thermal model: one capacity for the whole differential
+      if useHeatPort then
+        C_th_used*der(T) = P_loss + Q_flow;
+      else
+        der(T) = 0;
+        Q_flow = 0;
+      end if;
       annotation (Icon(graphics={
             Rectangle(extent={{-70,70},{70,-70}}, lineColor={64,64,64}, fillColor={215,215,215}, fillPattern=FillPattern.Solid),
             Rectangle(extent={{-100,8},{-70,-8}}, fillColor={160,160,164}, fillPattern=FillPattern.Solid),
@@ -649,15 +624,28 @@ unconnected heat port is adiabatic.</p>
 share the case as their carrier. The sun of the left gear drives the left axle, that of the
 right gear the right axle. The worms are coupled 1:1 reversing (massless and lossless), so
 <code>w_P,right = -w_P,left</code>, both worm torques are equal and</p>
-<pre>  w_left + w_right = 2*w_case</pre>
-<p>While the axles slip with slip power well above <code>p_th</code> the torque bias ratio is</p>
-<pre>  T_slow/T_fast = 1/(eta_WG*eta_GW)</pre>
-<p>and with <code>eta_GW &lt;= 0</code> the differential locks. <code>bias_ratio</code> is the
-axle torque of the slower axle over that of the faster; it is 1 without slip or when the
-faster axle carries no torque.</p>
-<p>With temperature-dependent efficiency both gears share one temperature <code>T</code>: each
-carries half of the thermal mass <code>C_th</code>, so <code>C_th</code> is that of the whole
-differential.</p>
+<pre>  w_left + w_right = 2*w_case
+  tau_SLm*f_L - tau_SRm*f_R = 2*mu_WC*R^2*w_d          (the worm coupling)</pre>
+<p>While the axles slip with slip power well above <code>p_th</code> the torque bias ratio is
+<code>T_slow/T_fast = 1/(eta_WG*eta_GW)</code>.</p>
+<h4>Two formulations</h4>
+<p>Where the smooth mesh law gives unique mesh torques in every state
+(<code>slopeMin &gt; 0</code>, see <a href=\"modelica://WormGear.Functions.meshSlopeMin\">meshSlopeMin</a>;
+a typical T-1 with <code>eta_GW</code> above about 0.2) the differential uses it as the single
+gear does. Below that (high bias ratios and every self-locking set, <code>stickSlip = true</code>)
+massless worms leave states with no or several consistent mesh torques, and the differential
+uses the limit <code>p_th -&gt; 0</code> of the law: slipping, each gear's factor is
+<code>1/eta_WG</code> or <code>eta_GW</code> by the direction of its mesh power; locked
+(<code>slipDirection = 0</code>) the axles turn as one and the factors take whatever value in
+<code>[eta_GW, 1/eta_WG]</code> balances the worms. The lock holds while
+<code>lockReserve &gt;= 0</code>: for torques of equal sign, while the traction ratio stays
+below the bias ratio; with <code>eta_GW &lt;= 0</code> always, in drive and in coast. Events
+switch the modes. <code>p_th</code> has no effect in this formulation.</p>
+<p><code>bias_ratio</code> is the slower axle's torque over the faster one's while slipping,
+and the larger over the smaller torque while locked (negative for torques of opposite
+signs, 0 if the divisor is 0).</p>
+<p>With temperature-dependent efficiency the differential has one temperature <code>T</code>
+and one thermal mass <code>C_th</code>.</p>
 </html>"));
     end TorsenT1;
 
@@ -919,9 +907,10 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
         + " is out of range: the worm inertia must be > 0.");
       assert(J_S > 0, getInstanceName() + ": parameter J_S = " + String(J_S)
         + " is out of range: the sun inertia must be > 0.");
-      assert(not (J_P > 0 and J_S > 0) or J_S*gear.f_min_start + J_P*ratio^2 > 0, getInstanceName()
-        + ": parameters J_S, J_P, ratio give a non-positive reduced inertia J_S*f_min + J_P*ratio^2 = "
-        + String(J_S*gear.f_min_start + J_P*ratio^2) + ": it must be > 0 (raise J_P or lower J_S).");
+      assert(not (J_P > 0 and J_S > 0) or J_S*gear.slopeMin + J_P*ratio^2 > 0, getInstanceName()
+        + ": parameters J_S = " + String(J_S) + ", J_P = " + String(J_P) + ", ratio = " + String(ratio)
+        + " (least mesh-law slope g_min = " + String(gear.slopeMin) + ") give J_S*g_min + J_P*ratio^2 <= 0: "
+        + "it must be > 0, or the mesh torque has several or no solutions (raise J_P or lower J_S).");
       der(E_loss) = P_loss;
       der(E_heat) = if useHeatPort then Q_flow else 0;
       der(W_in) = tau_worm*w_P + tau_sun*w_S;
@@ -956,23 +945,25 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
       output Types.AngularVelocity w_d = differential.w_d "Half speed difference (w_L - w_R)/2, the sun speed relative to the case";
       output Types.AngularVelocity w_L = leftAxle.w "Left axle speed";
       output Types.AngularVelocity w_R = rightAxle.w "Right axle speed";
-      output Types.AngularVelocity w_P = differential.gearL.w_P "Left worm speed relative to the case (the right worm turns at -w_P)";
+      output Types.AngularVelocity w_P = R_WG*differential.w_d "Left worm speed relative to the case (the right worm turns at -w_P)";
       output Types.Torque tau_axle_L = differential.tau_axle_L "Torque the differential applies to the left axle";
       output Types.Torque tau_axle_R = differential.tau_axle_R "Torque the differential applies to the right axle";
       output Types.Torque tau_case_drive = caseInertia.flange_a.tau
         "Torque driving the case (torque drive: tau_case; speed drive: the torque the prescribed motion needs)";
       output Real bias_ratio(final unit="1") = differential.bias_ratio
-        "Torque bias ratio: axle torque of the slower axle over that of the faster (1 without slip)";
+        "Torque bias ratio: slower over faster axle torque while slipping, larger over smaller without slip (negative for opposite signs)";
       output Types.Power P_loss = differential.P_loss "Dissipated power of both gears (>= 0)";
-      output Types.Power p_mesh_L = differential.gearL.p_mesh "Mesh power flow indicator of the left gear";
-      output Types.Power p_mesh_R = differential.gearR.p_mesh "Mesh power flow indicator of the right gear";
-      output Types.Efficiency eta_WG_eff = differential.gearL.eta_WG_eff "Worm-to-sun efficiency in effect";
-      output Types.Efficiency eta_GW_eff = differential.gearL.eta_GW_eff "Sun-to-worm efficiency in effect";
+      output Types.Power p_mesh_L = differential.p_mesh_L "Mesh power flow indicator of the left gear";
+      output Types.Power p_mesh_R = differential.p_mesh_R "Mesh power flow indicator of the right gear";
+      output Types.Efficiency eta_WG_eff = differential.eta_WG_eff "Worm-to-sun efficiency in effect";
+      output Types.Efficiency eta_GW_eff = differential.eta_GW_eff "Sun-to-worm efficiency in effect";
       output Types.Energy E_kin = 0.5*(J_C*w_C^2 + J_L*w_L^2 + J_R*w_R^2) "Kinetic energy of case and axles";
       output Types.Temperature T = differential.T "Differential temperature (constant T_start unless friction is temperature-dependent)";
       output Types.Energy E_loss(start=0, fixed=true) "Dissipated energy, integral of P_loss";
       output Types.Energy E_heat(start=0, fixed=true) "Heat received through the heat port, integral of Q_flow (thermal model only)";
       output Types.Energy W_in(start=0, fixed=true) "Work done on the differential by the case drive and both axle torques";
+      output Boolean locked = differential.locked
+        "True while the differential is locked (stick/slip formulation: eta_GW small or negative); false in the smooth formulation";
 
       Components.TorsenT1 differential(final ratio=ratio, final threadType=threadType,
         final frictionModel=frictionModel, final frictionParameterization=frictionParameterization,
@@ -1124,6 +1115,117 @@ the gears.</p></html>"));
       final parameter Boolean useHeatPort = frictionModel == Types.FrictionModel.TemperatureDependentEfficiency
         "= true, if the heat port and the thermal model are enabled" annotation (Evaluate=true);
     end PartialGearParameters;
+
+    partial model PartialMeshEfficiency "Gear parameters, their checks, and the efficiencies in effect at the gear temperature T"
+      extends PartialGearParameters;
+    protected
+      final parameter Boolean validGeometry = alpha > 0 and alpha < rightAngle and lambda > 0
+        and lambda < rightAngle and k > 0 "= true, if alpha, lambda and k are in range";
+      final parameter Types.Efficiency eta_WG_geometry = if validGeometry then
+        Functions.wormToSunEfficiency(alpha, lambda, k) else 1
+        "Worm-to-sun efficiency from thread geometry and friction";
+      final parameter Types.Efficiency eta_GW_geometry = if validGeometry then
+        Functions.sunToWormEfficiency(alpha, lambda, k) else 1
+        "Sun-to-worm efficiency from thread geometry and friction";
+      // The equations use the values below. They equal the parameters whenever those are
+      // valid; an invalid value is replaced by a harmless one only so that the model stays
+      // computable until the asserts stop the simulation with a message that names it.
+      final parameter Real R_WG_used(final unit="1") = if ratio > 0 then R_WG else 1;
+      final parameter Types.Power p_th_used = if p_th > 0 then p_th else 1;
+      final parameter Types.HeatCapacity C_th_used = if C_th > 0 then C_th else 1;
+      final parameter Types.Efficiency eta_WG_used = if eta_WG > 0 then eta_WG else 1;
+      final parameter Types.Efficiency eta_WG_geometry_used = if eta_WG_geometry > 0 then eta_WG_geometry else 1;
+      final parameter Types.Temperature T_table_used[size(T_table, 1)] = Functions.guardedAbscissae(T_table, nTable);
+      final parameter Types.Efficiency eta_WG_table_used[size(eta_WG_table, 1)] =
+        Functions.guardedEfficiencies(eta_WG_table, nTable);
+      final parameter Types.Angle rightAngle = asin(1.0) "90 deg";
+      final parameter Types.Efficiency eta_WG_start = if frictionModel == Types.FrictionModel.NoMeshingLosses then 1
+        elseif fromGeometry then eta_WG_geometry_used elseif givenEfficiencies then eta_WG_used
+        else Functions.interpolateHeld(T_start, T_table_used, eta_WG_table_used, nTable)
+        "Worm-to-sun efficiency in effect at T_start";
+      final parameter Types.Efficiency eta_GW_start = if frictionModel == Types.FrictionModel.NoMeshingLosses then 1
+        elseif fromGeometry then eta_GW_geometry elseif givenEfficiencies then eta_GW
+        else Functions.interpolateHeld(T_start, T_table_used, eta_GW_table, nTable)
+        "Sun-to-worm efficiency in effect at T_start";
+      final parameter Boolean fromGeometry = frictionModel == Types.FrictionModel.ConstantEfficiency
+        and frictionParameterization == Types.FrictionParameterization.FrictionCoefficientAndGeometry
+        annotation (Evaluate=true);
+      final parameter Boolean givenEfficiencies = frictionModel == Types.FrictionModel.ConstantEfficiency
+        and frictionParameterization == Types.FrictionParameterization.Efficiencies
+        annotation (Evaluate=true);
+
+    public
+      final parameter Real slopeMin(final unit="1") = Functions.reachableSlopeMin(frictionModel,
+        frictionParameterization, alpha, lambda, k, eta_WG, eta_GW, T_table, eta_WG_table, eta_GW_table, nTable)
+        "Least slope d(p*f)/dp of the mesh law over every efficiency the friction model reaches";
+      Types.Temperature T(start=T_start, fixed=true)
+        "Gear temperature (stays T_start unless the efficiency depends on temperature)";
+      Types.Efficiency eta_WG_eff "Worm-to-sun efficiency in effect";
+      Types.Efficiency eta_GW_eff "Sun-to-worm efficiency in effect";
+    equation
+      // parameter validation: each message names the instance, the parameter and its range
+      assert(ratio > 0, getInstanceName() + ": parameter ratio = " + String(ratio)
+        + " is out of range: the gear ratio must be > 0.");
+      assert(mu_WC >= 0, getInstanceName() + ": parameter mu_WC = " + String(mu_WC)
+        + " is out of range: the viscous coefficient must be >= 0.");
+      assert(mu_SC >= 0, getInstanceName() + ": parameter mu_SC = " + String(mu_SC)
+        + " is out of range: the viscous coefficient must be >= 0.");
+      assert(frictionModel == Types.FrictionModel.NoMeshingLosses or p_th > 0, getInstanceName()
+        + ": parameter p_th = " + String(p_th) + " is out of range: the power threshold must be > 0.");
+      assert(not fromGeometry or alpha > 0 and alpha < rightAngle, getInstanceName()
+        + ": parameter alpha = " + String(alpha) + " rad is out of range: the normal pressure angle must be in (0, 90) deg.");
+      assert(not fromGeometry or lambda > 0 and lambda < rightAngle, getInstanceName()
+        + ": parameter lambda = " + String(lambda) + " rad is out of range: the lead angle must be in (0, 90) deg.");
+      assert(not fromGeometry or k > 0, getInstanceName() + ": parameter k = " + String(k)
+        + " is out of range: the friction coefficient must be > 0.");
+      assert(not fromGeometry or not validGeometry or eta_WG_geometry > 0, getInstanceName()
+        + ": parameters k, lambda, alpha give eta_WG = " + String(eta_WG_geometry)
+        + " <= 0: the worm cannot drive the sun; k*tan(lambda) must be < cos(alpha).");
+      assert(not givenEfficiencies or eta_WG > 0 and eta_WG <= 1, getInstanceName()
+        + ": parameter eta_WG = " + String(eta_WG) + " is out of range: it must be in (0, 1].");
+      assert(not givenEfficiencies or eta_GW >= -1 and eta_GW <= 1, getInstanceName()
+        + ": parameter eta_GW = " + String(eta_GW)
+        + " is out of range: it must be in [-1, 1] (negative: self-locking).");
+      assert(not useHeatPort or size(eta_WG_table, 1) == size(T_table, 1), getInstanceName()
+        + ": parameter eta_WG_table has " + String(size(eta_WG_table, 1)) + " points, T_table has "
+        + String(size(T_table, 1)) + ": the table lengths must be equal.");
+      assert(not useHeatPort or size(eta_GW_table, 1) == size(T_table, 1), getInstanceName()
+        + ": parameter eta_GW_table has " + String(size(eta_GW_table, 1)) + " points, T_table has "
+        + String(size(T_table, 1)) + ": the table lengths must be equal.");
+      assert(not useHeatPort or nTable >= 2 and nTable <= size(T_table, 1), getInstanceName()
+        + ": parameter nTable = " + String(nTable) + " is out of range: the temperature tables need 2 to "
+        + String(size(T_table, 1)) + " points.");
+      assert(not useHeatPort or Functions.allPositive(T_table, nTable), getInstanceName()
+        + ": parameter T_table is out of range: temperatures must be > 0 K.");
+      assert(not useHeatPort or Functions.strictlyIncreasing(T_table, nTable), getInstanceName()
+        + ": parameter T_table must be strictly increasing.");
+      assert(not useHeatPort or Functions.allWithin(eta_WG_table, nTable, 0, 1), getInstanceName()
+        + ": parameter eta_WG_table is out of range: every value must be in (0, 1].");
+      assert(not useHeatPort or Functions.allWithin(eta_GW_table, nTable, 0, 1), getInstanceName()
+        + ": parameter eta_GW_table is out of range: every value must be in (0, 1].");
+      assert(not useHeatPort or C_th > 0, getInstanceName() + ": parameter C_th = " + String(C_th)
+        + " is out of range: the thermal mass must be > 0.");
+      assert(not useHeatPort or T_start > 0, getInstanceName() + ": parameter T_start = "
+        + String(T_start) + " is out of range: the temperature must be > 0 K.");
+
+      // efficiencies by friction model
+      if frictionModel == Types.FrictionModel.NoMeshingLosses then
+        eta_WG_eff = 1;
+        eta_GW_eff = 1;
+      elseif frictionModel == Types.FrictionModel.ConstantEfficiency then
+        if frictionParameterization == Types.FrictionParameterization.FrictionCoefficientAndGeometry then
+          eta_WG_eff = eta_WG_geometry_used;
+          eta_GW_eff = eta_GW_geometry;
+        else
+          eta_WG_eff = eta_WG_used;
+          eta_GW_eff = eta_GW;
+        end if;
+      else
+        eta_WG_eff = Functions.interpolateHeld(T, T_table_used, eta_WG_table_used, nTable);
+        eta_GW_eff = Functions.interpolateHeld(T, T_table_used, eta_GW_table, nTable);
+      end if;
+
+    end PartialMeshEfficiency;
   end Interfaces;
 
   package Functions "Efficiencies, the smooth mesh law, table interpolation and checks"
@@ -1218,24 +1320,134 @@ the gears.</p></html>"));
       end if;
     end efficiencies;
 
-    function meshFactorMin "Smallest value the mesh factor takes over all mesh powers"
+    function meshSlope "Slope d(p*f)/dp of the smooth mesh law at u = 4*p/p_th"
       extends WormGear.Icons.Function;
-      input Types.Efficiency eta_WG "Worm-to-sun efficiency";
+      input Types.Efficiency eta_WG "Worm-to-sun efficiency (> 0)";
       input Types.Efficiency eta_GW "Sun-to-worm efficiency";
-      output Real f_min(final unit="1") "Minimum of f over h in [-1, 1]";
+      input Real u(final unit="1") "Scaled mesh power 4*p/p_th";
+      output Real g(final unit="1") "d(p*f)/dp";
     protected
-      Real A;
-      Real B;
-      Real h;
+      Real A = 1/eta_WG - 1;
+      Real B = 1 - eta_GW;
+      Real h = tanh(u);
     algorithm
-      A := 1/eta_WG - 1;
-      B := 1 - eta_GW;
-      f_min := eta_GW;
-      if A > B then
-        h := -(A + B)/(2*(A - B));
-        f_min := if h > -1 then min(f_min, 1 + ((A + B)*h + (A - B)*h^2)/2) else f_min;
-      end if;
-    end meshFactorMin;
+      g := 1 + ((A + B)*h + (A - B)*h^2)/2 + u*((A + B)/2 + (A - B)*h)*(1 - h^2);
+    end meshSlope;
+
+    function meshSlopeMin "Least slope d(p*f)/dp of the smooth mesh law over all mesh powers"
+      extends WormGear.Icons.Function;
+      input Types.Efficiency eta_WG "Worm-to-sun efficiency (> 0)";
+      input Types.Efficiency eta_GW "Sun-to-worm efficiency";
+      output Real g_min(final unit="1") "min over p of d(p*f)/dp (independent of p_th)";
+    protected
+      constant Real du = 0.05 "Sampling step of u = 4*p/p_th";
+      constant Real phi = 0.6180339887498949 "Golden-section ratio";
+      Real A "eta_WG, guarded";
+      Real g;
+      Real u_best = 0;
+      Real g_best;
+      Real lo;
+      Real hi;
+      Real x1;
+      Real x2;
+      Real g1;
+      Real g2;
+    algorithm
+      // eta_WG <= 0 is rejected by its own check; 1 keeps this function finite meanwhile
+      A := if eta_WG > 0 then eta_WG else 1;
+      // the tails tend to eta_GW and 1/eta_WG; beyond |u| = 16 they equal them to 1e-13
+      g_best := meshSlope(A, eta_GW, 0);
+      for i in -320:320 loop
+        g := meshSlope(A, eta_GW, i*du);
+        u_best := if g < g_best then i*du else u_best;
+        g_best := min(g, g_best);
+      end for;
+      // golden-section refinement around the best sample
+      lo := u_best - du;
+      hi := u_best + du;
+      for i in 1:80 loop
+        x1 := hi - phi*(hi - lo);
+        x2 := lo + phi*(hi - lo);
+        g1 := meshSlope(A, eta_GW, x1);
+        g2 := meshSlope(A, eta_GW, x2);
+        hi := if g1 < g2 then x2 else hi;
+        lo := if g1 < g2 then lo else x1;
+      end for;
+      g_min := if eta_WG > 0 then min({eta_GW, 1/A, g_best, g1, g2}) else 1;
+      annotation (Documentation(info="<html><p>Where <code>g_min &gt; 0</code> the torque a mesh
+passes on rises with the torque it carries, for every mesh power; benches with inertias on
+both sides of the mesh then have unique mesh torques (see the User's Guide,
+<a href=\"modelica://WormGear.UsersGuide.WellPosedness\">Well-posedness</a>).</p></html>"));
+    end meshSlopeMin;
+
+    function reachableSlopeMin "Least mesh-law slope over every efficiency pair a friction model can reach"
+      extends WormGear.Icons.Function;
+      input Types.FrictionModel frictionModel "Meshing friction model";
+      input Types.FrictionParameterization frictionParameterization "How constant efficiencies are given";
+      input Types.Angle alpha "Normal pressure angle";
+      input Types.Angle lambda "Lead angle";
+      input Real k(final unit="1") "Friction coefficient";
+      input Types.Efficiency eta_WG "Constant worm-to-sun efficiency";
+      input Types.Efficiency eta_GW "Constant sun-to-worm efficiency";
+      input Types.Temperature T_table[:] "Temperature points";
+      input Types.Efficiency eta_WG_table[:] "Worm-to-sun efficiency at T_table";
+      input Types.Efficiency eta_GW_table[:] "Sun-to-worm efficiency at T_table";
+      input Integer nTable "Number of table points used";
+      output Real g_min(final unit="1") "Least slope";
+    protected
+      Real geometry = if alpha > 0 and lambda > 0 and k > 0 then
+        meshSlopeMin(wormToSunEfficiency(alpha, lambda, k), sunToWormEfficiency(alpha, lambda, k)) else 1;
+    algorithm
+      g_min := if frictionModel == Types.FrictionModel.NoMeshingLosses then 1
+        elseif frictionModel == Types.FrictionModel.TemperatureDependentEfficiency then
+          tableSlopeMin(eta_WG_table, eta_GW_table, nTable)
+        elseif frictionParameterization == Types.FrictionParameterization.FrictionCoefficientAndGeometry then
+          geometry
+        else meshSlopeMin(eta_WG, eta_GW);
+    end reachableSlopeMin;
+
+    function tableSlopeMin "Least mesh-law slope over efficiency tables, linear between their points"
+      extends WormGear.Icons.Function;
+      input Types.Efficiency eta_WG_table[:] "Worm-to-sun efficiencies";
+      input Types.Efficiency eta_GW_table[:] "Sun-to-worm efficiencies";
+      input Integer nTable "Number of table points used";
+      output Real g_min(final unit="1") "Least slope";
+    protected
+      Real w;
+    algorithm
+      g_min := 1;
+      for i in 1:min({nTable, size(eta_WG_table, 1), size(eta_GW_table, 1)}) - 1 loop
+        for j in 0:16 loop
+          w := j/16;
+          g_min := min(g_min, meshSlopeMin((1 - w)*eta_WG_table[i] + w*eta_WG_table[i + 1],
+            (1 - w)*eta_GW_table[i] + w*eta_GW_table[i + 1]));
+        end for;
+      end for;
+    end tableSlopeMin;
+
+    function lockReserve "Friction torque a locked Torsen holds in reserve (>= 0: the lock holds)"
+      extends WormGear.Icons.Function;
+      input Types.Torque tau_SL "Left sun torque";
+      input Types.Torque tau_SR "Right sun torque";
+      input Real f_lo(final unit="1") "Least mesh factor, eta_GW";
+      input Real f_hi(final unit="1") "Largest mesh factor, 1/eta_WG";
+      output Types.Torque reserve "Overlap of the worm-side torque intervals tau_S*[f_lo, f_hi] of both gears";
+    algorithm
+      reserve := min(max(tau_SL*f_lo, tau_SL*f_hi), max(tau_SR*f_lo, tau_SR*f_hi))
+        - max(min(tau_SL*f_lo, tau_SL*f_hi), min(tau_SR*f_lo, tau_SR*f_hi));
+    end lockReserve;
+
+    function unlockDirection "Direction in which a Torsen whose lock no longer holds starts to slip"
+      extends WormGear.Icons.Function;
+      input Types.Torque tau_SL "Left sun torque";
+      input Types.Torque tau_SR "Right sun torque";
+      input Real f_lo(final unit="1") "Least mesh factor, eta_GW";
+      input Real f_hi(final unit="1") "Largest mesh factor, 1/eta_WG";
+      output Integer direction "+1: w_d grows, -1: w_d falls";
+    algorithm
+      // even the most resisting factors leave the worms a net torque: they turn with it
+      direction := if min(tau_SL*f_lo, tau_SL*f_hi) > max(tau_SR*f_lo, tau_SR*f_hi) then 1 else -1;
+    end unlockDirection;
 
     function lockingPower "Mesh power p* < 0 at which the mesh factor of a self-locking gear vanishes"
       extends WormGear.Icons.Function;
@@ -1338,19 +1550,21 @@ torque <code>tau_0</code> is <code>|p*|/|tau_0|</code>.</p></html>"));
       end for;
     end guardedEfficiencies;
 
-    function biasRatio "Axle torque of the slower axle over that of the faster"
+    function biasRatio "Torque bias ratio: slower over faster axle torque while slipping, larger over smaller without slip"
       extends WormGear.Icons.Function;
       input Types.AngularVelocity w_d "Half speed difference (w_L - w_R)/2";
       input Types.Torque tau_L "Torque on the left axle";
       input Types.Torque tau_R "Torque on the right axle";
-      output Real ratio(final unit="1") "Bias ratio (1 without slip or when the faster axle carries no torque)";
+      output Real ratio(final unit="1") "Bias ratio (negative for torques of opposite signs; 0 if the divisor is 0)";
     protected
-      Types.Torque tau_fast;
-      Types.Torque tau_slow;
+      Types.Torque num;
+      Types.Torque den;
     algorithm
-      tau_fast := if w_d > 0 then tau_L else tau_R;
-      tau_slow := if w_d > 0 then tau_R else tau_L;
-      ratio := if w_d == 0 or tau_fast == 0 then 1 else tau_slow/tau_fast;
+      num := if w_d > 0 then tau_R elseif w_d < 0 then tau_L
+        elseif abs(tau_L) >= abs(tau_R) then tau_L else tau_R;
+      den := if w_d > 0 then tau_L elseif w_d < 0 then tau_R
+        elseif abs(tau_L) >= abs(tau_R) then tau_R else tau_L;
+      ratio := if den == 0 then 0 else num/den;
     end biasRatio;
 
     function followSpeed "Returns the speed; its derivative is the given acceleration"

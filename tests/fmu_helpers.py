@@ -76,6 +76,8 @@ class Instance:
             v = self.variables[name]
             if v.type == "Real":
                 out.append(self.fmu.getReal([v.valueReference])[0])
+            elif v.type == "Boolean":
+                out.append(int(self.fmu.getBoolean([v.valueReference])[0]))
             else:
                 out.append(self.fmu.getInteger([v.valueReference])[0])
         return out[0] if len(out) == 1 else out

@@ -285,13 +285,13 @@ def test_bad_scenario_files_say_what_is_wrong(capsys, fmu_dir, tmp_path, text, n
 
 
 def test_fmu_error_message_reaches_the_user(capsys, fmu_dir, tmp_path):
-    """A self-locking WormDrive whose reduced inertia is not positive: the FMU's own
-    fmi2Error log line, naming the parameters, is what the user reads."""
+    """A self-locking WormDrive whose mesh torque would not be unique: the FMU's own
+    fmi2Error log line, naming the parameters and the condition, is what the user reads."""
     code, _, err = run(capsys, "simulate", "worm-drive-self-locking", "--fmu-dir", fmu_dir,
                        "--out", tmp_path, "--set", "J_S=5")
     assert code == 2
     assert "WormDrive stopped the scenario 'worm-drive-self-locking'" in err
-    assert "J_S = 5" in err and "reduced inertia" in err
+    assert "J_S = 5" in err and "J_S*g_min + J_P*ratio^2" in err
 
 
 # --------------------------------------------------------------------------- map

@@ -622,9 +622,10 @@ def test_count_mismatches(model):
             expect(log, lambda: f.getContinuousStates(buf, n), match="nx")
             expect(log, lambda: f.setContinuousStates(buf, n), match="nx")
             expect(log, lambda: f.getNominalsOfContinuousStates(buf, n), match="nx")
-        z = (c_double * 1)()
-        expect(log, lambda: f.getEventIndicators(z, 1), match="no event indicators")
-        assert f.getEventIndicators(None, 0) == OK
+        nz = model.md.numberOfEventIndicators
+        z = (c_double * (nz + 2))()
+        expect(log, lambda: f.getEventIndicators(z, nz + 1), match=f"ni = {nz + 1}, but the model has {nz}")
+        assert f.getEventIndicators(z if nz else None, nz) == OK
         buf = (c_double * nx)()
         f.getNominalsOfContinuousStates(buf, nx)
         assert all(v > 0 for v in buf)
@@ -1102,14 +1103,15 @@ void model_get_derivatives(const ModelData *m, double dx[]) { memcpy(dx, m->der_
 
 # mode 1: a chain x1' = u, x2' = x1, x3' = x2, x4' = x3 (x4 = u t^4/24, a quartic);
 # mode 2: x_i' = -k (x_i - u) (stiff for large k); mode 3: evaluation fails beyond
-# x1 > limit; mode 4: the derivatives turn NaN beyond x1 > limit.
+# x1 > limit; mode 4: the derivatives turn NaN beyond x1 > limit; mode 5: x1, x2 an
+# oscillator of angular frequency k (every method needs steps of about 1/k).
 PROBE_MODEL_C = r"""
 #include <math.h>
 int model_validate(ModelEnv *env, const ModelData *m)
 {
     int bad = 0;
     if (!(m->k > 0.0)) { model_error(env, "Parameter k = %g is out of range: it must be > 0.", m->k); bad++; }
-    if (m->mode < 1 || m->mode > 4) { model_error(env, "Parameter mode = %d is out of range: it must be 1..4.", m->mode); bad++; }
+    if (m->mode < 1 || m->mode > 5) { model_error(env, "Parameter mode = %d is out of range: it must be 1..5.", m->mode); bad++; }
     if (!(m->limit > 0.0)) { model_error(env, "Parameter limit = %g is out of range: it must be > 0.", m->limit); bad++; }
     if (m->count < 0 || m->count > 10) { model_error(env, "Parameter count = %d is out of range: it must be 0..10 (100%% safe).", m->count); bad++; }
     return bad;
@@ -1119,6 +1121,7 @@ int model_initialize(ModelEnv *env, ModelData *m)
     int i;
     (void)env;
     for (i = 0; i < 4; i++) m->x[i] = 0.0;
+    if (m->mode == 5) m->x[0] = 1.0;   /* the oscillator starts displaced */
     m->c2 = 2.0 * m->k;
     return 0;
 }
@@ -1132,6 +1135,11 @@ int model_evaluate(ModelEnv *env, ModelData *m)
     }
     if (m->mode == 2) {
         for (i = 0; i < 4; i++) m->der_x[i] = -m->k * (m->x[i] - m->u);
+    } else if (m->mode == 5) {
+        m->der_x[0] = m->k * m->x[1];
+        m->der_x[1] = -m->k * m->x[0];
+        m->der_x[2] = 0.0;
+        m->der_x[3] = 0.0;
     } else {
         m->der_x[0] = m->u;
         for (i = 1; i < 4; i++) m->der_x[i] = m->x[i - 1];
@@ -1297,14 +1305,26 @@ def test_probe_non_finite_derivatives_discard_the_step(probe_dir):
 
 
 def test_probe_runaway_step_count_is_discarded(probe_dir):
-    """A problem far too stiff for the step: bounded work, then fmi2Discard."""
+    """A motion far too fast for the step (an oscillator of 1e11 rad/s): bounded work,
+    then fmi2Discard."""
     with Probe(probe_dir) as p:
-        p.init({"u": 1.0, "k": 1e11}, {"mode": 2})
+        p.init({"u": 1.0, "k": 1e11}, {"mode": 5})
         expect(p.log, lambda: p.fmu.doStep(0.0, 1.0), status=DISCARD,
                match=r"1000000 internal steps did not reach t = 1")
         t = p.fmu.getRealStatus(fmi2LastSuccessfulTime)
-        assert 0.0 < t < 1.0
-        assert p.x() == pytest.approx([1.0] * 4, rel=1e-9)   # stable while it ran
+        assert 0.0 <= t < 1.0
+
+
+def test_probe_stiff_step_is_taken_by_the_implicit_method(probe_dir):
+    """x' = -k (x - u) with k = 1e11: the explicit method detects stiffness and hands over
+    to SDIRK4, which reaches t = 1 in a bounded number of evaluations, on the exact
+    equilibrium."""
+    with Probe(probe_dir) as p:
+        p.init({"u": 1.0, "k": 1e11}, {"mode": 2})
+        before = p.fmu.getReal([PROBE_VR["n_eval"]])[0]
+        assert p.fmu.doStep(0.0, 1.0) == OK
+        assert p.x() == pytest.approx([1.0] * 4, rel=1e-12)
+        assert p.fmu.getReal([PROBE_VR["n_eval"]])[0] - before < 5000
 
 
 def test_probe_booleans_integers_and_messages(probe_dir):

@@ -26,6 +26,7 @@ typedef struct {
     fmi2ValueReference reals[MAX_VARS], ints[MAX_VARS], bools[MAX_VARS], inputs[MAX_VARS];
     size_t n_reals, n_ints, n_bools, n_inputs;
     size_t nx;
+    size_t nz;            /* numberOfEventIndicators */
     atomic_long instances;
 } Fmu;
 
@@ -45,7 +46,12 @@ static inline int fmu_open(Fmu *f, const char *dir)
     f->n_bools = fmu_host_select(f->vars, f->nvars, 'B', NULL, f->bools, MAX_VARS);
     f->n_inputs = fmu_host_select(f->vars, f->nvars, 'R', "input", f->inputs, MAX_VARS);
     for (i = 0; i < f->nvars; i++) f->nx += f->vars[i].is_state ? 1u : 0u;
-    if (f->nx > MAX_NX) {
+    {
+        char nz[32];
+        f->nz = fmu_host_attribute(dir, "numberOfEventIndicators", nz, sizeof(nz)) == 0
+              ? (size_t)strtoul(nz, NULL, 10) : 0u;
+    }
+    if (f->nx > MAX_NX || f->nz > MAX_NX) {
         fprintf(stderr, "driver: %s has more than %d states\n", f->id, MAX_NX);
         return 1;
     }

@@ -173,7 +173,10 @@ static void me_scenario(Fmu *f, const Variant *variant, int seed)
         CHECK(nominal[i] > 0.0 && isfinite(nominal[i]), "%s: nominal %lu = %g", f->id,
               (unsigned long)i, nominal[i]);
     }
-    EXPECT_OK(f->api.GetEventIndicators(c, NULL, 0));
+    {
+        double z[MAX_NX];
+        EXPECT_OK(f->api.GetEventIndicators(c, f->nz ? z : NULL, f->nz));
+    }
 
     me_run(f, c, &t, h, n, seed);
     EXPECT_OK(f->api.GetFMUstate(c, &s));

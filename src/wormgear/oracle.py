@@ -95,6 +95,44 @@ def _mesh_factor_scalar(p_mesh: float, eta_WG: float, eta_GW: float, p_th: float
     return 1.0 + 0.5 * ((A + B) * h + (A - B) * h * h)
 
 
+def mesh_slope_min(eta_WG, eta_GW):
+    """min over p of d(p*f)/dp, the least slope of the torque a mesh passes on; the mesh
+    torques of benches with inertias are unique where it is large enough
+    (docs/well-posedness.md). Independent of p_th: evaluated on a dense grid of
+    u = 4*p/p_th, refined around its minimum, with the tails' limits eta_GW and 1/eta_WG."""
+    A, B = 1.0 / eta_WG - 1.0, 1.0 - eta_GW
+
+    def slope(u):
+        h = np.tanh(u)
+        return 1.0 + 0.5 * ((A + B) * h + (A - B) * h * h) + u * (0.5 * (A + B) + (A - B) * h) * (1.0 - h * h)
+
+    u = np.linspace(-20.0, 20.0, 40001)
+    g = slope(u)
+    i = int(np.argmin(g))
+    fine = np.linspace(u[max(i - 1, 0)], u[min(i + 1, len(u) - 1)], 20001)
+    return float(min(g.min(), slope(fine).min(), eta_GW, 1.0 / eta_WG))
+
+
+def reachable_slope_min(p: GearParameters) -> float:
+    """mesh_slope_min over every efficiency pair the friction model can reach."""
+    if p.frictionModel != TEMPERATURE_DEPENDENT:
+        return mesh_slope_min(*(float(e) for e in efficiencies(p)))
+    w = np.linspace(0.0, 1.0, 17)
+    eWG, eGW = np.asarray(p.eta_WG_table, float), np.asarray(p.eta_GW_table, float)
+    return min(mesh_slope_min((1 - x) * eWG[i] + x * eWG[i + 1], (1 - x) * eGW[i] + x * eGW[i + 1])
+               for i in range(len(eWG) - 1) for x in w)
+
+
+def torsen_stick_slip(p: GearParameters) -> bool:
+    """True if the Torsen uses the stick/slip limit of the law (smooth mesh torques not unique)."""
+    return reachable_slope_min(p) <= 0.0
+
+
+def worm_drive_well_posed(p: GearParameters, J_P, J_S) -> bool:
+    """The WormDrive's mesh torque is unique in every state: J_S*g_min + J_P*R^2 > 0."""
+    return J_S * reachable_slope_min(p) + J_P * p.ratio ** 2 > 0.0
+
+
 def creep_power(eta_WG, eta_GW, p_th):
     """p* < 0 with f(p*) = 0 for a self-locking gear (eta_GW < 0), else None."""
     if eta_GW >= 0:
@@ -317,19 +355,133 @@ def torsen_forces(p: GearParameters, x, inputs: dict, J_C, J_L, J_R, case_drive=
                 tau_axle_R=-tau_SR, tau_W=worm_L, w_C=w_C, w_L=w_C + d, w_R=w_C - d)
 
 
+def _torsen_sun_torques_from_balance(inputs, J_C, J_L, J_R, case_drive, a_d):
+    """Both sun torques from the case balance and a given slip acceleration a_d (the
+    inertias alone): solves the 2x2 linear system of the case and axle equations."""
+    tau_left, tau_right = inputs.get("tau_left", 0.0), inputs.get("tau_right", 0.0)
+    # unknowns (tau_SL, tau_SR); a_L = (tau_left - tau_SL)/J_L, a_R = (tau_right - tau_SR)/J_R
+    # (1) (a_L - a_R)/2 = a_d;  (2) (a_L + a_R)/2 = a_C, a_C = a_case or (tau_case + SL + SR)/J_C
+    M = np.array([[-0.5 / J_L, 0.5 / J_R], [-0.5 / J_L, -0.5 / J_R]])
+    rhs = np.array([a_d - 0.5 * (tau_left / J_L - tau_right / J_R), -0.5 * (tau_left / J_L + tau_right / J_R)])
+    if case_drive == CASE_SPEED:
+        rhs[1] += inputs.get("a_case", 0.0)
+    else:
+        M[1] -= 1.0 / J_C
+        rhs[1] += inputs.get("tau_case", 0.0) / J_C
+    return np.linalg.solve(M, rhs)
+
+
+def torsen_stick_slip_forces(p: GearParameters, x, inputs: dict, J_C, J_L, J_R, mode,
+                             case_drive=CASE_TORQUE, T=None) -> dict:
+    """The stick/slip limit of the Torsen T-1 (p_th -> 0): mode 0 locked (a_d = 0, any
+    factors in [eta_GW, 1/eta_WG]), +1/-1 slipping that way (factor 1/eta_WG where the mesh
+    power is positive, eta_GW where it is negative). Slipping, the worm coupling is solved
+    by trying the four sign patterns of the mesh torques and keeping the consistent one."""
+    R = r_wg(p)
+    eta_WG, eta_GW = (float(e) for e in efficiencies(p, T))
+    w_C, d = float(x[0]), float(x[1])
+    if case_drive == CASE_SPEED:
+        w_C = inputs.get("w_case", 0.0)
+    out = dict(w_C=w_C, w_L=w_C + d, w_R=w_C - d)
+    if mode == 0:
+        tau_SL, tau_SR = _torsen_sun_torques_from_balance(inputs, J_C, J_L, J_R, case_drive, 0.0)
+        a_d, f_L, f_R = 0.0, 1.0, 1.0
+    else:
+        # linear in a_d for fixed factors: tau_S(a_d) = base + slope*a_d
+        base = _torsen_sun_torques_from_balance(inputs, J_C, J_L, J_R, case_drive, 0.0)
+        slope = _torsen_sun_torques_from_balance(inputs, J_C, J_L, J_R, case_drive, 1.0) - base
+        for sL in (1, -1):
+            for sR in (1, -1):
+                # sign pattern of the mesh torques -> factors by mesh power direction
+                f_L = 1 / eta_WG if -sL * mode > 0 else eta_GW
+                f_R = 1 / eta_WG if sR * mode > 0 else eta_GW
+                # coupling: (SL - mu_SC d) f_L - (SR + mu_SC d) f_R - 2 mu_WC R^2 d = 0
+                c0 = (base[0] - p.mu_SC * d) * f_L - (base[1] + p.mu_SC * d) * f_R - 2 * p.mu_WC * R * R * d
+                c1 = slope[0] * f_L - slope[1] * f_R
+                a_d = -c0 / c1
+                tau_SL, tau_SR = base + slope * a_d
+                mL, mR = tau_SL - p.mu_SC * d, tau_SR + p.mu_SC * d
+                if (mL * sL >= -1e-12 * (abs(mL) + 1)) and (mR * sR >= -1e-12 * (abs(mR) + 1)):
+                    break
+            else:
+                continue
+            break
+        else:
+            raise RuntimeError("no consistent slip solution")
+    mL, mR = tau_SL - p.mu_SC * d, tau_SR + p.mu_SC * d
+    lo_L, hi_L = sorted((tau_SL * eta_GW, tau_SL / eta_WG))
+    lo_R, hi_R = sorted((tau_SR * eta_GW, tau_SR / eta_WG))
+    p_L, p_R = -mL * d, mR * d
+    P_loss = p_L * (f_L - 1) + p_R * (f_R - 1) + 2 * (p.mu_SC + p.mu_WC * R * R) * d * d
+    a_L, a_R = (inputs.get("tau_left", 0.0) - tau_SL) / J_L, (inputs.get("tau_right", 0.0) - tau_SR) / J_R
+    out.update(a_C=0.5 * (a_L + a_R), a_d=a_d, tau_axle_L=-tau_SL, tau_axle_R=-tau_SR, P_loss=P_loss,
+               reserve=min(hi_L, hi_R) - max(lo_L, lo_R),
+               unlock=1 if lo_L > hi_R else -1)
+    return out
+
+
 def simulate_torsen(p: GearParameters, inputs: dict, t_end, dt, J_C=0.05, J_L=1.0, J_R=1.0,
                     w_C_start=0.0, w_d_start=0.0, case_drive=CASE_TORQUE) -> dict:
-    """Torsen T-1 with constant inputs, RK4 with step dt (non-thermal friction)."""
-    guess = [0.0, 0.0]
-
-    def rhs(x):
-        fo = torsen_forces(p, x, inputs, J_C, J_L, J_R, case_drive, guess=guess)
-        return np.array([0.0 if case_drive == CASE_SPEED else fo["a_C"], fo["a_d"]])
-
+    """Torsen T-1 with constant inputs, RK4 with step dt (non-thermal friction). The stick/
+    slip formulation locates its mode changes by bisection on the step."""
     w0 = inputs.get("w_case", 0.0) if case_drive == CASE_SPEED else w_C_start
-    t, xs = _rk4(rhs, [w0, w_d_start], t_end, dt)
-    guess[:] = [0.0, 0.0]
-    forces = [torsen_forces(p, x, inputs, J_C, J_L, J_R, case_drive, guess=guess) for x in xs]
-    out = {k: np.array([fo[k] for fo in forces]) for k in forces[0]}
-    out.update(time=t, w_d=xs[:, 1])
+    if not torsen_stick_slip(p):
+        guess = [0.0, 0.0]
+
+        def rhs(x):
+            fo = torsen_forces(p, x, inputs, J_C, J_L, J_R, case_drive, guess=guess)
+            return np.array([0.0 if case_drive == CASE_SPEED else fo["a_C"], fo["a_d"]])
+
+        t, xs = _rk4(rhs, [w0, w_d_start], t_end, dt)
+        guess[:] = [0.0, 0.0]
+        forces = [torsen_forces(p, x, inputs, J_C, J_L, J_R, case_drive, guess=guess) for x in xs]
+        out = {k: np.array([fo[k] for fo in forces]) for k in forces[0]}
+        out.update(time=t, w_d=xs[:, 1])
+        return out
+
+    def forces(x, mode):
+        return torsen_stick_slip_forces(p, x, inputs, J_C, J_L, J_R, mode, case_drive)
+
+    def settle(x, mode):
+        # the mode consistent with the state: locked if the slip is (back at) zero and the
+        # lock holds, else slipping the way the worms turn
+        if mode != 0 and x[1] * mode > 0:
+            return x, mode
+        x = np.array([x[0], 0.0])
+        lk = forces(x, 0)
+        return x, (0 if lk["reserve"] >= 0 else lk["unlock"])
+
+    def rk4_step(x, mode, h):
+        def f(y):
+            fo = forces(y, mode)
+            return np.array([0.0 if case_drive == CASE_SPEED else fo["a_C"], fo["a_d"]])
+        k1 = f(x); k2 = f(x + 0.5 * h * k1); k3 = f(x + 0.5 * h * k2); k4 = f(x + h * k3)
+        return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+    def changed(x, mode):
+        return (forces(x, 0)["reserve"] < 0) if mode == 0 else (x[1] * mode <= 0)
+
+    x, mode = settle(np.array([w0, w_d_start], float), 1 if w_d_start >= 0 else -1)
+    n = int(round(t_end / dt))
+    times, states, modes = [0.0], [x.copy()], [mode]
+    t = 0.0
+    for _ in range(n):
+        t_next, h_left = t + dt, dt
+        while h_left > 0:
+            y = rk4_step(x, mode, h_left)
+            if not changed(y, mode):
+                x, t = y, t + h_left
+                break
+            lo, hi = 0.0, h_left      # locate the mode change to 1e-13 s
+            while hi - lo > 1e-13:
+                mid = 0.5 * (lo + hi)
+                (lo, hi) = (lo, mid) if changed(rk4_step(x, mode, mid), mode) else (mid, hi)
+            x, t = rk4_step(x, mode, hi), t + hi
+            x, mode = settle(x, mode)
+            h_left = t_next - t
+        t = t_next
+        times.append(t), states.append(x.copy()), modes.append(mode)
+    fo = [forces(xi, mi) for xi, mi in zip(states, modes)]
+    out = {k: np.array([f[k] for f in fo]) for k in fo[0]}
+    out.update(time=np.array(times), w_d=np.array([xi[1] for xi in states]), locked=np.array(modes) == 0)
     return out

@@ -160,20 +160,13 @@ static double slip_tau_SL(const WgMesh *mesh, const FrictionCone *cone, const In
     return fabs(kink_L - probes[1]) < fabs(kink_R - probes[1]) ? kink_L : kink_R;
 }
 
-/* The direction in which a locked differential starts to slip: the one whose slip
- * acceleration agrees with it (0 if neither does: the lock holds). */
-static int unlock_direction(const ModelData *m, const WgMesh *mesh, const InertiaLine *l)
+/* The direction in which a differential whose lock no longer holds starts to slip: even the
+ * most resisting factors leave the worms a net torque (massless worms: the limit of
+ * 2*J_W*R^2*a_d = tau_SLm*f_L - tau_SRm*f_R), and they turn with it. */
+static int unlock_direction(const FrictionCone *cone, double tau_SL, double tau_SR)
 {
-    const FrictionCone cone = friction_cone(mesh);
-    double best = 0.0;
-    int s, dir = 0;
-    for (s = 1; s >= -1; s -= 2) {
-        const double tau_SL = slip_tau_SL(mesh, &cone, l, s, 0.0);
-        const double tau_SR = (l->c - l->aL * tau_SL) / l->aR;
-        const double push = s * slip_acceleration(m, tau_SL, tau_SR);
-        if (push > best) best = push, dir = s;
-    }
-    return dir;
+    return fmin(tau_SL * cone->f_lo, tau_SL * cone->f_hi) >
+           fmax(tau_SR * cone->f_lo, tau_SR * cone->f_hi) ? 1 : -1;
 }
 
 static int can_self_lock(const WgMesh *mesh)
@@ -262,7 +255,7 @@ int model_event_update(ModelEnv *env, ModelData *m)
     line = inertia_line(m);
     cone = friction_cone(&mesh);
     locked_torques(m, &line, &tau_SL, &tau_SR);
-    dir = lock_reserve(&cone, tau_SL, tau_SR) >= 0.0 ? 0 : unlock_direction(m, &mesh, &line);
+    dir = lock_reserve(&cone, tau_SL, tau_SR) >= 0.0 ? 0 : unlock_direction(&cone, tau_SL, tau_SR);
     m->locked = (dir == 0);
     if (dir != 0) m->slip_dir = dir;
     return changed;

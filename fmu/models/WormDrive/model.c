@@ -45,10 +45,10 @@ int model_validate(ModelEnv *env, const ModelData *m)
         const double reduced = m->J_S * g_min + m->J_P * m->ratio * m->ratio;
         if (!(reduced > 0.0)) {
             model_error(env, "Parameters J_S = %g, J_P = %g, ratio = %g with eta_WG = %g, "
-                        "eta_GW = %g give J_S*g_min + J_P*ratio^2 = %g (g_min = %g, the least "
-                        "slope of the mesh law): it must be > 0, or the mesh torque has several "
-                        "or no solutions (raise J_P or lower J_S).", m->J_S, m->J_P, m->ratio,
-                        mesh.eta_WG, mesh.eta_GW, reduced, g_min);
+                        "eta_GW = %g (least mesh-law slope g_min = %g; J_S*g_min + J_P*ratio^2 = "
+                        "%g) give J_S*g_min + J_P*ratio^2 <= 0: it must be > 0, or the mesh torque "
+                        "has several or no solutions (raise J_P or lower J_S).", m->J_S, m->J_P,
+                        m->ratio, mesh.eta_WG, mesh.eta_GW, g_min, reduced);
             bad++;
         }
     }

@@ -1,0 +1,324 @@
+"""Self-locking everywhere: every accepted parameter set has one motion (docs/well-posedness.md).
+
+A self-locking Torsen is a solid axle in drive and coast; a near-locking one locks below
+its bias ratio and slips at it above; the WormDrive rejects the parameter sets whose mesh
+torque would not be unique; derivatives are a function of (t, x, u); stiff creep is
+integrated by the implicit method; Model Exchange at the declared default tolerance agrees
+with Co-Simulation; a trial point without a solution is discarded, not an error.
+"""
+from __future__ import annotations
+
+import ctypes
+import math
+
+import fmpy
+import numpy as np
+import pytest
+from fmpy import read_model_description
+from fmpy.fmi1 import FMICallException
+
+from fmu_helpers import Instance, co_simulate
+from wormgear import oracle
+
+TORSEN_OUT = ["w_C", "w_d", "w_L", "w_R", "tau_axle_L", "tau_axle_R", "bias_ratio", "locked",
+              "E_kin", "W_in", "E_loss", "P_loss", "tau_case_drive"]
+SPLIT = dict(J_C=0.05, J_L=1.2, J_R=60.0, eta_WG=0.75)
+
+
+def stepped_inputs(ramp=0.2):
+    """Drive, then a torque step on the road side, then coast (no case torque) with a brake
+    step on one wheel: input steps as a table with repeated times (fmpy input events)."""
+    rows = [(0.0, 0.0, 0.0, 0.0), (ramp, 400.0, -60.0, -50.0), (0.6, 400.0, -60.0, -50.0),
+            (0.6, 400.0, -60.0, -300.0), (1.0, 400.0, -60.0, -300.0), (1.0, 0.0, -60.0, -300.0),
+            (1.4, 0.0, -60.0, -300.0), (1.4, 0.0, 20.0, -300.0), (2.0, 0.0, 20.0, -300.0)]
+    return np.array(rows, dtype=[("time", float), ("tau_case", float), ("tau_left", float),
+                                 ("tau_right", float)])
+
+
+def run(path, kind, start_values, signal, stop=2.0, **kw):
+    return fmpy.simulate_fmu(path, fmi_type=kind, stop_time=stop, input=signal,
+                             start_values=start_values, output=TORSEN_OUT, **kw)
+
+
+def energy_residual(r):
+    return np.abs(r["W_in"] - r["E_loss"] - (r["E_kin"] - r["E_kin"][0])).max()
+
+
+# --------------------------------------------------------------------------- locked Torsen
+
+@pytest.mark.parametrize("kind", ["CoSimulation", "ModelExchange"])
+@pytest.mark.parametrize("efficiency", [
+    dict(eta_GW=-0.1),
+    dict(eta_GW=-1.0),
+    dict(frictionParameterization=1, alpha=math.radians(20), k=0.06, **{"lambda": math.radians(3)}),
+], ids=["eta_GW=-0.1", "eta_GW=-1", "geometry-3deg"])
+def test_self_locking_torsen_is_a_solid_axle_in_drive_and_coast(fmu_paths, kind, efficiency):
+    sv = dict(SPLIT, p_th=1.0, **efficiency)
+    r = run(fmu_paths["TorsenT1"], kind, sv, stepped_inputs())
+    assert np.all(r["locked"])
+    assert np.abs(r["w_L"] - r["w_R"]).max() == 0.0
+    # the axles move: drive accelerates them, the brake in coast slows them
+    assert r["w_C"][np.searchsorted(r["time"], 1.0)] > 2.0
+    assert r["w_C"][-1] < r["w_C"][np.searchsorted(r["time"], 1.0)]
+    # the torque split is whatever the inertias need, even of opposite signs
+    assert np.any(r["tau_axle_L"] * r["tau_axle_R"] < 0)
+    assert energy_residual(r) < 1e-6 * np.abs(r["W_in"]).max()
+
+
+def test_self_locking_torsen_in_speed_drive_follows_the_case(fmu_paths):
+    sv = dict(SPLIT, eta_GW=-0.2, caseDrive=2)
+    sig = np.array([(0.0, 0.0, 10.0, -60.0, -50.0), (1.0, 10.0, 10.0, -60.0, -900.0)],
+                   dtype=[("time", float), ("w_case", float), ("a_case", float),
+                          ("tau_left", float), ("tau_right", float)])
+    r = fmpy.simulate_fmu(fmu_paths["TorsenT1"], stop_time=1.0, input=sig, start_values=sv,
+                          output=TORSEN_OUT)
+    assert np.all(r["locked"])
+    np.testing.assert_allclose(r["w_L"], r["w_C"], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(r["w_C"], 10.0 * r["time"], rtol=1e-12, atol=1e-12)
+
+
+def test_self_locking_torsen_cannot_start_slipping(fmu_paths):
+    with Instance(fmu_paths["TorsenT1"], "CS", dict(eta_GW=-0.1, w_d_start=2.0)) as inst:
+        inst.fmu.setupExperiment(startTime=0.0)
+        inst.fmu.enterInitializationMode()
+        with pytest.raises(Exception):
+            inst.fmu.exitInitializationMode()
+        assert "w_d_start = 2" in inst.log.text and "eta_GW = -0.1 <= 0" in inst.log.text
+
+
+# --------------------------------------------------------------------------- near-locking
+
+@pytest.mark.parametrize("kind", ["CoSimulation", "ModelExchange"])
+def test_near_locking_torsen_locks_below_and_slips_at_its_bias(fmu_paths, kind):
+    eta_GW = 0.05
+    bias = 1.0 / (SPLIT["eta_WG"] * eta_GW)            # 26.7
+    sv = dict(SPLIT, eta_GW=eta_GW)
+    # the locked split the inertias need: about 19 (locks), then about 45 (slips: the left
+    # wheel on ice)
+    sig = np.array([(0.0, 0.0, 0.0, 0.0), (0.1, 500.0, -20.0, -200.0), (0.5, 500.0, -20.0, -200.0),
+                    (0.5, 500.0, -5.0, -200.0), (1.0, 500.0, -5.0, -200.0)],
+                   dtype=[("time", float), ("tau_case", float), ("tau_left", float),
+                          ("tau_right", float)])
+    r = run(fmu_paths["TorsenT1"], kind, sv, sig, stop=1.0)
+    t = r["time"]
+    locked_phase = (t > 0.02) & (t < 0.5)
+    assert np.all(r["locked"][locked_phase]) and np.all(r["w_d"][locked_phase] == 0.0)
+    slipping = t > 0.6
+    assert not np.any(r["locked"][slipping])
+    assert np.all(r["w_d"][slipping] > 0.0)            # the left wheel spins up
+    np.testing.assert_allclose(r["bias_ratio"][slipping], bias, rtol=1e-9)
+    assert energy_residual(r) < 1e-6 * np.abs(r["W_in"]).max()
+
+
+def test_slip_returns_to_lock_when_traction_recovers(fmu_paths):
+    """Slipping (left wheel faster), then both wheels grip alike under drive: the slip decays
+    to zero and locks. (Without drive torque the axles would need torques of opposite signs,
+    which only a self-locking differential can give: it would slip on, the other way.)"""
+    sv = dict(SPLIT, J_R=2.0, eta_GW=0.05, w_d_start=5.0)
+    r = co_simulate(fmu_paths["TorsenT1"], sv, dict(tau_case=250.0, tau_left=-100.0, tau_right=-100.0),
+                    1.0, 0.01, ["w_d", "locked"])
+    assert r["w_d"][0] == 5.0 and r["locked"][0] == 0
+    assert r["locked"][-1] == 1 and r["w_d"][-1] == 0.0
+
+
+def test_stick_slip_torsen_matches_the_oracle(fmu_paths):
+    p = oracle.GearParameters(ratio=4.0, eta_WG=0.75, eta_GW=0.08, mu_WC=0.002, mu_SC=0.01)
+    assert oracle.torsen_stick_slip(p)
+    inputs = dict(tau_case=300.0, tau_left=-5.0, tau_right=-250.0)
+    o = oracle.simulate_torsen(p, inputs, 0.5, 1e-3, J_C=0.05, J_L=1.2, J_R=3.0, w_d_start=-1.0)
+    assert not o["locked"][0] and o["locked"][-1]      # slips, then locks
+    sv = {**p.fmu_start_values(), "J_C": 0.05, "J_L": 1.2, "J_R": 3.0, "w_d_start": -1.0}
+    r = co_simulate(fmu_paths["TorsenT1"], sv, inputs, 0.5, 1e-3, ["w_L", "w_R", "locked"])
+    assert np.array_equal(r["locked"].astype(bool), o["locked"])
+    scale = np.abs(o["w_L"]).max()
+    assert np.abs(r["w_L"] - o["w_L"]).max() < 1e-9 * scale
+    assert np.abs(r["w_R"] - o["w_R"]).max() < 1e-9 * scale
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_unlock_direction_agrees_with_the_slip_acceleration(fmu_paths, seed):
+    """Random torque splits beyond the bias: the differential starts slipping the way its
+    slip accelerates (checked one step after the unlock)."""
+    rng = np.random.default_rng(seed)
+    for _ in range(10):
+        tl, tr = rng.uniform(-300, 300, 2)
+        sv = dict(SPLIT, J_R=rng.uniform(0.5, 5), eta_GW=0.1)
+        r = co_simulate(fmu_paths["TorsenT1"], sv, dict(tau_case=rng.uniform(-500, 500),
+                        tau_left=tl, tau_right=tr), 0.002, 1e-3, ["w_d", "locked"])
+        if r["locked"][0]:
+            assert np.all(r["w_d"] == 0)
+        else:
+            assert abs(r["w_d"][-1]) > 0 and r["w_d"][-1] * r["w_d"][1] > 0
+
+
+# --------------------------------------------------------------------------- WormDrive
+
+def test_three_root_worm_drive_is_rejected_naming_the_parameters(fmu_paths):
+    """eta_WG 0.45, eta_GW -0.22, J_S 2.5, J_P 0.001, ratio 25: J_S*f_min + J_P*R^2 > 0 but
+    the mesh torque has three roots at some states; the condition that excludes that is
+    J_S*g_min + J_P*R^2 > 0."""
+    p = oracle.GearParameters(eta_WG=0.45, eta_GW=-0.22)
+    assert not oracle.worm_drive_well_posed(p, 0.001, 2.5)
+    with Instance(fmu_paths["WormDrive"], "ME", dict(eta_WG=0.45, eta_GW=-0.22, J_S=2.5, J_P=0.001)) as inst:
+        inst.fmu.setupExperiment(startTime=0.0)
+        inst.fmu.enterInitializationMode()
+        with pytest.raises(Exception):
+            inst.fmu.exitInitializationMode()
+        for name in ("J_S = 2.5", "J_P = 0.001", "ratio = 25", "eta_WG = 0.45", "eta_GW = -0.22",
+                     "J_S*g_min + J_P*ratio^2 <= 0"):
+            assert name in inst.log.text, inst.log.text
+
+
+@pytest.mark.parametrize("eta_WG,eta_GW", [(0.45, -0.22), (0.9, -1.0), (0.5, 0.05), (0.3, 0.9)])
+def test_worm_drive_accepts_exactly_the_unique_sets(fmu_paths, eta_WG, eta_GW):
+    """The acceptance boundary of the FMU sits where the oracle's g_min puts it (to 1e-6)."""
+    g_min = oracle.mesh_slope_min(eta_WG, eta_GW)
+    J_S, ratio = 2.0, 25.0
+    for margin, accepted in ((1e-6, True), (-1e-6, False)):
+        # J_P*R^2 = -J_S*g_min*(1 + margin) for g_min < 0; a tiny J_P otherwise
+        J_P = max(-J_S * g_min * (1 + margin), 0.0) / ratio ** 2 if g_min < 0 else 1e-9
+        if g_min >= 0 and not accepted:
+            continue
+        with Instance(fmu_paths["WormDrive"], "CS", dict(eta_WG=eta_WG, eta_GW=eta_GW, J_S=J_S,
+                                                         J_P=J_P, ratio=ratio)) as inst:
+            inst.fmu.setupExperiment(startTime=0.0)
+            inst.fmu.enterInitializationMode()
+            if accepted:
+                inst.fmu.exitInitializationMode()
+            else:
+                with pytest.raises(Exception):
+                    inst.fmu.exitInitializationMode()
+
+
+def test_stiff_creep_is_exact_and_cheap(fmu_paths):
+    """Self-locking creep at p_th = 1e-3 W under 50 N.m: creep speed |p*|/tau_0 = 6e-6 rad/s,
+    a relaxation time of about 1e-10 s. The implicit method takes it in a few steps."""
+    sv = dict(frictionParameterization=1, alpha=math.radians(20), k=0.06, p_th=1e-3, J_P=0.001,
+              J_S=0.5, **{"lambda": math.radians(3)})
+    p = oracle.GearParameters(frictionParameterization=1, alpha=math.radians(20),
+                              lambda_=math.radians(3), k=0.06, p_th=1e-3)
+    with Instance(fmu_paths["WormDrive"], "CS", sv) as inst:
+        inst.set(dict(tau_sun=-50.0, tau_worm=0.0))
+        inst.initialize()
+        for i in range(100):
+            inst.fmu.doStep(i * 0.01, 0.01)   # fmpy raises unless fmi2OK
+        w_S = inst.get("w_S")
+    assert w_S == pytest.approx(-oracle.creep_speed(p, -50.0), rel=1e-9)
+
+
+# --------------------------------------------------------------------------- ME contract
+
+def me_instance(path, start_values, inputs):
+    inst = Instance(path, "ME", start_values)
+    inst.set(inputs)
+    inst.fmu.setupExperiment(startTime=0.0)
+    inst.fmu.enterInitializationMode()
+    inst.fmu.exitInitializationMode()
+    inst.fmu.newDiscreteStates()
+    inst.fmu.enterContinuousTimeMode()
+    return inst
+
+
+def derivatives(inst, t, x, u):
+    nx = len(x)
+    inst.fmu.setTime(t)
+    inst.set(u)
+    xs = (ctypes.c_double * nx)(*x)
+    inst.fmu.setContinuousStates(xs, nx)
+    dx = (ctypes.c_double * nx)()
+    inst.fmu.getDerivatives(dx, nx)
+    return bytes(dx)
+
+
+CASES = {
+    "SunPlanetWormGear": (dict(frictionModel=3), [300.0, 1.0, 2.0],
+                          [dict(w_P=50.0, w_C=1.0, tau_S=-20.0, Q_flow=1.0),
+                           dict(w_P=-3.0, w_C=0.0, tau_S=5.0, Q_flow=0.0)]),
+    "WormDrive": (dict(eta_WG=0.45, eta_GW=-0.22, J_S=0.5), [0.1, 1.0, 293.15, 0.0, 0.0, 0.0],
+                  [dict(tau_worm=0.0, tau_sun=0.23362), dict(tau_worm=5.0, tau_sun=-40.0)]),
+    "TorsenT1": (dict(eta_GW=0.3, p_th=0.01), [5.0, 1e-4, 293.15, 0.0, 0.0, 0.0],
+                 [dict(tau_case=2000.0, tau_left=-900.0, tau_right=-1000.0),
+                  dict(tau_case=-50.0, tau_left=300.0, tau_right=-250.0)]),
+}
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_derivatives_do_not_depend_on_the_history(fmu_paths, name):
+    start, x, (u, other) = CASES[name]
+    with me_instance(fmu_paths[name], start, u) as inst:
+        first = derivatives(inst, 0.0, x, u)
+        for k in range(20):   # wander elsewhere: other states and inputs
+            derivatives(inst, 0.1 * k, [v * (1 + 0.3 * k) + k for v in x], other)
+        assert derivatives(inst, 0.0, x, u) == first
+    with me_instance(fmu_paths[name], start, other) as fresh:
+        assert derivatives(fresh, 0.0, x, u) == first
+
+
+def test_model_exchange_discards_a_point_without_solution(fmu_paths):
+    """An integrator's trial point whose motion overflows: fmi2Discard, the instance stays
+    usable at the next sensible point."""
+    with me_instance(fmu_paths["TorsenT1"], {}, dict(tau_case=10.0)) as inst:
+        nx = 6
+        bad = (ctypes.c_double * nx)(1e300, 1e300, 293.15, 0.0, 0.0, 0.0)
+        inst.fmu.setContinuousStates(bad, nx)
+        dx = (ctypes.c_double * nx)()
+        with pytest.raises(FMICallException) as failure:
+            inst.fmu.getDerivatives(dx, nx)
+        assert failure.value.status == 2   # fmi2Discard, not fmi2Error
+        assert "no solution at t" in inst.log.text
+        good = (ctypes.c_double * nx)(1.0, 0.0, 293.15, 0.0, 0.0, 0.0)
+        inst.fmu.setContinuousStates(good, nx)
+        inst.fmu.getDerivatives(dx, nx)
+        assert all(math.isfinite(v) for v in dx)
+
+
+def test_default_experiment_and_nominals(fmu_paths):
+    for name, path in fmu_paths.items():
+        md = read_model_description(path)
+        ex = md.defaultExperiment
+        assert ex is not None and ex.tolerance is not None and ex.stepSize is not None
+        assert 0 < float(ex.tolerance) <= 1e-6
+        states = [d.variable.derivative for d in md.derivatives]
+        assert states and all(s.nominal is not None for s in states), name
+    md = read_model_description(fmu_paths["TorsenT1"])
+    assert md.numberOfEventIndicators == 1
+
+
+def right_limits(signal):
+    """The input table as a function of t that takes the value after a step at the step."""
+    names = [n for n in signal.dtype.names if n != "time"]
+
+    def at(t):
+        i = np.searchsorted(signal["time"], t + 1e-12, side="right") - 1
+        return {n: float(signal[n][max(i, 0)]) for n in names}
+    return at
+
+
+@pytest.mark.parametrize("efficiency", [dict(eta_GW=-0.1), dict(eta_GW=0.05)])
+def test_model_exchange_at_default_tolerance_matches_co_simulation(fmu_paths, efficiency):
+    """Locked cases with input steps: ME (fmpy's CVode at the declared tolerance, input
+    events in event mode) against CS (inputs set at each communication point, where the
+    steps fall)."""
+    sv = dict(SPLIT, p_th=1e-3, **efficiency)
+    sig = stepped_inputs(ramp=0.0)[1:]
+    me = run(fmu_paths["TorsenT1"], "ModelExchange", sv, sig, output_interval=0.01)
+    cs = co_simulate(fmu_paths["TorsenT1"], sv, right_limits(sig), 2.0, 0.01, ["w_L", "w_R"])
+    for name in ("w_L", "w_R"):
+        scale = max(np.abs(cs[name]).max(), 1.0)
+        me_at_cs = np.interp(cs["time"], me["time"], me[name])   # ME adds rows at events
+        dev = np.abs(me_at_cs - cs[name]).max() / scale
+        assert dev < 1e-6, (name, dev)
+
+
+def test_speed_drive_energy_balance_closes_within_each_step(fmu_paths):
+    """The case speed ramps with a_case inside every co-simulation step, so the work of the
+    drive and the kinetic energy agree (before: held speed, 3.3e-3 off at h = 0.01)."""
+    sv = dict(caseDrive=2, eta_GW=0.5, J_L=1.2, J_R=2.0)
+
+    def inputs(t):
+        return dict(w_case=20.0 * t, a_case=20.0, tau_left=-30.0, tau_right=-60.0)
+
+    r = co_simulate(fmu_paths["TorsenT1"], sv, inputs, 1.0, 0.01, ["w_C", "E_kin", "W_in", "E_loss"])
+    np.testing.assert_allclose(r["w_C"], 20.0 * r["time"], rtol=1e-12, atol=1e-12)
+    residual = np.abs(r["W_in"] - r["E_loss"] - (r["E_kin"] - r["E_kin"][0])).max()
+    assert residual < 1e-9 * np.abs(r["W_in"]).max()
