@@ -345,6 +345,51 @@ torques settle at the bias ratio</p>
 </html>"));
     end TorsenBiasRatio;
 
+    model LockedTorsen "A self-locking Torsen T-1 (eta_GW < 0) under split traction: a solid axle in drive and in coast, through torque steps"
+      extends WormGear.Icons.Example;
+      Components.TorsenT1 differential(ratio=4, eta_WG=0.75, eta_GW=-0.1, p_th=1)
+        annotation (Placement(transformation(extent={{-10,-10},{10,10}})));
+      Components.Inertia caseInertia(J=0.05, phi(start=0, fixed=true), w(start=0, fixed=true))
+        annotation (Placement(transformation(extent={{-10,30},{10,50}})));
+      Components.Inertia leftAxle(J=1.2, phi(start=0, fixed=true), w(start=0, fixed=true))
+        "Wheel on ice" annotation (Placement(transformation(extent={{-50,-10},{-30,10}})));
+      Components.Inertia rightAxle(J=60) "Wheel on asphalt, carrying the vehicle"
+        annotation (Placement(transformation(extent={{30,-10},{50,10}})));
+      Sources.Torque caseTorque(tau=if time < 1 then 400 else 0) "Drive for 1 s, then coast"
+        annotation (Placement(transformation(extent={{-50,30},{-30,50}})));
+      Sources.Torque leftLoad(tau=if time < 1.4 then -60 else 20) "Ice: at most 60 N.m; pushed from 1.4 s"
+        annotation (Placement(transformation(extent={{-90,-10},{-70,10}})));
+      Sources.Torque rightLoad(tau=if time < 0.6 then -50 else -300) "Road load, a brake step at 0.6 s"
+        annotation (Placement(transformation(extent={{90,-10},{70,10}})));
+      Types.AngularVelocity w_d = differential.w_d "Half speed difference (w_L - w_R)/2: stays 0";
+      Real bias_ratio = differential.bias_ratio "Larger over smaller axle torque (negative: opposite signs)";
+      Boolean locked = differential.locked "= true, while locked: always";
+      Types.Energy E_kin = 0.5*(caseInertia.J*caseInertia.w^2 + leftAxle.J*leftAxle.w^2 + rightAxle.J*rightAxle.w^2)
+        "Kinetic energy";
+      Types.Energy W_in(start=0, fixed=true) "Work of the external torques";
+      Types.Energy E_loss(start=0, fixed=true) "Dissipated energy";
+      Types.Energy energyError = W_in - E_kin - E_loss "Energy balance residual (zero)";
+    equation
+      der(W_in) = caseTorque.tau*caseInertia.w + leftLoad.tau*leftAxle.w + rightLoad.tau*rightAxle.w;
+      der(E_loss) = differential.P_loss;
+      connect(caseTorque.flange, caseInertia.flange_a) annotation (Line(points={{-30,40},{-10,40}}));
+      connect(caseInertia.flange_b, differential.housing) annotation (Line(points={{10,40},{20,40},{20,20},{0,20},{0,10}}));
+      connect(leftLoad.flange, leftAxle.flange_a) annotation (Line(points={{-70,0},{-50,0}}));
+      connect(leftAxle.flange_b, differential.left) annotation (Line(points={{-30,0},{-10,0}}));
+      connect(differential.right, rightAxle.flange_a) annotation (Line(points={{10,0},{30,0}}));
+      connect(rightLoad.flange, rightAxle.flange_b) annotation (Line(points={{70,0},{50,0}}));
+      annotation (experiment(StopTime=2, Interval=0.004, Tolerance=1e-8), Documentation(info="<html>
+<p>A Torsen T-1 whose worms cannot be driven by their suns (<code>eta_GW = -0.1</code>): no
+axle can slip against the other. The case drives both wheels for 1 s, the wheel on ice
+taking at most 60 N.m; at 0.6 s a brake step loads the other wheel; at 1 s the drive stops
+and the car coasts; at 1.4 s the ice wheel is pushed forward while the other is braked, so
+the differential must carry torques of opposite signs. It stays a solid axle throughout
+(<code>w_d = 0</code>, <code>locked = true</code>): the smooth mesh law would have no
+consistent mesh torque after these steps, so this set uses the stick/slip limit of the law
+(see the User's Guide, <a href=\"modelica://WormGear.UsersGuide.WellPosedness\">Well-posedness</a>).</p>
+</html>"));
+    end LockedTorsen;
+
     model PowerFlowRegimes "Prescribed worm and carrier motion and sun torque sweep the gear through every power-flow regime"
       extends WormGear.Icons.Example;
       Components.SunPlanetWormGear gear(ratio=25, eta_WG=0.9, eta_GW=0.7, p_th=1,
@@ -527,8 +572,8 @@ unconnected heat port is adiabatic.</p>
 
       final parameter Boolean stickSlip = slopeMin <= 0
         "= true, if the mesh torques of the smooth law are not unique for these efficiencies: the stick/slip limit of the law is used";
-      final parameter Boolean selfLocking = stickSlip and eta_GW_start <= 0
-        "= true, if no sun can drive its worm: the differential never slips";
+      final parameter Boolean selfLocking = eta_GW_start <= 0
+        "= true, if no sun can drive its worm: the differential never slips (then also stickSlip)";
 
       Types.AngularVelocity w_C "Case speed";
       Types.AngularVelocity w_L "Left axle speed";
@@ -552,14 +597,15 @@ unconnected heat port is adiabatic.</p>
       Integer slipDirection(start=0, fixed=true)
         "Stick/slip limit: 0 while locked, +1 or -1 while slipping (w_d > 0 or < 0)";
       Boolean locked = stickSlip and slipDirection == 0 "= true, while the differential is locked";
-      Types.Torque lockReserve = Functions.lockReserve(tau_SL, tau_SR, eta_GW_eff, 1/eta_WG_eff)
-        "Friction torque the lock holds in reserve (stick/slip limit; >= 0 while it holds)";
+      Types.Torque lockReserve = if locked then Functions.lockReserve(tau_SL, tau_SR, eta_GW_eff, 1/eta_WG_eff) else 0
+        "Friction torque the lock holds in reserve while locked (>= 0 while it holds; 0 when not locked)";
     protected
       Real s "Path variable: the slip acceleration while slipping, the worm torque imbalance the lock takes while locked";
     equation
-      assert(not selfLocking or time > 0 or w_d == 0, getInstanceName() + ": with eta_GW = "
-        + String(eta_GW_start) + " <= 0 no sun can drive its worm, so the differential cannot slip; "
-        + "it must start locked (equal axle speeds).");
+      // locked, w_d keeps its start value (to round-off): a self-locking differential must start at 0
+      assert(not selfLocking or abs(w_d) <= 1e-10*(1 + abs(w_C)), getInstanceName() + ": parameter eta_GW = "
+        + String(eta_GW_start) + " makes the differential self-locking (eta_GW <= 0): no sun can "
+        + "drive its worm, so it cannot slip and must start locked (equal axle speeds).");
 
       // kinematics: the suns turn at +w_d and -w_d relative to the case (worms coupled 1:1 reversing)
       left.phi + right.phi = 2*housing.phi;
@@ -583,6 +629,7 @@ unconnected heat port is adiabatic.</p>
         f_L = 1;
         f_R = 1;
       elseif stickSlip then
+        // by the sign of each mesh power (tau_Sm*f is continuous where the factor switches)
         f_L = if locked then 1 elseif tau_SLm*slipDirection < 0 then 1/eta_WG_eff else eta_GW_eff;
         f_R = if locked then 1 elseif tau_SRm*slipDirection > 0 then 1/eta_WG_eff else eta_GW_eff;
       else
@@ -596,7 +643,7 @@ unconnected heat port is adiabatic.</p>
       P_loss = p_mesh_L*(f_L - 1) + p_mesh_R*(f_R - 1) + 2*(mu_SC + mu_WC*R_WG_used^2)*w_d^2;
 
       // stick/slip: unlock when the reserve is used up, lock when the slip reaches zero
-      when pre(slipDirection) == 0 and stickSlip and lockReserve < 0 then
+      when lockReserve < 0 then
         slipDirection = Functions.unlockDirection(tau_SL, tau_SR, eta_GW_eff, 1/eta_WG_eff);
       elsewhen pre(slipDirection) <> 0 and w_d*pre(slipDirection) < 0 then
         slipDirection = 0;
@@ -908,8 +955,8 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
       assert(J_S > 0, getInstanceName() + ": parameter J_S = " + String(J_S)
         + " is out of range: the sun inertia must be > 0.");
       assert(not (J_P > 0 and J_S > 0) or J_S*gear.slopeMin + J_P*ratio^2 > 0, getInstanceName()
-        + ": parameters J_S = " + String(J_S) + ", J_P = " + String(J_P) + ", ratio = " + String(ratio)
-        + " (least mesh-law slope g_min = " + String(gear.slopeMin) + ") give J_S*g_min + J_P*ratio^2 <= 0: "
+        + ": parameters J_S, J_P, ratio (J_S = " + String(J_S) + ", J_P = " + String(J_P) + ", ratio = "
+        + String(ratio) + "; least mesh-law slope g_min = " + String(gear.slopeMin) + ") give J_S*g_min + J_P*ratio^2 <= 0: "
         + "it must be > 0, or the mesh torque has several or no solutions (raise J_P or lower J_S).");
       der(E_loss) = P_loss;
       der(E_heat) = if useHeatPort then Q_flow else 0;
@@ -1155,13 +1202,15 @@ the gears.</p></html>"));
         annotation (Evaluate=true);
 
     public
-      final parameter Real slopeMin(final unit="1") = Functions.reachableSlopeMin(frictionModel,
-        frictionParameterization, alpha, lambda, k, eta_WG, eta_GW, T_table, eta_WG_table, eta_GW_table, nTable)
+      parameter Real slopeMin(final unit="1", fixed=false)
         "Least slope d(p*f)/dp of the mesh law over every efficiency the friction model reaches";
       Types.Temperature T(start=T_start, fixed=true)
         "Gear temperature (stays T_start unless the efficiency depends on temperature)";
       Types.Efficiency eta_WG_eff "Worm-to-sun efficiency in effect";
       Types.Efficiency eta_GW_eff "Sun-to-worm efficiency in effect";
+    initial equation
+      slopeMin = Functions.reachableSlopeMin(frictionModel,
+        frictionParameterization, alpha, lambda, k, eta_WG, eta_GW, T_table, eta_WG_table, eta_GW_table, nTable);
     equation
       // parameter validation: each message names the instance, the parameter and its range
       assert(ratio > 0, getInstanceName() + ": parameter ratio = " + String(ratio)

@@ -76,7 +76,7 @@ QUICK = Sizes(c_steps=10**4, c_reps=3, py_steps=300, py_reps=3, end_time=0.1, c_
 # ------------------------------------------------------------------ what is measured
 
 # Per-step loops: step size and sinusoidal inputs "name": (offset, amplitude), period
-# PERIOD steps; parameters as FMU start values. The outputs read are all outputs.
+# PERIOD steps; parameters as FMU start values. The outputs read are all Real outputs.
 STEP_H = 1e-3
 STEP_SPECS = {
     "SunPlanetWormGear": dict(
@@ -246,7 +246,8 @@ class ModelInfo:
         self.dir = unzipped
         self.md = read_model_description(str(unzipped / "modelDescription.xml"))
         self.vars = {v.name: v for v in self.md.modelVariables}
-        self.outputs = [v.name for v in self.md.modelVariables if v.causality == "output"]
+        self.outputs = [v.name for v in self.md.modelVariables
+                        if v.causality == "output" and v.type == "Real"]
         self.nx = self.md.numberOfContinuousStates
 
     def value_args(self, values: dict) -> list:

@@ -1321,10 +1321,10 @@ def test_probe_stiff_step_is_taken_by_the_implicit_method(probe_dir):
     equilibrium."""
     with Probe(probe_dir) as p:
         p.init({"u": 1.0, "k": 1e11}, {"mode": 2})
-        before = p.fmu.getReal([PROBE_VR["n_eval"]])[0]
-        assert p.fmu.doStep(0.0, 1.0) == OK
+        before = p.fmu.getInteger([PROBE_VR["n_eval"]])[0]
+        p.fmu.doStep(0.0, 1.0)           # fmpy raises unless fmi2OK
         assert p.x() == pytest.approx([1.0] * 4, rel=1e-12)
-        assert p.fmu.getReal([PROBE_VR["n_eval"]])[0] - before < 5000
+        assert p.fmu.getInteger([PROBE_VR["n_eval"]])[0] - before < 5000
 
 
 def test_probe_booleans_integers_and_messages(probe_dir):

@@ -69,7 +69,9 @@ def test_example_simulates_over_its_experiment(cls):
     t = r["time"]
     assert t[0] == pytest.approx(exp.get("StartTime", 0.0))
     assert t[-1] == pytest.approx(exp["StopTime"], rel=1e-12)
-    assert len(t) == round((exp["StopTime"] - exp.get("StartTime", 0.0)) / exp["Interval"]) + 1
+    # events (LockedTorsen's torque steps) add rows at their instants, on the grid here
+    steps = np.unique(np.round((t - exp.get("StartTime", 0.0)) / exp["Interval"], 6))
+    assert len(steps) == round((exp["StopTime"] - exp.get("StartTime", 0.0)) / exp["Interval"]) + 1
     bad = [n for n, v in r.items() if not np.all(np.isfinite(v))]
     assert bad == []
 
@@ -119,8 +121,15 @@ model {name}
   parameter Real p_star = Functions.lockingPower(0.45, -0.2, 3);
   Real p_star_v = p_star;
   Real p_star_none = Functions.lockingPower(0.9, 0.7, 3);
-  Real f_min_lock = Functions.meshFactorMin(0.45, -0.2);
-  Real f_min_convex = Functions.meshFactorMin(0.5, 0.95);
+  Real g_min_lock = Functions.meshSlopeMin(0.45, -0.22);
+  Real g_min_torsen = Functions.meshSlopeMin(0.75, 0.5);
+  Real g_min_near = Functions.meshSlopeMin(0.75, 0.05);
+  Real g_min_ideal = Functions.meshSlopeMin(1, 1);
+  Real reserve_in = Functions.lockReserve(100, 250, 0.5, 1.25);
+  Real reserve_out = Functions.lockReserve(100, 700, 0.5, 1.25);
+  Real reserve_opposite = Functions.lockReserve(100, -50, -0.1, 1.25);
+  Real unlock_left = Functions.unlockDirection(700, 100, 0.5, 1.25);
+  Real unlock_right = Functions.unlockDirection(100, 700, 0.5, 1.25);
   Real increasing_ok = if Functions.strictlyIncreasing(T_table, 4) then 1 else 0;
   Real increasing_bad = if Functions.strictlyIncreasing({{1, 2, 2}}) then 1 else 0;
   Real increasing_short = if Functions.strictlyIncreasing(T_table, 1) then 1 else 0;
@@ -175,21 +184,30 @@ def test_locking_power_is_the_root_of_the_mesh_factor(functions_result):
     assert r["p_star_none"][0] == 0.0
 
 
-def test_mesh_factor_minimum(functions_result):
+def test_mesh_slope_minimum_matches_the_oracle(functions_result):
     r = functions_result
-    assert r["f_min_lock"][0] == pytest.approx(-0.2, rel=1e-14)
-    h = np.linspace(-1, 1, 200001)
-    p = np.arctanh(np.clip(h, -1 + 1e-16, 1 - 1e-16)) / 4
-    assert r["f_min_convex"][0] == pytest.approx(float(np.min(oracle.mesh_factor(p, 0.5, 0.95, 1.0))), rel=1e-9)
-    assert r["f_min_convex"][0] < 0.95                     # the vertex lies inside (-1, 1)
+    for col, effs in (("g_min_lock", (0.45, -0.22)), ("g_min_torsen", (0.75, 0.5)),
+                      ("g_min_near", (0.75, 0.05))):
+        assert r[col][0] == pytest.approx(oracle.mesh_slope_min(*effs), rel=1e-9), col
+    assert r["g_min_lock"][0] < -0.22 < 0 < r["g_min_torsen"][0]   # dips below f's minimum
+    assert r["g_min_ideal"][0] == 1.0
+
+
+def test_lock_reserve_and_unlock_direction(functions_result):
+    r = functions_result
+    # worm-side intervals 100*[0.5, 1.25] = [50, 125] and 250*[...] = [125, 312.5]: touch
+    assert r["reserve_in"][0] == pytest.approx(0.0, abs=1e-12)
+    assert r["reserve_out"][0] == pytest.approx(125 - 350)
+    assert r["reserve_opposite"][0] > 0                    # self-locking: holds opposite signs
+    assert r["unlock_left"][0] == 1 and r["unlock_right"][0] == -1
 
 
 def test_bias_ratio_function(functions_result):
     r = functions_result
     assert r["bias_slip_left"][0] == 3.0        # left faster: slow (right) over fast (left)
     assert r["bias_slip_right"][0] == pytest.approx(1 / 3)
-    assert r["bias_no_slip"][0] == 1.0
-    assert r["bias_no_torque"][0] == 1.0
+    assert r["bias_no_slip"][0] == 3.0          # not slipping: larger over smaller torque
+    assert r["bias_no_torque"][0] == 0.0        # the divisor is 0: reported as 0
 
 
 def test_check_functions(functions_result):

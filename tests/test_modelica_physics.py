@@ -318,11 +318,12 @@ def test_torsen_bias_ratio_while_slipping():
     model, r = wm.example_run("TorsenBiasRatio")
     p = wm.gear_parameters(EX + "TorsenBiasRatio", "differential")
     expected = oracle.torsen_bias_ratio(p)
-    slipping = (np.abs(r["differential.gearL.p_mesh"]) > 20 * p.p_th) & \
-               (np.abs(r["differential.gearR.p_mesh"]) > 20 * p.p_th)
+    slipping = (np.abs(r["differential.p_mesh_L"]) > 20 * p.p_th) & \
+               (np.abs(r["differential.p_mesh_R"]) > 20 * p.p_th)
     assert slipping.mean() > 0.8
     assert rel_dev(r["bias_ratio"][slipping], expected) < 1e-3
-    assert r["bias_ratio"][0] == 1.0                               # no slip at the start
+    assert r["bias_ratio"][0] == 1.0                   # at rest the lossless split: equal torques
+    assert not np.any(r["differential.locked"])        # the smooth formulation never locks
     # the left axle (low grip) runs faster; the slower right one gets the larger torque
     assert np.all(r["w_d"][slipping] > 0)
     assert np.all(r["differential.tau_axle_R"][slipping] > r["differential.tau_axle_L"][slipping])
@@ -331,40 +332,75 @@ def test_torsen_bias_ratio_while_slipping():
     assert max(dev.values()) < 1e-8, dev
 
 
-def test_torsen_kinematics():
-    _, r = wm.example_run("TorsenBiasRatio")
+def test_torsen_kinematics_and_power_balance():
+    model, r = wm.example_run("TorsenBiasRatio")
+    p = wm.gear_parameters(EX + "TorsenBiasRatio", "differential")
     w_L, w_R, w_C = r["leftAxle.w"], r["rightAxle.w"], r["caseInertia.w"]
     assert float(np.max(np.abs(w_L + w_R - 2 * w_C))) < 1e-12 * float(np.max(np.abs(w_C)))
-    np.testing.assert_allclose(r["differential.gearR.w_P"], -r["differential.gearL.w_P"], rtol=0, atol=1e-12)
-    np.testing.assert_allclose(r["differential.gearR.tau_P"], r["differential.gearL.tau_P"], rtol=0,
-                               atol=1e-12 * float(np.max(np.abs(r["differential.gearL.tau_P"]))))
-    for prefix in ("differential.gearL", "differential.gearR"):
-        assert_gear_invariants(r, prefix)
+    np.testing.assert_allclose(r["w_d"], 0.5 * (w_L - w_R), rtol=0, atol=1e-12)
+    # the worm coupling: equal worm torques of both gears (massless worms)
+    R = p.ratio
+    f_L = oracle.mesh_factor(r["differential.p_mesh_L"], p.eta_WG, p.eta_GW, p.p_th)
+    f_R = oracle.mesh_factor(r["differential.p_mesh_R"], p.eta_WG, p.eta_GW, p.p_th)
+    worm_L = -r["differential.tau_SLm"] * f_L / R
+    worm_R = -r["differential.tau_SRm"] * f_R / R
+    np.testing.assert_allclose(worm_L, worm_R, rtol=0, atol=1e-10 * float(np.max(np.abs(worm_L))))
+    # port powers of the massless differential: all of it is dissipated, never negative
+    ports = (r["differential.housing.tau"] * w_C + r["differential.left.tau"] * w_L
+             + r["differential.right.tau"] * w_R)
+    np.testing.assert_allclose(ports, r["differential.P_loss"], rtol=0,
+                               atol=1e-9 * float(np.max(np.abs(r["differential.P_loss"]))))
+    assert float(np.min(r["differential.P_loss"])) >= -1e-9
 
 
-def test_self_locking_torsen_locks():
-    # p_th = 10 W: with p_th <= 2 W rumoca's algebraic solver does not converge on the
-    # locked differential (the mesh law is too steep at the creep); see the report.
+@pytest.mark.parametrize("p_th", [1.0, 1e-3])
+def test_self_locking_torsen_locks(p_th):
+    """A self-locking differential (stick/slip formulation): case and axles accelerate as
+    one rigid body at any p_th (rumoca could not converge on the smooth law below 10 W)."""
     base = EX + "TorsenBiasRatio"
-    mods = "differential(eta_WG=0.45, eta_GW=-0.2, p_th=10)"
+    mods = f"differential(eta_WG=0.45, eta_GW=-0.2, p_th={p_th!r})"
     model, r = wm.run_variant(base, mods)
     p = wm.gear_parameters(base, "differential", modifiers=mods)
-    assert p.eta_GW < 0
+    assert p.eta_GW < 0 and oracle.torsen_stick_slip(p)
     inputs = torsen_inputs(model)
     J = [float(model.parameters[f"{n}.J"].value) for n in ("caseInertia", "leftAxle", "rightAxle")]
-    # locked: case and axles accelerate as one rigid body
     a_rigid = sum(inputs.values()) / sum(J)
-    later = r["time"] > 0.1
     for name in ("caseInertia.a", "leftAxle.a", "rightAxle.a"):
-        assert rel_dev(r[name][later], a_rigid) < 1e-6, name
-    # it never runs away: the back-driven (right) gear stays on the locking side of p*
-    p_star = oracle.creep_power(p.eta_WG, p.eta_GW, p.p_th)
-    assert float(np.min(r["differential.gearR.p_mesh"])) >= p_star * (1 + 1e-9)
-    assert float(np.min(r["differential.gearR.f_mesh"])) >= 0
-    assert float(np.max(np.abs(r["w_d"]))) < 1e-3 * r["caseInertia.w"][-1]
+        assert rel_dev(r[name], a_rigid) < 1e-9, name
+    assert np.all(r["differential.locked"])
+    assert float(np.max(np.abs(r["w_d"]))) < 1e-12 * r["caseInertia.w"][-1]
+    assert float(np.max(np.abs(r["energyError"]))) < 1e-9 * float(np.max(np.abs(r["W_in"])))
     # with the same loads and eta_GW > 0 the axles slip
     _, free = wm.example_run("TorsenBiasRatio")
-    assert free["w_d"][-1] > 100 * float(np.max(np.abs(r["w_d"])))
+    assert free["w_d"][-1] > 1.0
+
+
+def test_locked_torsen_example_stays_locked_through_its_steps():
+    model, r = wm.example_run("LockedTorsen")
+    assert np.all(r["locked"])
+    assert float(np.max(np.abs(r["w_d"]))) < 1e-12
+    assert np.any(r["bias_ratio"] < 0)                  # carries torques of opposite signs
+    assert float(np.max(np.abs(r["energyError"]))) < 1e-8 * float(np.max(r["E_kin"]))
+    # the same as the FMU's stick/slip oracle: one rigid body under the summed torques
+    t = r["time"]
+    tau = (np.where(t < 1, 400.0, 0.0) + np.where(t < 1.4, -60.0, 20.0) + np.where(t < 0.6, -50.0, -300.0))
+    w = np.concatenate([[0.0], np.cumsum(0.5 * (tau[1:] + tau[:-1]) * np.diff(t))]) / (0.05 + 1.2 + 60.0)
+    assert rel_dev(r["caseInertia.w"], w) < 2e-3          # trapezoid of a stepped torque
+
+
+def test_near_locking_torsen_locks_then_slips_at_its_bias():
+    base = EX + "LockedTorsen"
+    mods = "differential(eta_GW=0.05)"
+    model, r = wm.run_variant(base, mods)
+    slipping = ~r["differential.locked"].astype(bool)
+    assert r["differential.locked"][0] and slipping.any()
+    # locked while driven (traction ratio about 5.6); in coast, with the case free, the
+    # axles need torques of opposite signs: it slips, at the bias ratio
+    assert np.all(r["differential.locked"][r["time"] < 1.0])
+    late = slipping & (r["time"] > 1.05) & (r["time"] < 1.4)
+    assert late.any()
+    assert rel_dev(r["bias_ratio"][late], 1 / (0.75 * 0.05)) < 1e-9
+    assert float(np.max(np.abs(r["energyError"]))) < 1e-8 * float(np.max(r["E_kin"]))
 
 
 def test_torsen_thermal_mass_is_that_of_the_whole_differential():
@@ -372,10 +408,9 @@ def test_torsen_thermal_mass_is_that_of_the_whole_differential():
     mods = "differential(frictionModel=WormGear.Types.FrictionModel.TemperatureDependentEfficiency, C_th=200)"
     _, r = wm.run_variant(base, mods)
     p = wm.gear_parameters(base, "differential", modifiers=mods)
-    np.testing.assert_allclose(r["differential.gearL.T"], r["differential.gearR.T"], rtol=0, atol=1e-9)
     rise = r["differential.T"] - p.T_start
     assert rise[-1] > 1.0
     # adiabatic (heat port unconnected): C_th*(T - T_start) = E_loss, C_th that of the differential
     assert float(np.max(np.abs(p.C_th * rise - r["E_loss"]))) < 1e-6 * r["E_loss"][-1]
     eta_WG, _ = oracle.efficiencies(p, r["differential.T"])
-    np.testing.assert_allclose(r["differential.gearL.eta_WG_eff"], eta_WG, rtol=1e-13)
+    np.testing.assert_allclose(r["differential.eta_WG_eff"], eta_WG, rtol=1e-13)

@@ -85,7 +85,13 @@ def test_inputs_and_outputs_match_the_declaration(name):
     outputs = {v["name"]: v for v in decl if v["causality"] == "output"}
     assert set(model.inputs.names) == set(inputs)
     twin_outputs = set(model.outputs.names) | (set(model.states.names) & set(outputs))
-    assert twin_outputs == set(outputs)
+    # rumoca lists continuous outputs; discrete ones (TorsenT1's locked) appear in results
+    discrete = {n for n, v in outputs.items() if v["type"] in ("Boolean", "Integer")}
+    assert twin_outputs == set(outputs) - discrete
+    flat = {v["name"]: v for v in model.to_dict()["storage"]["variables"]}
+    for n in discrete:
+        assert flat[n]["attributes"]["causality"] == "output" and flat[n]["variability"] == "discrete", n
+        assert flat[n]["attributes"]["description"] == outputs[n]["description"], n
     for n, v in inputs.items():
         assert model.inputs[n].unit == v["unit"], n
         assert model.inputs[n].description == v["description"], n

@@ -369,7 +369,7 @@ int model_evaluate(ModelEnv *env, ModelData *m)
 
 void model_event_indicators(const ModelData *m, double z[])
 {
-    /* locked: the friction reserve; slipping: the slip in its direction */
+    /* locked: the friction reserve; slipping: the slip in its direction; smooth: none */
     z[0] = !m->stick_slip ? 1.0 : (m->locked ? m->lock_reserve : m->w_d * m->slip_dir);
 }
 

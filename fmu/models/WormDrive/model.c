@@ -44,11 +44,11 @@ int model_validate(ModelEnv *env, const ModelData *m)
         const double g_min = wg_reachable_slope_min(&g);
         const double reduced = m->J_S * g_min + m->J_P * m->ratio * m->ratio;
         if (!(reduced > 0.0)) {
-            model_error(env, "Parameters J_S = %g, J_P = %g, ratio = %g with eta_WG = %g, "
-                        "eta_GW = %g (least mesh-law slope g_min = %g; J_S*g_min + J_P*ratio^2 = "
-                        "%g) give J_S*g_min + J_P*ratio^2 <= 0: it must be > 0, or the mesh torque "
-                        "has several or no solutions (raise J_P or lower J_S).", m->J_S, m->J_P,
-                        m->ratio, mesh.eta_WG, mesh.eta_GW, g_min, reduced);
+            model_error(env, "Parameters J_S, J_P, ratio (J_S = %g, J_P = %g, ratio = %g with "
+                        "eta_WG = %g, eta_GW = %g; least mesh-law slope g_min = %g, J_S*g_min + "
+                        "J_P*ratio^2 = %g) give J_S*g_min + J_P*ratio^2 <= 0: it must be > 0, or "
+                        "the mesh torque has several or no solutions (raise J_P or lower J_S).",
+                        m->J_S, m->J_P, m->ratio, mesh.eta_WG, mesh.eta_GW, g_min, reduced);
             bad++;
         }
     }
