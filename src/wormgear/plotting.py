@@ -130,7 +130,8 @@ def plot_result(result, path: Path, title: str | None = None) -> Path:
                 _pad_flat(ax2)
         if result.model == "TorsenT1" and ptitle.startswith("Torque bias") and "p_mesh_L" in names:
             handles += _shade_slip(ax, result)
-            ax.set_ylim(bottom=0)
+            if np.nanmin(d["bias_ratio"]) >= 0:
+                ax.set_ylim(bottom=0)
         ax.set_title(ptitle, fontsize=10, loc="left")
         ax.set_ylabel(ylabel)
         _pad_flat(ax)
@@ -165,8 +166,10 @@ def _shade_slip(ax, result):
     t = result.data["time"]
     if not slip.any():
         return []
+    locking = "locked" in result.names and np.any(result.data["locked"])
+    label = "slipping" if locking else "slipping (|p_mesh| > 20 p_th)"
     return [ax.fill_between(t, 0, 1, where=slip, transform=ax.get_xaxis_transform(),
-                            color="C2", alpha=0.10, lw=0, label="slipping (|p_mesh| > 20 p_th)")]
+                            color="C2", alpha=0.10, lw=0, label=label)]
 
 
 # --------------------------------------------------------------------------- maps

@@ -501,8 +501,13 @@ def write_csv(result: Result, path: Path) -> None:
 # --------------------------------------------------------------------------- summaries
 
 def _slipping(result: Result) -> np.ndarray:
-    """Rows of a TorsenT1 run where the axles slip with mesh power well above p_th."""
+    """Rows of a TorsenT1 run where the axles slip: in the stick/slip formulation (the run
+    locks at some point) whenever it is not locked, in the smooth one where the mesh power
+    is well above p_th (below it the law is still passing from locked to slipping)."""
     d = result.data
+    if "locked" in result.names and np.any(d["locked"]):
+        return (~d["locked"].astype(bool)) & (d["w_d"] != 0) if "w_d" in result.names \
+            else ~d["locked"].astype(bool)
     p_th = result.start_values.get("p_th", 1.0)
     return np.abs(d["p_mesh_L"]) > 20.0 * p_th
 
@@ -550,8 +555,12 @@ def summary_lines(result: Result) -> list[str]:
             if m["slip_fraction"] > 0:
                 lines.append(f"  bias ratio while slipping {m['bias_ratio_min']:.3f} .. {m['bias_ratio_max']:.3f}"
                              f" (mean {m['bias_ratio_mean']:.3f}, slipping {100 * m['slip_fraction']:.0f}% of the time)")
+            elif "locked" in result.names and np.all(d["locked"]):
+                split = d["bias_ratio"]
+                lines.append(f"  locked throughout: the axles turned as one; torque split (larger over "
+                             f"smaller) {np.min(split):.3g} .. {np.max(split):.3g}")
             else:
-                lines.append("  the axles never slipped (bias ratio 1)")
+                lines.append("  the axles never slipped")
     if result.model == "WormDrive" and has("w_S", "w_P", "a_S"):
         lines.append(f"  speeds at end           sun {m['w_S_end']:10.4g} rad/s   worm {m['w_P_end']:10.4g} rad/s")
         lines.append(f"  sun acceleration        mean {m['a_S_mean']:10.4g} rad/s2, at end {m['a_S_end']:10.4g} rad/s2")
