@@ -124,6 +124,39 @@ TORSEN = Scenario(
     compare=["w_L", "w_R"], grid=0.01, oracle_dt=1e-2)
 SCENARIOS = (WORM_DRIVE, TORSEN)
 
+
+@dataclasses.dataclass
+class StiffCase:
+    """A regime where the gear creeps or locks (issue: self-locking everywhere): the FMU
+    over 1 s at the default communication step and at 0.5 s, and through fmpy in CS and in
+    ME at the declared default tolerance."""
+    key: str
+    fmu: str
+    title: str
+    params: dict
+    inputs: dict
+    compare: list
+
+
+_LOAD = {"tau_case": 2000.0, "tau_left": -600.0, "tau_right": -1200.0, "w_case": 0.0,
+         "a_case": 0.0, "Q_flow": 0.0}
+STIFF_CASES = (
+    StiffCase("creep", "WormDrive", "WormDrive self-locking creep (lambda 3 deg, k 0.06), "
+              "p_th = 1e-3 W, 50 N.m on the sun",
+              {"frictionParameterization": 1, "alpha": 0.3490658503988659,
+               "lambda": 0.05235987755982988, "k": 0.06, "p_th": 1e-3, "J_P": 0.001, "J_S": 0.5},
+              {"tau_worm": 0.0, "tau_sun": -50.0, "Q_flow": 0.0}, ["w_S"]),
+    StiffCase("locked", "TorsenT1", "TorsenT1 locked, eta_GW = 0.05 (bias 26.7), p_th = 1e-3 W, "
+              "2000 N.m", {"eta_GW": 0.05, "p_th": 1e-3, "J_L": 1.2, "J_R": 1.5}, _LOAD,
+              ["w_L", "w_R"]),
+    StiffCase("self_locking", "TorsenT1", "TorsenT1 self-locking, eta_GW = -0.1, 2000 N.m",
+              {"eta_GW": -0.1, "p_th": 1e-3, "J_L": 1.2, "J_R": 1.5}, _LOAD, ["w_L", "w_R"]),
+    StiffCase("creeping_torsen", "TorsenT1", "TorsenT1 creeping below its bias, eta_GW = 0.5 "
+              "(smooth law), p_th = 1e-3 W, 2000 N.m",
+              {"eta_GW": 0.5, "p_th": 1e-3, "J_L": 1.2, "J_R": 1.5}, _LOAD, ["w_L", "w_R"]),
+)
+TARGET_STIFF_S = 0.01    # wall seconds per simulated second
+
 GEAR_FIELDS = {f.name for f in dataclasses.fields(oracle.GearParameters)}
 # The sweep: the worm-drive scenario N times, tau_worm spread over [0.5, 1.5] N.m.
 SWEEP_VALUE = ("tau_worm", 0.5, 1.5)
@@ -497,6 +530,57 @@ def rumoca_rows(sc: Scenario, sizes: Sizes, add) -> None:
 
 # ------------------------------------------------------------------ sweep
 
+def stiff(exe: dict, models: dict, sizes: Sizes, work: Path) -> dict:
+    """Wall time per simulated second of the creeping and locked regimes; answers against
+    the FMU's own co-simulation at a 1 ms communication step (its integrator at 1e-10)."""
+    from fmpy import read_model_description, simulate_fmu
+    out = {}
+    runs = max(3, sizes.fmpy_runs)
+    for case in STIFF_CASES:
+        m = models[case.fmu]
+        ex = read_model_description(str(m.dir / "modelDescription.xml")).defaultExperiment
+        h, tol = float(ex.stepSize), float(ex.tolerance)
+        start = {**case.params, **case.inputs}
+        rows = []
+
+        def from_c(step, end=1.0, runs_=runs):
+            csv = work / f"stiff_{case.key}_{step:g}.csv"
+            r = run_driver([exe["fmu"], "scenario", m.dir, case.fmu, *m.value_args(case.params),
+                            *sum((["-u", f"{k}={v!r}"] for k, v in case.inputs.items()), []),
+                            *sum((["-o", y] for y in case.compare), []), "-h", repr(step),
+                            "-T", repr(end), "-r", str(runs_), "-w", csv])
+            return r, np.genfromtxt(csv, delimiter=",", names=True)
+
+        log(f"stiff {case.key}: reference (CS from C, h = 1e-3)")
+        _, ref = from_c(1e-3, runs_=1)
+        ref = {k: ref[k][::int(round(h / 1e-3))] for k in case.compare}
+        for step, label in ((h, f"FMU CS from C, communication step {h:g} s"),
+                            (0.5, "FMU CS from C, communication step 0.5 s")):
+            log(f"stiff {case.key}: {label}")
+            r, data = from_c(step)
+            dev = deviation({k: data[k] for k in case.compare},
+                            {k: v[::int(round(step / h))] for k, v in ref.items()}, case.compare)
+            rows.append(dict(peer=label, wall_s=r["wall"] * 1e-9, cpu_s=r["cpu"] * 1e-9,
+                             deviation=dev, note="1 s simulated; finished (fmi2OK every step)"))
+        for fmi_type, label, extra, note in (
+                ("CoSimulation", "fmpy simulate_fmu CS", {}, f"default communication step {h:g} s"),
+                ("ModelExchange", "fmpy simulate_fmu ME", {},
+                 f"CVode at the declared default tolerance {tol:g}")):
+            log(f"stiff {case.key}: {label}")
+
+            def run(fmi_type=fmi_type, extra=extra):
+                return simulate_fmu(str(m.dir), fmi_type=fmi_type, start_values=start,
+                                    stop_time=1.0, output_interval=h, output=case.compare, **extra)
+            run()
+            timing, res = timed(run, runs)
+            dev = deviation({k: np.interp(np.arange(len(ref[case.compare[0]])) * h, res["time"],
+                                          res[k]) for k in case.compare}, ref, case.compare)
+            rows.append(dict(peer=label, wall_s=timing["wall"], cpu_s=timing["cpu"],
+                             deviation=dev, note=note))
+        out[case.key] = dict(title=case.title, fmu=case.fmu, rows=rows)
+    return out
+
+
 def sweep(exe: dict, models: dict, sizes: Sizes) -> dict:
     """The sweep on 1 and 2 threads. The two thread counts alternate, one repetition each
     (every driver call warms up first), so that both see the same machine: a competitor
@@ -651,6 +735,18 @@ def targets(res: dict) -> list:
                 value=f"{fmt_ratio(rm['ratio'])}; deviation {fmt_dev(c['deviation'])} vs "
                       f"{fmt_dev(rm['deviation'])}",
                 met=rm["ratio"] >= TARGET_RUMOCA_RATIO and accurate))
+    for key, case in res.get("stiff", {}).items():
+        for r in case["rows"]:
+            if "0.5 s" in r["peer"]:
+                continue
+            out.append(dict(target=f"{case['title']}: {r['peer']} <= {TARGET_STIFF_S:g} s wall "
+                                   "per simulated second",
+                            value=f"{fmt_s(r['wall_s'])}; deviation {fmt_dev(r['deviation'])}",
+                            met=r["wall_s"] <= TARGET_STIFF_S))
+    for name, r in res["c_step"].items():
+        ratio = r["cs"]["wall"] / r["floor"]["wall"]
+        out.append(dict(target=f"{name}: non-stiff CS step within 2x of the physics floor",
+                        value=fmt_ratio(ratio), met=ratio <= 2.0))
     b = res["build"]
     out.append(dict(target=f"all FMUs built from scratch in <= {TARGET_BUILD_S:.0f} s",
                     value=fmt_s(b["total_s"]), met=b["total_s"] <= TARGET_BUILD_S))
@@ -714,6 +810,12 @@ def render(res: dict) -> str:
         for r in sc["rows"]:
             row(r["peer"], fmt_s(r["wall_s"]), fmt_s(r["cpu_s"]), fmt_ratio(r["ratio"]),
                 fmt_dev(r["deviation"]), r["note"])
+    for key, case in res.get("stiff", {}).items():
+        section(f"Stiff regime: {case['title']} (1 s simulated; deviation: to the FMU's CS "
+                "at a 1 ms step)")
+        for r in case["rows"]:
+            row(r["peer"], fmt_s(r["wall_s"]), fmt_s(r["cpu_s"]), "", fmt_dev(r["deviation"]),
+                r["note"])
     section("Build and size")
     b = res["build"]
     row("all FMUs, from scratch (generate, compile, zip)", fmt_s(b["total_s"]), "", "", "",
@@ -801,6 +903,7 @@ def main(argv=None) -> int:
         res["c_step"] = c_per_step(exe, models, sizes)
         res["fmpy_step"] = fmpy_per_step(models, sizes)
         res["scenarios"] = {sc.key: peers(sc, exe, models, sizes, work) for sc in SCENARIOS}
+        res["stiff"] = stiff(exe, models, sizes, work)
         res["sweep"] = sweep(exe, models, sizes)
         res["targets"] = targets(res)
         gear_missed = not all(t["met"] for t in res["targets"][:2])
