@@ -1155,7 +1155,8 @@ int model_derivatives_state_free(const ModelData *m)
 }
 void model_event_indicators(const ModelData *m, double z[]) { (void)m, (void)z; }
 int model_event_update(ModelEnv *env, ModelData *m) { (void)env, (void)m; return 0; }
-void model_begin_step(ModelData *m) { (void)m; }
+int model_begin_step(ModelData *m) { (void)m; return 0; }
+int model_evaluate_trial(ModelEnv *env, ModelData *m) { return model_evaluate(env, m); }
 """
 
 PROBE_ALL_C = '#include "model_data.c"\n#include "model.c"\n' \

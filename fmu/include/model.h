@@ -59,8 +59,13 @@ void model_get_derivatives(const ModelData *m, double dx[]);  /* valid after mod
  */
 int model_validate(ModelEnv *env, const ModelData *m);   /* parameters, at exit init */
 int model_initialize(ModelEnv *env, ModelData *m);       /* states from start parameters */
-/* From parameters, inputs and states: every output, local and derivative field. */
+/* From parameters, inputs and states: every output, local and derivative field. The
+ * result is a function of them alone (no warm start), as Model Exchange requires. */
 int model_evaluate(ModelEnv *env, ModelData *m);
+/* The same for an integrator's trial stage: may start an inner solve from the previous
+ * evaluation's solution, so it agrees with model_evaluate to round-off, not bit for bit.
+ * The co-simulation integrator uses it between its cold evaluations at accepted points. */
+int model_evaluate_trial(ModelEnv *env, ModelData *m);
 /* 1 if, with these parameters, no derivative depends on a state: a co-simulation step
  * with held inputs is then one exact Euler step (the co-simulation solver's fast path). */
 int model_derivatives_state_free(const ModelData *m);
@@ -72,12 +77,13 @@ int model_derivatives_state_free(const ModelData *m);
  *   model_event_indicators: the NZ indicators (valid after model_evaluate);
  *   model_event_update: at an event (and after initialization) make the discrete fields
  *     consistent with the states and inputs; may reset states. Returns 1 if it changed a
- *     continuous state, 0 if not, -1 on failure (after model_error).
+ *     mode or a state, 0 if nothing, -1 on failure (after model_error).
  *   model_begin_step: called at the start of every co-simulation step, after the host set
- *     the inputs (a hook for inputs that the step must follow, such as a prescribed speed).
+ *     the inputs (a hook for inputs that the step must follow, such as a prescribed
+ *     speed). Returns 1 if it changed a field the evaluation reads, else 0.
  */
 void model_event_indicators(const ModelData *m, double z[]);
 int model_event_update(ModelEnv *env, ModelData *m);
-void model_begin_step(ModelData *m);
+int model_begin_step(ModelData *m);
 
 #endif

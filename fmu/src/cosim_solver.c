@@ -59,7 +59,9 @@ static const double sdirk_e[5] = {
 #define COSIM_FAC_FAIL    0.25    /* after a failed or non-finite stage */
 #define COSIM_ERR_FLOOR   1.0e-4
 #define COSIM_STIFF_HL    3.25    /* h*|lambda| beyond which Dormand-Prince is held by stability */
+#ifndef COSIM_STIFF_STEPS
 #define COSIM_STIFF_STEPS 15
+#endif
 #define COSIM_EASY_HJ     2.0     /* h*|J| below which the explicit method would do */
 #define COSIM_EASY_STEPS  20
 #define COSIM_NEWTON_MAX  10
@@ -79,13 +81,17 @@ static int cosim_all_finite(const double v[], int n, int *bad)
     return 1;
 }
 
-/* dy = f(y): set the states, evaluate the model, read the derivatives. */
-static int cosim_eval(ModelEnv *env, ModelData *m, const double y[], double dy[])
+/* dy = f(y): set the states, evaluate the model, read the derivatives. A trial stage may
+ * start the model's inner solve from the previous one; an accepted point (cold) may not,
+ * so the state a step ends in, and the next step, depend on the states and inputs only. */
+enum { EVAL_TRIAL = 0, EVAL_COLD = 1 };
+
+static int cosim_eval(ModelEnv *env, ModelData *m, const double y[], double dy[], int cold)
 {
     /* finite derivatives can still carry a state past DBL_MAX */
     if (!cosim_all_finite(y, NX, NULL)) return STEP_NOT_FINITE;
     model_set_states(m, y);
-    if (model_evaluate(env, m) != 0) return STEP_MODEL_FAILED;
+    if ((cold ? model_evaluate(env, m) : model_evaluate_trial(env, m)) != 0) return STEP_MODEL_FAILED;
     model_get_derivatives(m, dy);
     return cosim_all_finite(dy, NX, NULL) ? STEP_OK : STEP_NOT_FINITE;
 }
@@ -120,7 +126,7 @@ static int dp5_step(ModelEnv *env, ModelData *m, double h, CosimWork *w, double 
             for (j = 0; j < s; j++) acc += cosim_a[s][j] * w->k[j][i];
             y[i] = w->y0[i] + h * acc;
         }
-        r = cosim_eval(env, m, y, w->k[s]);
+        r = cosim_eval(env, m, y, w->k[s], s == 6 ? EVAL_COLD : EVAL_TRIAL);
         if (r != STEP_OK) return r;
     }
     for (i = 0; i < NX; i++) {
@@ -156,11 +162,11 @@ static int cosim_jacobian(ModelEnv *env, ModelData *m, CosimWork *w)
     for (j = 0; j < NX; j++) {
         double delta = sqrt(DBL_EPSILON) * fmax(fabs(w->y0[j]), w->nominal[j]);
         y[j] = w->y0[j] + delta;
-        r = cosim_eval(env, m, y, f);
+        r = cosim_eval(env, m, y, f, EVAL_TRIAL);
         if (r != STEP_OK) {               /* the other side may be inside the domain */
             delta = -delta;
             y[j] = w->y0[j] + delta;
-            r = cosim_eval(env, m, y, f);
+            r = cosim_eval(env, m, y, f, EVAL_TRIAL);
             if (r != STEP_OK) return r;
         }
         delta = y[j] - w->y0[j];          /* the increment actually represented */
@@ -220,8 +226,10 @@ static void cosim_solve(const CosimWork *w, double b[])
 
 /* One SDIRK4 step of size h from y0, with the Jacobian in w->jac. Same results as
  * dp5_step. Newton on each stage with the factored I - h*gamma*J; the stage derivative is
- * taken from the converged stage value, which keeps stiff components exact. */
-static int sdirk_step(ModelEnv *env, ModelData *m, double h, CosimWork *w, double *err)
+ * taken from the converged stage value, which keeps stiff components exact. *slow is set
+ * when Newton contracted slowly (rate > 0.2): the Jacobian is then renewed. */
+static int sdirk_step(ModelEnv *env, ModelData *m, double h, CosimWork *w, double *err,
+                      int *slow)
 {
     /* Newton is converged well below the tolerance (as in Hairer's RADAU5) */
     const double newton_tol = fmax(10.0 * DBL_EPSILON / COSIM_RTOL, fmin(0.03, sqrt(COSIM_RTOL)));
@@ -242,7 +250,7 @@ static int sdirk_step(ModelEnv *env, ModelData *m, double h, CosimWork *w, doubl
         }
         for (it = 0; it < COSIM_NEWTON_MAX && !converged; it++) {
             double norm = 0.0;
-            r = cosim_eval(env, m, y, f);
+            r = cosim_eval(env, m, y, f, EVAL_TRIAL);
             if (r != STEP_OK) return r;
             for (i = 0; i < NX; i++) dy[i] = base[i] + hg * f[i] - y[i];
             cosim_solve(w, dy);
@@ -254,6 +262,7 @@ static int sdirk_step(ModelEnv *env, ModelData *m, double h, CosimWork *w, doubl
             if (!isfinite(norm)) return STEP_NOT_FINITE;
             if (it > 0) {
                 const double rate = norm / norm_prev;
+                if (rate > 0.2) *slow = 1;
                 if (rate >= 0.9) return STEP_NO_CONVERGENCE;
                 converged = rate / (1.0 - rate) * norm <= newton_tol;
             } else {
@@ -265,7 +274,7 @@ static int sdirk_step(ModelEnv *env, ModelData *m, double h, CosimWork *w, doubl
         for (i = 0; i < NX; i++) w->stage[s][i] = (y[i] - base[i]) / hg;
     }
     memcpy(w->y1, y, sizeof(y));
-    r = cosim_eval(env, m, w->y1, w->k[6]);
+    r = cosim_eval(env, m, w->y1, w->k[6], EVAL_COLD);
     if (r != STEP_OK) return r;
     /* the embedded estimate, filtered by (I - h*gamma*J)^-1 so that stiff components do
      * not inflate it (Shampine) */
@@ -304,9 +313,9 @@ static int cosim_domain_changed(const double z0[], const double z1[])
 }
 
 static int cosim_step(ModelEnv *env, ModelData *m, int implicit, double h, CosimWork *w,
-                      double *err)
+                      double *err, int *slow)
 {
-    return implicit ? sdirk_step(env, m, h, w, err) : dp5_step(env, m, h, w, err);
+    return implicit ? sdirk_step(env, m, h, w, err, slow) : dp5_step(env, m, h, w, err);
 }
 
 /* An indicator changed its domain within the accepted step of size h: find the earliest
@@ -318,10 +327,10 @@ static int cosim_locate(ModelEnv *env, ModelData *m, int implicit, double t, dou
 {
     const double tol = COSIM_EVENT_RTOL * fmax(1.0, fabs(t) + *h);
     double lo = 0.0, hi = *h, err;
-    int r, at_hi = 1;
+    int r, at_hi = 1, slow = 0;
     while (hi - lo > tol) {
         const double mid = 0.5 * (lo + hi);
-        r = cosim_step(env, m, implicit, mid, w, &err);
+        r = cosim_step(env, m, implicit, mid, w, &err, &slow);
         if (r != STEP_OK) break;
         model_event_indicators(m, w->z1);
         if (cosim_domain_changed(w->z0, w->z1)) {
@@ -331,7 +340,7 @@ static int cosim_locate(ModelEnv *env, ModelData *m, int implicit, double t, dou
         }
     }
     if (!at_hi) {
-        r = cosim_step(env, m, implicit, hi, w, &err);
+        r = cosim_step(env, m, implicit, hi, w, &err, &slow);
         if (r != STEP_OK) return r;
         model_event_indicators(m, w->z1);
     }
@@ -390,7 +399,7 @@ CosimResult cosim_integrate(ModelEnv *env, ModelData *m, double t0, double t_end
          * bounds the work on a communication step that starts at t = 0 */
         double h_min = 16.0 * DBL_EPSILON * fabs(t);
         double err = 0.0, fac;
-        int last = 0, step_result;
+        int last = 0, step_result, slow = 0;
 
         if (h_min < 1.0e-15 * span) h_min = 1.0e-15 * span;
         if (!(h >= h_min)) {
@@ -416,12 +425,14 @@ CosimResult cosim_integrate(ModelEnv *env, ModelData *m, double t0, double t_end
         } else {
             step_result = STEP_OK;
         }
-        if (step_result == STEP_OK) step_result = cosim_step(env, m, implicit, h, w, &err);
+        if (step_result == STEP_OK) step_result = cosim_step(env, m, implicit, h, w, &err, &slow);
+        if (slow) have_jacobian = 0;
         if (step_result != STEP_OK) {
             model_failed_last = (step_result == STEP_MODEL_FAILED);
             rejected_before = 1;
             report->n_rejected++;
             h *= COSIM_FAC_FAIL;
+            have_jacobian = 0;
             continue;
         }
         model_failed_last = 0;
@@ -489,7 +500,6 @@ CosimResult cosim_integrate(ModelEnv *env, ModelData *m, double t0, double t_end
             streak = h * cosim_jacobian_norm(w) < COSIM_EASY_HJ ? streak + 1 : 0;
             if (streak >= COSIM_EASY_STEPS) implicit = 0, streak = 0, err_prev = COSIM_ERR_FLOOR;
         }
-        have_jacobian = 0;
 
         if (err == 0.0) {
             fac = COSIM_FAC_MAX;

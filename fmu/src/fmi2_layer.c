@@ -1118,10 +1118,15 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo)
     }
     {
         /* the modes follow from the states and inputs at once: one update settles them */
-        const int changed = model_event_update(inst, &inst->v.data);
-        if (changed < 0) {
+        double before[NX > 0 ? NX : 1], after[NX > 0 ? NX : 1];
+        int changed, i;
+        model_get_states(&inst->v.data, before);
+        if (model_event_update(inst, &inst->v.data) < 0) {
             return wgl_model_failed(inst, "fmi2NewDiscreteStates", "the modes could not be updated");
         }
+        model_get_states(&inst->v.data, after);
+        changed = 0;
+        for (i = 0; i < NX; i++) changed |= (before[i] != after[i]);
         inst->v.dirty = 1;
         eventInfo->newDiscreteStatesNeeded = fmi2False;
         eventInfo->terminateSimulation = fmi2False;
@@ -1328,16 +1333,19 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
             return wgl_error(inst, "%s: h = %g is too small to advance the time %.17g.", fn,
                              h, tc);
         }
-        status = wgl_update(inst, fn);
+        status = wgl_update(inst, fn);   /* validates the parameters if they changed */
         if (status != fmi2OK) return status;
-        /* the inputs of this step may have changed the modes (an input event) */
-        model_begin_step(&inst->v.data);
-        if (model_event_update(inst, &inst->v.data) < 0) {
-            return wgl_model_failed(inst, fn, "the modes could not be updated");
-        }
-        if (model_evaluate(inst, &inst->v.data) != 0) {
-            inst->v.dirty = 1;
-            return wgl_model_failed(inst, fn, "the model could not be evaluated");
+        /* the inputs of this step may change what the step follows and the modes (an
+         * input event): then the model is evaluated anew */
+        {
+            const int followed = model_begin_step(&inst->v.data);
+            const int changed = model_event_update(inst, &inst->v.data);
+            if (changed < 0) return wgl_model_failed(inst, fn, "the modes could not be updated");
+            if (followed || changed) {
+                inst->v.dirty = 1;
+                status = wgl_update(inst, fn);
+                if (status != fmi2OK) return status;
+            }
         }
 
         inst->capture = 1;

@@ -273,57 +273,53 @@ int wg_validate(ModelEnv *env, const WgParameters *g)
 int wg_solve(WgResidual g, void *context, double x0, double scale, double *x)
 {
     /* Converge to round-off, not just 1e-12: the result then hardly depends on the start
-     * value, so the derivatives are a function of the states, as Model Exchange
-     * integrators (which difference them) need. */
+     * value. Newton steps from x0; once the residual has changed sign the root is
+     * bracketed and a step that leaves the bracket, or does not shrink the residual,
+     * bisects it. Without a bracket the step is doubled until the sign changes. */
     const double tol = 1e-15;
-    double a = x0, b = x0, g_a, g_b = 0.0, xn, gx, dg, step;
+    double xn = x0, gx, dg, lo = 0.0, hi = 0.0, g_lo = 0.0, g_prev = HUGE_VAL;
     int i, bracketed = 0;
 
     if (!(scale > 0.0) || !isfinite(scale)) scale = 1.0;
-    g_a = g(context, x0, &dg);
-    if (!isfinite(g_a)) return 1;
-    if (g_a == 0.0) {
-        *x = x0;
-        return 0;
-    }
-    /* Bracket a sign change: first along the Newton step, then both ways, widening. */
-    step = (dg != 0.0 && isfinite(dg)) ? -g_a / dg : scale;
-    if (fabs(step) < 1e-9 * scale) step = (step < 0.0 ? -1e-9 : 1e-9) * scale;
-    for (i = 0; i < 400 && !bracketed; i++) {
-        const double sides[2] = {x0 + step, x0 - step};
-        int s;
-        for (s = 0; s < 2 && !bracketed; s++) {
-            const double gt = g(context, sides[s], NULL);
-            if (!isfinite(gt)) return 1;
-            if (gt == 0.0) {
-                *x = sides[s];
-                return 0;
-            }
-            if ((gt > 0.0) != (g_a > 0.0)) {
-                b = sides[s], g_b = gt, bracketed = 1;
-            }
-        }
-        step *= 1.6;
-    }
-    if (!bracketed) return 1;
-    /* Newton from the end nearer the root, kept inside the bracket; bisect otherwise. */
-    xn = fabs(g_a) < fabs(g_b) ? a : b;
-    for (i = 0; i < 300; i++) {
-        double xnew;
+    for (i = 0; i < 400; i++) {
+        double xnew, step;
         gx = g(context, xn, &dg);
         if (!isfinite(gx)) return 1;
         if (gx == 0.0) break;
-        if ((gx > 0.0) == (g_a > 0.0)) a = xn, g_a = gx; else b = xn, g_b = gx;
-        xnew = (dg != 0.0 && isfinite(dg)) ? xn - gx / dg : 0.5 * (a + b);
-        if (!(xnew > fmin(a, b) && xnew < fmax(a, b))) xnew = 0.5 * (a + b);
-        if (fabs(xnew - xn) <= tol * fmax(fabs(xnew), scale) ||
-            fabs(b - a) <= tol * fmax(fabs(xnew), scale)) {
+        if (!bracketed && i > 0 && (gx > 0.0) != (g_lo > 0.0)) {
+            bracketed = 1;
+            hi = xn;
+        } else if (bracketed) {
+            if ((gx > 0.0) == (g_lo > 0.0)) lo = xn, g_lo = gx; else hi = xn;
+        }
+        if (!bracketed) lo = xn, g_lo = gx;
+        step = (dg != 0.0 && isfinite(dg)) ? -gx / dg : 0.0;
+        if (!bracketed) {
+            /* no sign change yet: Newton, or a widening probe where it stalls */
+            if (!(fabs(step) > 0.0) || fabs(gx) >= fabs(g_prev)) {
+                const double probe = (i > 0 ? 2.0 * fabs(xn - x0) : 1e-3 * scale) + 1e-12 * scale;
+                step = (step != 0.0 ? (step > 0.0 ? probe : -probe) : probe);
+            }
+            xnew = xn + step;
+        } else {
+            xnew = xn + step;
+            if (!(xnew > fmin(lo, hi) && xnew < fmax(lo, hi)) || fabs(gx) > 0.5 * fabs(g_prev)) {
+                xnew = 0.5 * (lo + hi);
+            }
+            if (fabs(hi - lo) <= tol * fmax(fabs(xnew), scale)) {
+                xn = xnew;
+                break;
+            }
+        }
+        g_prev = gx;
+        if (fabs(xnew - xn) <= tol * fmax(fabs(xnew), scale)) {
             xn = xnew;
             break;
         }
         xn = xnew;
+        if (!isfinite(xn)) return 1;
     }
-    if (i == 300) return 1;
+    if (i == 400) return 1;
     *x = xn;
     return 0;
 }

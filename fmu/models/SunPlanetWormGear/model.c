@@ -38,6 +38,11 @@ int model_evaluate(ModelEnv *env, ModelData *m)
     return wg_outputs_finite(env, m);
 }
 
+int model_evaluate_trial(ModelEnv *env, ModelData *m)
+{
+    return model_evaluate(env, m);   /* explicit: nothing to start from */
+}
+
 int model_derivatives_state_free(const ModelData *m)
 {
     /* With speeds and torque as inputs only the temperature, through the efficiency
@@ -57,7 +62,8 @@ int model_event_update(ModelEnv *env, ModelData *m)
     return 0;
 }
 
-void model_begin_step(ModelData *m)
+int model_begin_step(ModelData *m)
 {
     (void)m;
+    return 0;
 }

@@ -256,6 +256,7 @@ int model_event_update(ModelEnv *env, ModelData *m)
     cone = friction_cone(&mesh);
     locked_torques(m, &line, &tau_SL, &tau_SR);
     dir = lock_reserve(&cone, tau_SL, tau_SR) >= 0.0 ? 0 : unlock_direction(&cone, tau_SL, tau_SR);
+    if (m->locked != (dir == 0) || (dir != 0 && m->slip_dir != dir)) changed = 1;
     m->locked = (dir == 0);
     if (dir != 0) m->slip_dir = dir;
     return changed;
@@ -277,15 +278,15 @@ int model_initialize(ModelEnv *env, ModelData *m)
     return model_event_update(env, m) < 0;
 }
 
-void model_begin_step(ModelData *m)
+int model_begin_step(ModelData *m)
 {
-    if (speed_drive(m)) {
-        m->w_C = m->w_case;
-        m->follow_case_state = 1;
-    }
+    if (!speed_drive(m)) return 0;
+    m->w_C = m->w_case;
+    m->follow_case_state = 1;
+    return 1;
 }
 
-int model_evaluate(ModelEnv *env, ModelData *m)
+static int evaluate(ModelEnv *env, ModelData *m, int warm)
 {
     const WgParameters g = WG_PARAMETERS_OF(m);
     const int thermal = wg_thermal(&g);
@@ -315,12 +316,13 @@ int model_evaluate(ModelEnv *env, ModelData *m)
         e.mesh = &mesh;
         e.line = line;
         e.w_d = d;
-        if (wg_solve(coupling_residual, &e, lossless_tau_SL(&mesh, &line, d),
+        if (wg_solve(coupling_residual, &e, warm ? m->last_root : lossless_tau_SL(&mesh, &line, d),
                      fabs(m->tau_case) + fabs(m->tau_left) + fabs(m->tau_right) + 1.0, &tau_SL) != 0) {
             model_error(env, "The worm coupling equation has no solution at w_d = %g rad/s, "
                         "tau_left = %g N.m, tau_right = %g N.m.", d, m->tau_left, m->tau_right);
             return 1;
         }
+        m->last_root = tau_SL;
         tau_SR = (line.c - line.aL * tau_SL) / line.aR;
         wg_gear_from_mesh_torque(&mesh, d, tau_SL - mesh.mu_SC * d, &left);
         wg_gear_from_mesh_torque(&mesh, -d, tau_SR + mesh.mu_SC * d, &right);
@@ -365,6 +367,16 @@ int model_evaluate(ModelEnv *env, ModelData *m)
     m->der_E_heat = thermal ? m->Q_flow : 0.0;
     m->der_W_in = m->tau_case_drive * w_C + m->tau_left * m->w_L + m->tau_right * m->w_R;
     return wg_outputs_finite(env, m);
+}
+
+int model_evaluate(ModelEnv *env, ModelData *m)
+{
+    return evaluate(env, m, 0);
+}
+
+int model_evaluate_trial(ModelEnv *env, ModelData *m)
+{
+    return evaluate(env, m, 1);
 }
 
 void model_event_indicators(const ModelData *m, double z[])

@@ -67,7 +67,7 @@ int model_initialize(ModelEnv *env, ModelData *m)
     return 0;
 }
 
-int model_evaluate(ModelEnv *env, ModelData *m)
+static int evaluate(ModelEnv *env, ModelData *m, int warm)
 {
     const WgParameters g = WG_PARAMETERS_OF(m);
     const int thermal = wg_thermal(&g);
@@ -82,13 +82,15 @@ int model_evaluate(ModelEnv *env, ModelData *m)
     e.J_S = m->J_S;
     e.JR2 = m->J_P * R * R;
     e.b = e.JR2 * (m->tau_sun - mesh.mu_SC * m->w_S) - m->J_S * R * (m->tau_worm - mesh.mu_WC * w_P);
-    /* start: the lossless solution (f = 1) of the same state and inputs */
-    if (wg_solve(drive_residual, &e, e.b / (e.J_S + e.JR2),
+    /* start: the lossless solution (f = 1) of the same state and inputs, or in a trial
+     * stage the previous solution */
+    if (wg_solve(drive_residual, &e, warm ? m->last_root : e.b / (e.J_S + e.JR2),
                  fabs(m->tau_sun) + fabs(R * m->tau_worm) + 1.0, &x) != 0) {
         model_error(env, "The mesh torque equation has no solution at w_S = %g rad/s, "
                     "tau_worm = %g N.m, tau_sun = %g N.m.", m->w_S, m->tau_worm, m->tau_sun);
         return 1;
     }
+    m->last_root = x;
     wg_gear_from_mesh_torque(&mesh, m->w_S, x, &gear);
     m->w_P = w_P;
     m->phi_P = R * (m->phi_S - m->phi_S_start);
@@ -111,6 +113,16 @@ int model_evaluate(ModelEnv *env, ModelData *m)
     return wg_outputs_finite(env, m);
 }
 
+int model_evaluate(ModelEnv *env, ModelData *m)
+{
+    return evaluate(env, m, 0);
+}
+
+int model_evaluate_trial(ModelEnv *env, ModelData *m)
+{
+    return evaluate(env, m, 1);
+}
+
 int model_derivatives_state_free(const ModelData *m)
 {
     (void)m;  /* the inertias' speeds are states */
@@ -129,7 +141,8 @@ int model_event_update(ModelEnv *env, ModelData *m)
     return 0;
 }
 
-void model_begin_step(ModelData *m)
+int model_begin_step(ModelData *m)
 {
     (void)m;
+    return 0;
 }
