@@ -123,11 +123,14 @@ def write_mutant_source(src_dir: Path, mutation: str) -> Path:
              "#include <stdlib.h>"]
     for inc in includes:
         if inc == "model.c":
-            lines += ["#define model_evaluate wg_unmutated_model_evaluate", '#include "model.c"',
-                      "#undef model_evaluate",
-                      "int model_evaluate(ModelEnv *env, ModelData *m)", "{",
-                      "    const int r = wg_unmutated_model_evaluate(env, m);",
-                      f"    {MUTATIONS[mutation]}", "    return r;", "}"]
+            lines += ["#define model_evaluate wg_unmutated_model_evaluate",
+                      "#define model_evaluate_trial wg_unmutated_model_evaluate_trial",
+                      '#include "model.c"', "#undef model_evaluate", "#undef model_evaluate_trial"]
+            # both entry points: the integrator's trial stages use the second
+            for fn in ("model_evaluate", "model_evaluate_trial"):
+                lines += [f"int {fn}(ModelEnv *env, ModelData *m)", "{",
+                          f"    const int r = wg_unmutated_{fn}(env, m);",
+                          f"    {MUTATIONS[mutation]}", "    return r;", "}"]
         else:
             lines.append(f'#include "{inc}"')
     path = src_dir / "mutant.c"
