@@ -44,7 +44,7 @@ if [ ${#missing[@]} -gt 0 ]; then
     fi
     say "installing ${missing[*]}"
     export DEBIAN_FRONTEND=noninteractive
-    apt-get update -qq
+    apt-get -o DPkg::Lock::Timeout=600 update -qq
     pkgs=()
     for m in "${missing[@]}"; do
         case $m in
@@ -52,16 +52,16 @@ if [ ${#missing[@]} -gt 0 ]; then
             *) pkgs+=("$m") ;;
         esac
     done
-    if ! apt-get install -y -qq --no-install-recommends "${pkgs[@]}" >/dev/null; then
+    if ! apt-get -o DPkg::Lock::Timeout=600 install -y -qq --no-install-recommends "${pkgs[@]}" >/dev/null; then
         # no unversioned libclang-rt-dev here: the versioned one is tried below
         base=()
         for p in "${pkgs[@]}"; do [ "$p" = libclang-rt-dev ] || base+=("$p"); done
-        apt-get install -y -qq --no-install-recommends "${base[@]}" >/dev/null
+        apt-get -o DPkg::Lock::Timeout=600 install -y -qq --no-install-recommends "${base[@]}" >/dev/null
     fi
     if ! have_libfuzzer; then
         # Debian/Ubuntu ship libFuzzer's runtime in libclang-rt-<major>-dev
         major=$(clang --version | sed -n 's/.*clang version \([0-9]*\).*/\1/p' | head -n1)
-        apt-get install -y -qq --no-install-recommends "libclang-rt-${major}-dev" >/dev/null
+        apt-get -o DPkg::Lock::Timeout=600 install -y -qq --no-install-recommends "libclang-rt-${major}-dev" >/dev/null
     fi
     have_libfuzzer || { echo "reliability: clang cannot build a libFuzzer target" >&2; exit 1; }
 fi

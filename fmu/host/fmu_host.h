@@ -3,14 +3,33 @@
  * loads an FMU's shared library (from an unzipped FMU) and resolves every fmi2 function,
  * and reads what a driver needs from modelDescription.xml (GUID, value references, the
  * list of scalar variables).
- * Header-only; POSIX (dlopen). Link with -ldl. Every function is static inline, so a
- * driver that uses only some of them compiles warning-free with -Wall -Wextra.
+ * Header-only; dlopen on POSIX (link with -ldl), LoadLibrary on Windows. The binary is
+ * looked for in binaries/FMU_HOST_PLATFORM (default: this build's own platform). Every
+ * function is static inline, so a driver that uses only some of them compiles
+ * warning-free with -Wall -Wextra.
  */
 #ifndef WORMGEAR_FMU_HOST_H
 #define WORMGEAR_FMU_HOST_H
 
+#ifdef _WIN32
+#include <windows.h>
+#define FMU_HOST_SUFFIX ".dll"
+#ifndef FMU_HOST_PLATFORM
+#define FMU_HOST_PLATFORM "win64"
+#endif
+#else
 #include <dlfcn.h>
+#define FMU_HOST_SUFFIX ".so"
+#ifndef FMU_HOST_PLATFORM
+#if defined(__aarch64__)
+#define FMU_HOST_PLATFORM "aarch64-linux"
+#else
+#define FMU_HOST_PLATFORM "linux64"
+#endif
+#endif
+#endif
 #include <stdarg.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -37,22 +56,38 @@ typedef struct {
 #undef FMU_HOST_FIELD
 } FmuApi;
 
-/* Loads <unzipped>/binaries/linux64/<identifier>.so. Returns 0 on success. */
+#ifdef _WIN32
+static inline void *fmu_host_open(const char *path) { return (void *)LoadLibraryA(path); }
+static inline void *fmu_host_symbol(void *lib, const char *name)
+{
+    return (void *)(intptr_t)GetProcAddress((HMODULE)lib, name);
+}
+static inline void fmu_host_close(void *lib) { FreeLibrary((HMODULE)lib); }
+static inline const char *fmu_host_load_error(void) { return "LoadLibrary failed"; }
+#else
+static inline void *fmu_host_open(const char *path) { return dlopen(path, RTLD_NOW | RTLD_LOCAL); }
+static inline void *fmu_host_symbol(void *lib, const char *name) { return dlsym(lib, name); }
+static inline void fmu_host_close(void *lib) { dlclose(lib); }
+static inline const char *fmu_host_load_error(void) { return dlerror(); }
+#endif
+
+/* Loads <unzipped>/binaries/<FMU_HOST_PLATFORM>/<identifier>.<so|dll>. 0 on success. */
 static inline int fmu_api_load(FmuApi *api, const char *unzipped_dir, const char *identifier)
 {
     char path[4096];
     memset(api, 0, sizeof(*api));
-    snprintf(path, sizeof(path), "%s/binaries/linux64/%s.so", unzipped_dir, identifier);
-    api->library = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    snprintf(path, sizeof(path), "%s/binaries/%s/%s%s", unzipped_dir, FMU_HOST_PLATFORM,
+             identifier, FMU_HOST_SUFFIX);
+    api->library = fmu_host_open(path);
     if (!api->library) {
-        fprintf(stderr, "fmu_host: cannot load %s: %s\n", path, dlerror());
+        fprintf(stderr, "fmu_host: cannot load %s: %s\n", path, fmu_host_load_error());
         return 1;
     }
 #define FMU_HOST_RESOLVE(name)                                                        \
-    *(void **)(&api->name) = dlsym(api->library, "fmi2" #name);                       \
+    *(void **)(&api->name) = fmu_host_symbol(api->library, "fmi2" #name);             \
     if (!api->name) {                                                                 \
         fprintf(stderr, "fmu_host: %s lacks fmi2%s\n", path, #name);                  \
-        dlclose(api->library);                                                        \
+        fmu_host_close(api->library);                                                 \
         api->library = NULL;                                                          \
         return 1;                                                                     \
     }
@@ -63,7 +98,7 @@ static inline int fmu_api_load(FmuApi *api, const char *unzipped_dir, const char
 
 static inline void fmu_api_unload(FmuApi *api)
 {
-    if (api->library) dlclose(api->library);
+    if (api->library) fmu_host_close(api->library);
     api->library = NULL;
 }
 

@@ -150,6 +150,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="compiler flags of the native build (sanitize: ASan + UBSan)")
     g.add_argument("--model", action="append", choices=fmubuild.MODEL_NAMES,
                    help="build only this FMU (repeatable)")
+    g.add_argument("--platform", action="append", metavar="NAME",
+                   help="binaries for this platform (repeatable; linux64, win64, aarch64-linux; "
+                        "default: this machine's and every one whose cross compiler is installed)")
     p.set_defaults(func=cmd_build)
 
     # simulate
@@ -307,9 +310,20 @@ def cmd_build(args) -> int:
             results = fmubuild.build_with_openmodelica(
                 args.out or fmubuild.FMU_ROOT / "build" / "openmodelica", names)
         else:
-            results = fmubuild.build_all(args.out or fmubuild.DEFAULT_OUT, args.variant, names)
+            targets = fmubuild.platforms(args.platform) if args.platform else None
+            if targets is None and args.variant == "release":
+                targets = fmubuild.platforms()
+                missing = [p for p in fmubuild.CROSS_PLATFORMS if p not in targets
+                           and p.folder != fmubuild.platform_dir()]
+                for p in missing:
+                    _say(f"note: no {p.folder} binaries ({p.cc()} is not installed)")
+            results = fmubuild.build_all(args.out or fmubuild.DEFAULT_OUT, args.variant, names,
+                                         targets)
     except (RuntimeError, fmubuild.DeclarationError, FileNotFoundError) as e:
         raise UserError(f"the build failed: {e}") from None
+    if args.tool == "native":
+        folders = ", ".join(t.folder for t in (targets or [fmubuild.native_platform()]))
+        _say(f"binaries: {folders}")
     for r in results:
         _say(f"{r.name:20s} {r.path}  {r.size / 1024:7.1f} kB  {r.seconds:6.2f} s")
     _say(f"built {len(results)} FMU(s) in {sum(r.seconds for r in results):.2f} s")

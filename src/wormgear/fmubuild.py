@@ -398,12 +398,63 @@ def fmi_headers_dir() -> Path:
 
 
 def platform_dir() -> str:
+    """The binaries/ folder of this machine's own build."""
+    import platform as _platform
     import fmpy  # fmpy knows the FMI 2.0 platform folder name (linux64, win64, darwin64)
+    if sys.platform.startswith("linux") and _platform.machine().lower() in ("aarch64", "arm64"):
+        return "aarch64-linux"   # FMI 2.0 has no name of its own for it: the FMI 3.0 tuple
     return fmpy.platform
 
 
 def shared_library_suffix() -> str:
     return {"win32": ".dll", "darwin": ".dylib"}.get(sys.platform, ".so")
+
+
+@dataclasses.dataclass(frozen=True)
+class Platform:
+    """A binaries/ folder the build can fill, and the compiler that fills it."""
+    folder: str
+    compiler: str        # executable name; "" for this machine's own compiler ($CC or cc)
+    suffix: str
+    flags: tuple = ()
+
+    def cc(self) -> str:
+        return self.compiler or os.environ.get("CC", "cc")
+
+    def available(self) -> bool:
+        return shutil.which(self.cc()) is not None
+
+
+# linux64 and win64 are FMI 2.0 platform names; for 64-bit ARM Linux, which FMI 2.0 does
+# not name, the folder is the FMI 3.0 platform tuple aarch64-linux (FMI 2.0.4 lets FMUs use
+# the FMI 3.0 names for platforms it does not list; Reference-FMUs do the same).
+CROSS_PLATFORMS = (
+    Platform("win64", "x86_64-w64-mingw32-gcc", ".dll", ("-s", "-static-libgcc")),
+    Platform("aarch64-linux", "aarch64-linux-gnu-gcc", ".so", ("-fPIC", "-fvisibility=hidden", "-s")),
+)
+
+
+def native_platform() -> Platform:
+    flags = ("-fPIC", "-fvisibility=hidden") if not sys.platform.startswith("win") else ()
+    return Platform(platform_dir(), "", shared_library_suffix(), flags)
+
+
+def platforms(names=None) -> list:
+    """The platforms to build: this machine's own and, unless names are given, every cross
+    platform whose compiler is installed. An unknown or unavailable name is an error."""
+    native = native_platform()
+    known = {native.folder: native, **{p.folder: p for p in CROSS_PLATFORMS}}
+    if names is None:
+        return [native] + [p for p in CROSS_PLATFORMS if p.folder != native.folder and p.available()]
+    out = []
+    for n in names:
+        if n not in known:
+            raise DeclarationError(f"unknown platform {n!r}: choose from {', '.join(known)}")
+        if not known[n].available():
+            raise DeclarationError(f"platform {n}: the compiler {known[n].cc()} is not installed "
+                                   f"(e.g. apt-get install {'gcc-mingw-w64-x86-64' if n == 'win64' else 'gcc-aarch64-linux-gnu'})")
+        out.append(known[n])
+    return out
 
 
 VARIANT_FLAGS = {
@@ -434,10 +485,11 @@ def write_sources(d: Declaration, src_dir: Path) -> None:
 
 
 def compile_binary(src_dir: Path, output: Path, variant: str = "release",
-                   cc: str | None = None) -> None:
-    cc = cc or os.environ.get("CC", "cc")
+                   cc: str | None = None, platform: Platform | None = None) -> None:
+    platform = platform or native_platform()
+    cc = cc or platform.cc()
     output.parent.mkdir(parents=True, exist_ok=True)
-    cmd = [cc, "-std=c99", "-shared", "-fPIC", "-fvisibility=hidden",
+    cmd = [cc, "-std=c99", "-shared", *platform.flags,
            "-Wall", "-Wextra", "-Wpedantic", "-Werror", *VARIANT_FLAGS[variant],
            "-I", str(src_dir), str(src_dir / "all.c"), "-o", str(output), "-lm"]
     result = subprocess.run(cmd, capture_output=True, text=True)
@@ -455,7 +507,9 @@ class BuildResult:
 
 
 def build_fmu(name: str, out_dir: Path = DEFAULT_OUT, variant: str = "release",
-              work_root: Path | None = None) -> BuildResult:
+              work_root: Path | None = None, targets: list | None = None) -> BuildResult:
+    """One FMU with a binary for each target platform (default: this machine's own and
+    every cross platform whose compiler is installed; sanitized builds: this machine's)."""
     t0 = time.perf_counter()
     d = load_declaration(name)
     work = (work_root or out_dir.parent / f"work-{variant}") / name
@@ -464,8 +518,11 @@ def build_fmu(name: str, out_dir: Path = DEFAULT_OUT, variant: str = "release",
     (work / "documentation").mkdir(parents=True)
     write_sources(d, work / "sources")
     (work / "modelDescription.xml").write_text(model_description_xml(d))
-    binary = work / "binaries" / platform_dir() / (name + shared_library_suffix())
-    compile_binary(work / "sources", binary, variant)
+    if targets is None:
+        targets = platforms() if variant == "release" else [native_platform()]
+    for target in targets:
+        binary = work / "binaries" / target.folder / (name + target.suffix)
+        compile_binary(work / "sources", binary, variant, platform=target)
     (work / "documentation" / "index.html").write_text(
         f"<html><body><h1>{d.name}</h1><p>{d.description}</p>"
         "<p>See WormGear's README and docs/ for variables, units and examples.</p>"
@@ -480,8 +537,8 @@ def build_fmu(name: str, out_dir: Path = DEFAULT_OUT, variant: str = "release",
 
 
 def build_all(out_dir: Path = DEFAULT_OUT, variant: str = "release",
-              names=MODEL_NAMES) -> list[BuildResult]:
-    return [build_fmu(n, out_dir, variant) for n in names]
+              names=MODEL_NAMES, targets: list | None = None) -> list[BuildResult]:
+    return [build_fmu(n, out_dir, variant, targets=targets) for n in names]
 
 
 def openmodelica_script(names, out_dir: Path) -> str:

@@ -1,0 +1,159 @@
+"""Each platform's binary computes what the linux64 one does.
+
+One C driver (fmu/host/platform_driver.c) is compiled for linux64 with this machine's
+compiler, for win64 with mingw-w64 and run under wine, and for aarch64-linux and run under
+qemu-aarch64; each loads its platform's binary from the same FMU and runs the same
+scenarios in Co-Simulation and in Model Exchange (explicit Euler). The outputs agree to
+1e-12 relative (the libm of each platform may round tanh and exp differently in the last
+bit; the integrator's error control does not amplify that beyond a few ulps).
+
+Needs gcc-mingw-w64-x86-64 + wine and gcc-aarch64-linux-gnu + qemu-user (.ci/run installs
+them); a platform whose tools are missing is skipped with that reason.
+"""
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import tempfile
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from wormgear import fmubuild
+
+REPO = Path(__file__).resolve().parents[1]
+HOST = REPO / "fmu" / "host"
+
+SCENARIOS = {
+    "SunPlanetWormGear": [
+        dict(params={"frictionModel": 3, "threadType": 2}, inputs={"w_P": 40.0, "w_C": 2.0, "tau_S": -15.0, "Q_flow": 1.0},
+             outputs=["w_S", "tau_P", "P_loss", "T", "E_loss"]),
+    ],
+    "WormDrive": [
+        dict(params={"eta_WG": 0.8, "eta_GW": 0.6, "mu_SC": 0.02}, inputs={"tau_worm": 2.0, "tau_sun": -5.0, "Q_flow": 0.0},
+             outputs=["w_S", "tau_P", "P_loss", "E_loss", "W_in"]),
+        dict(params={"frictionParameterization": 1, "alpha": 0.349, "lambda": 0.0524, "k": 0.06, "p_th": 1e-3},
+             inputs={"tau_worm": 0.0, "tau_sun": -50.0, "Q_flow": 0.0}, outputs=["w_S", "f_mesh"]),
+    ],
+    "TorsenT1": [
+        dict(params={"mu_WC": 0.002, "mu_SC": 0.01, "J_R": 60.0, "J_L": 1.2},
+             inputs={"tau_case": 500.0, "tau_left": -60.0, "tau_right": -50.0},
+             outputs=["w_L", "w_R", "bias_ratio", "P_loss", "W_in"]),
+        dict(params={"eta_GW": -0.1, "J_R": 60.0, "J_L": 1.2},
+             inputs={"tau_case": 400.0, "tau_left": -60.0, "tau_right": -300.0},
+             outputs=["w_L", "w_R", "locked", "tau_axle_L"]),
+    ],
+}
+MODES = [("cs", 0.01, 100), ("me", 1e-3, 200)]
+
+
+def _args(sc):
+    out = []
+    for k, v in sc["params"].items():
+        out += ["-p", f"{k}={v!r}"]
+    for k, v in sc["inputs"].items():
+        out += ["-u", f"{k}={v!r}"]
+    for k in sc["outputs"]:
+        out += ["-o", k]
+    return out
+
+
+def _tool(name):
+    return shutil.which(name)
+
+
+PLATFORMS = {
+    "linux64": dict(cc=os.environ.get("CC", "cc"), exe="platform_driver", runner=[], needs=[]),
+    "win64": dict(cc="x86_64-w64-mingw32-gcc", exe="platform_driver.exe",
+                  runner=[shutil.which("wine") or "wine64"],
+                  needs=[shutil.which("wine") and "wine" or "wine64"]),
+    "aarch64-linux": dict(cc="aarch64-linux-gnu-gcc", exe="platform_driver_arm",
+                          runner=["qemu-aarch64", "-L", "/usr/aarch64-linux-gnu"],
+                          needs=["qemu-aarch64"]),
+}
+
+
+@pytest.fixture(scope="module")
+def unzipped(fmu_paths):
+    root = Path(tempfile.mkdtemp(prefix="platforms_"))
+    out = {}
+    for name, path in fmu_paths.items():
+        d = root / name
+        with zipfile.ZipFile(path) as z:
+            z.extractall(d)
+        out[name] = d
+    yield out
+    shutil.rmtree(root, ignore_errors=True)
+
+
+@pytest.fixture(scope="module")
+def drivers(tmp_path_factory):
+    """The driver compiled for every platform whose tools are here (else the reason)."""
+    work = tmp_path_factory.mktemp("drivers")
+    built = {}
+    for folder, p in PLATFORMS.items():
+        missing = [t for t in [p["cc"], *p["needs"]] if not _tool(t)]
+        if missing:
+            built[folder] = f"{', '.join(missing)} not installed"
+            continue
+        exe = work / p["exe"]
+        cmd = [p["cc"], "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror",
+               f'-DFMU_HOST_PLATFORM="{folder}"', "-I", str(HOST),
+               "-I", str(fmubuild.fmi_headers_dir()), str(HOST / "platform_driver.c"),
+               "-o", str(exe), "-lm"]
+        if folder != "win64":
+            cmd.append("-ldl")
+        else:
+            cmd.append("-static")
+        r = subprocess.run(cmd, capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr
+        built[folder] = exe
+    return built
+
+
+def run(drivers, folder, unzipped_dir, name, mode, h, n, sc):
+    exe = drivers[folder]
+    if isinstance(exe, str):
+        pytest.skip(f"{folder}: {exe}")
+    env = dict(os.environ, WINEDEBUG="-all")
+    cmd = [*PLATFORMS[folder]["runner"], str(exe), str(unzipped_dir), name, mode, repr(h), str(n),
+           *_args(sc)]
+    r = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
+    assert r.returncode == 0, f"{folder}: {r.stdout[-500:]}{r.stderr[-2000:]}"
+    return np.loadtxt(r.stdout.splitlines(), ndmin=2)
+
+
+CASES = [(name, i, mode) for name, scs in SCENARIOS.items() for i in range(len(scs)) for mode in MODES]
+
+
+@pytest.mark.parametrize("name,index,mode", CASES,
+                         ids=[f"{n}-{i}-{m[0]}" for n, i, m in CASES])
+@pytest.mark.parametrize("folder", ["win64", "aarch64-linux"])
+def test_binary_matches_linux64(unzipped, drivers, folder, name, index, mode):
+    sc = SCENARIOS[name][index]
+    kind, h, n = mode
+    binaries = unzipped[name] / "binaries"
+    if not (binaries / folder).is_dir():
+        pytest.skip(f"the FMU has no {folder} binaries (its cross compiler was not installed "
+                    "when it was built)")
+    ref = run(drivers, "linux64", unzipped[name], name, kind, h, n, sc)
+    got = run(drivers, folder, unzipped[name], name, kind, h, n, sc)
+    assert got.shape == ref.shape
+    scale = np.maximum(np.abs(ref).max(axis=0), 1e-300)
+    rel = np.abs(got - ref).max(axis=0) / scale
+    print(f"\n{folder} {name}[{index}] {kind}: largest relative deviation {rel.max():.1e}")
+    assert rel.max() <= 1e-12, dict(zip(["time", *sc["outputs"]], rel))
+    assert np.ptp(ref[:, 1:], axis=0).max() > 0              # the scenario moves
+
+
+def test_every_fmu_carries_the_platforms_it_was_built_for(fmu_paths):
+    expected = {p.folder for p in fmubuild.platforms()}
+    for name, path in fmu_paths.items():
+        with zipfile.ZipFile(path) as z:
+            folders = {Path(n).parts[1] for n in z.namelist()
+                       if n.startswith("binaries/") and len(Path(n).parts) > 2}
+        assert folders >= expected, (name, folders)
+        assert Path(path).stat().st_size <= 200 * 1024, name
