@@ -15,6 +15,9 @@ def pytest_addoption(parser):
     parser.addoption("--fmu-dir", action="store", default=None,
                      help="directory with SunPlanetWormGear.fmu, WormDrive.fmu, TorsenT1.fmu "
                           "to test instead of building them from the sources")
+    parser.addoption("--fmu3-dir", action="store", default=None,
+                     help="directory with the FMI 3.0 FMUs to test (default: the FMI 3.0 set "
+                          "built with the FMI 2.0 one; none with --fmu-dir)")
 
 
 @pytest.fixture(scope="session")
@@ -32,5 +35,39 @@ def fmu_dir(request, tmp_path_factory) -> Path:
 
 
 @pytest.fixture(scope="session")
-def fmu_paths(fmu_dir) -> dict:
+def fmu3_dir(request, fmu_dir):
+    """The FMI 3.0 FMUs, or None (FMUs from elsewhere given without an FMI 3.0 set)."""
+    given = request.config.getoption("--fmu3-dir")
+    if given:
+        return Path(given).resolve()
+    if request.config.getoption("--fmu-dir"):
+        return None
+    return fmubuild.fmi3_dir(fmu_dir)
+
+
+@pytest.fixture(scope="session")
+def fmu2_paths(fmu_dir) -> dict:
     return {n: str(fmu_dir / f"{n}.fmu") for n in fmubuild.MODEL_NAMES}
+
+
+@pytest.fixture(scope="session")
+def fmu_paths(fmu2_paths) -> dict:
+    """The FMI 2.0 FMUs (modules that run on both versions override this)."""
+    return fmu2_paths
+
+
+@pytest.fixture(scope="session")
+def fmu3_paths(fmu3_dir) -> dict:
+    if fmu3_dir is None:
+        pytest.skip("no FMI 3.0 FMUs: --fmu-dir was given without --fmu3-dir")
+    return {n: str(fmu3_dir / f"{n}.fmu") for n in fmubuild.MODEL_NAMES}
+
+
+def fmi_versions_fixture():
+    """A module-level `fmu_paths` that runs the module's tests on the FMI 2.0 and the
+    FMI 3.0 FMUs (`fmu_paths = fmi_versions_fixture()` in a test module)."""
+    @pytest.fixture(params=["2.0", "3.0"], ids=["fmi2", "fmi3"])
+    def fmu_paths(request):
+        name = "fmu2_paths" if request.param == "2.0" else "fmu3_paths"
+        return request.getfixturevalue(name)
+    return fmu_paths

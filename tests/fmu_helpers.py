@@ -8,6 +8,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE,
                        fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 from fmpy.fmi1 import calloc, free
+from fmpy.fmi3 import FMU3Model, FMU3Slave
 
 
 class LogCapture:
@@ -27,13 +28,18 @@ class LogCapture:
     def _log(self, env, instance, status, category, message):
         self.records.append((status, category.decode(), message.decode()))
 
+    def log3(self, env, status, category, message):
+        """The FMI 3.0 logger: no instance name, the message already formatted."""
+        self.records.append((status, category.decode(), message.decode()))
+
     @property
     def text(self) -> str:
         return "\n".join(r[2] for r in self.records)
 
 
 class Instance:
-    """One instantiated FMU (CS or ME), with start values set by name."""
+    """One instantiated FMU (CS or ME, FMI 2.0 or 3.0), with start values set by name. For
+    FMI 3.0 the same names map Real to Float64, Integer to Int32, enumerations to Int64."""
 
     _unzipped: dict = {}
 
@@ -44,13 +50,20 @@ class Instance:
                                             read_model_description(fmu_path))
         unzipdir, md = Instance._unzipped[fmu_path]
         self.md = md
+        self.fmi3 = md.fmiVersion.startswith("3")
         self.variables = {v.name: v for v in md.modelVariables}
-        cls = FMU2Slave if kind == "CS" else FMU2Model
+        if self.fmi3:
+            cls = FMU3Slave if kind == "CS" else FMU3Model
+        else:
+            cls = FMU2Slave if kind == "CS" else FMU2Model
         ident = (md.coSimulation if kind == "CS" else md.modelExchange).modelIdentifier
         self.fmu = cls(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=ident,
                        instanceName=instance_name)
         self.log = LogCapture()
-        self.fmu.instantiate(callbacks=self.log.callbacks, loggingOn=logging_on)
+        if self.fmi3:
+            self.fmu.instantiate(loggingOn=logging_on, logMessage=self.log.log3)
+        else:
+            self.fmu.instantiate(callbacks=self.log.callbacks, loggingOn=logging_on)
         self.kind = kind
         if start_values:
             self.set(start_values)
@@ -61,12 +74,15 @@ class Instance:
     def set(self, values: dict) -> None:
         for name, value in values.items():
             v = self.variables[name]
-            if v.type == "Real":
-                self.fmu.setReal([v.valueReference], [float(value)])
-            elif v.type in ("Integer", "Enumeration"):
-                self.fmu.setInteger([v.valueReference], [int(value)])
+            vr = [v.valueReference]
+            if v.type in ("Real", "Float64"):
+                (self.fmu.setFloat64 if self.fmi3 else self.fmu.setReal)(vr, [float(value)])
+            elif v.type == "Enumeration" and self.fmi3:
+                self.fmu.setInt64(vr, [int(value)])
+            elif v.type in ("Integer", "Int32", "Enumeration"):
+                (self.fmu.setInt32 if self.fmi3 else self.fmu.setInteger)(vr, [int(value)])
             elif v.type == "Boolean":
-                self.fmu.setBoolean([v.valueReference], [bool(value)])
+                self.fmu.setBoolean(vr, [bool(value)])
             else:
                 raise TypeError(name)
 
@@ -74,19 +90,33 @@ class Instance:
         out = []
         for name in names:
             v = self.variables[name]
-            if v.type == "Real":
-                out.append(self.fmu.getReal([v.valueReference])[0])
+            vr = [v.valueReference]
+            if v.type in ("Real", "Float64"):
+                out.append((self.fmu.getFloat64 if self.fmi3 else self.fmu.getReal)(vr)[0])
             elif v.type == "Boolean":
-                out.append(int(self.fmu.getBoolean([v.valueReference])[0]))
+                out.append(int(self.fmu.getBoolean(vr)[0]))
+            elif v.type == "Enumeration" and self.fmi3:
+                out.append(self.fmu.getInt64(vr)[0])
             else:
-                out.append(self.fmu.getInteger([v.valueReference])[0])
+                out.append((self.fmu.getInt32 if self.fmi3 else self.fmu.getInteger)(vr)[0])
         return out[0] if len(out) == 1 else out
 
+    def start_initialization(self, start_time: float = 0.0) -> None:
+        """Up to initialization mode (FMI 2.0: setupExperiment first)."""
+        if self.fmi3:
+            self.fmu.enterInitializationMode(startTime=start_time)
+        else:
+            self.fmu.setupExperiment(startTime=start_time)
+            self.fmu.enterInitializationMode()
+
     def initialize(self, start_time: float = 0.0) -> None:
-        self.fmu.setupExperiment(startTime=start_time)
-        self.fmu.enterInitializationMode()
+        self.start_initialization(start_time)
         self.fmu.exitInitializationMode()
         if self.kind == "ME":
+            if self.fmi3:
+                self.fmu.updateDiscreteStates()
+            else:
+                self.fmu.newDiscreteStates()
             self.fmu.enterContinuousTimeMode()
         self.time = start_time
 

@@ -6,6 +6,7 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 
 from fmu_helpers import Instance, co_simulate
+from conftest import fmi_versions_fixture
 from wormgear import oracle
 from wormgear.oracle import GearParameters
 
@@ -28,6 +29,9 @@ GEAR_CASES = {
 W_P = [-50.0, -3.0, 0.0, 0.7, 40.0]
 W_C = [-2.0, 0.0, 5.0]
 TAU_S = [-30.0, -0.01, 0.0, 12.0]
+
+# every test of this module runs on the FMI 2.0 and on the FMI 3.0 FMUs
+fmu_paths = fmi_versions_fixture()
 
 
 def with_thread(p: GearParameters, thread: int) -> GearParameters:

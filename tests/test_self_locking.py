@@ -18,11 +18,15 @@ from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 
 from fmu_helpers import Instance, co_simulate
+from conftest import fmi_versions_fixture
 from wormgear import oracle
 
 TORSEN_OUT = ["w_C", "w_d", "w_L", "w_R", "tau_axle_L", "tau_axle_R", "bias_ratio", "locked",
               "E_kin", "W_in", "E_loss", "P_loss", "tau_case_drive"]
 SPLIT = dict(J_C=0.05, J_L=1.2, J_R=60.0, eta_WG=0.75)
+
+# every test of this module runs on the FMI 2.0 and on the FMI 3.0 FMUs
+fmu_paths = fmi_versions_fixture()
 
 
 def stepped_inputs(ramp=0.2):
@@ -79,8 +83,7 @@ def test_self_locking_torsen_in_speed_drive_follows_the_case(fmu_paths):
 
 def test_self_locking_torsen_cannot_start_slipping(fmu_paths):
     with Instance(fmu_paths["TorsenT1"], "CS", dict(eta_GW=-0.1, w_d_start=2.0)) as inst:
-        inst.fmu.setupExperiment(startTime=0.0)
-        inst.fmu.enterInitializationMode()
+        inst.start_initialization()
         with pytest.raises(Exception):
             inst.fmu.exitInitializationMode()
         assert "w_d_start = 2" in inst.log.text and "eta_GW = -0.1 <= 0" in inst.log.text
@@ -160,8 +163,7 @@ def test_three_root_worm_drive_is_rejected_naming_the_parameters(fmu_paths):
     p = oracle.GearParameters(eta_WG=0.45, eta_GW=-0.22)
     assert not oracle.worm_drive_well_posed(p, 0.001, 2.5)
     with Instance(fmu_paths["WormDrive"], "ME", dict(eta_WG=0.45, eta_GW=-0.22, J_S=2.5, J_P=0.001)) as inst:
-        inst.fmu.setupExperiment(startTime=0.0)
-        inst.fmu.enterInitializationMode()
+        inst.start_initialization()
         with pytest.raises(Exception):
             inst.fmu.exitInitializationMode()
         for name in ("J_S = 2.5", "J_P = 0.001", "ratio = 25", "eta_WG = 0.45", "eta_GW = -0.22",
@@ -181,8 +183,7 @@ def test_worm_drive_accepts_exactly_the_unique_sets(fmu_paths, eta_WG, eta_GW):
             continue
         with Instance(fmu_paths["WormDrive"], "CS", dict(eta_WG=eta_WG, eta_GW=eta_GW, J_S=J_S,
                                                          J_P=J_P, ratio=ratio)) as inst:
-            inst.fmu.setupExperiment(startTime=0.0)
-            inst.fmu.enterInitializationMode()
+            inst.start_initialization()
             if accepted:
                 inst.fmu.exitInitializationMode()
             else:
@@ -211,12 +212,15 @@ def test_stiff_creep_is_exact_and_cheap(fmu_paths):
 def me_instance(path, start_values, inputs):
     inst = Instance(path, "ME", start_values)
     inst.set(inputs)
-    inst.fmu.setupExperiment(startTime=0.0)
-    inst.fmu.enterInitializationMode()
-    inst.fmu.exitInitializationMode()
-    inst.fmu.newDiscreteStates()
-    inst.fmu.enterContinuousTimeMode()
+    inst.initialize()
     return inst
+
+
+def get_derivatives(inst, dx, nx):
+    if inst.fmi3:
+        inst.fmu.getContinuousStateDerivatives(dx, nx)
+    else:
+        inst.fmu.getDerivatives(dx, nx)
 
 
 def derivatives(inst, t, x, u):
@@ -226,7 +230,7 @@ def derivatives(inst, t, x, u):
     xs = (ctypes.c_double * nx)(*x)
     inst.fmu.setContinuousStates(xs, nx)
     dx = (ctypes.c_double * nx)()
-    inst.fmu.getDerivatives(dx, nx)
+    get_derivatives(inst, dx, nx)
     return bytes(dx)
 
 
@@ -263,12 +267,12 @@ def test_model_exchange_discards_a_point_without_solution(fmu_paths):
         inst.fmu.setContinuousStates(bad, nx)
         dx = (ctypes.c_double * nx)()
         with pytest.raises(FMICallException) as failure:
-            inst.fmu.getDerivatives(dx, nx)
-        assert failure.value.status == 2   # fmi2Discard, not fmi2Error
+            get_derivatives(inst, dx, nx)
+        assert failure.value.status == 2   # fmi2Discard / fmi3Discard, not an error
         assert "no solution at t" in inst.log.text
         good = (ctypes.c_double * nx)(1.0, 0.0, 293.15, 0.0, 0.0, 0.0)
         inst.fmu.setContinuousStates(good, nx)
-        inst.fmu.getDerivatives(dx, nx)
+        get_derivatives(inst, dx, nx)
         assert all(math.isfinite(v) for v in dx)
 
 

@@ -10,6 +10,7 @@ zips binary, sources and model description into <Name>.fmu.
 
 from __future__ import annotations
 
+import concurrent.futures
 import dataclasses
 import datetime
 import os
@@ -96,6 +97,7 @@ class Scalar:
     nominal: float | None = None
     is_state: bool = False
     derivative_of: int | None = None   # 1-based index of the state (for der(x))
+    event_indicator: bool = False
 
     @property
     def initial(self) -> str | None:
@@ -112,7 +114,7 @@ class Declaration:
     stop_time: float
     step_size: float
     tolerance: float
-    nz: int               # number of event indicators
+    nz: int               # number of event indicators (variables with event_indicator = true)
     enumerations: dict
     scalars: list
     fields: list          # (c_type, field declarator, comment) of the ModelData struct
@@ -187,7 +189,8 @@ def load_declaration(name: str, models_dir: Path = MODELS_DIR) -> Declaration:
             s = Scalar(fmi_name, field, base, declared, causality, variability, st,
                        v.get("unit") if v.get("unit") != "1" else None,
                        v.get("displayUnit"), comment, v.get("nominal"),
-                       is_state=bool(v.get("state", False)))
+                       is_state=bool(v.get("state", False)),
+                       event_indicator=bool(v.get("event_indicator", False)))
             scalars.append(s)
             if s.is_state:
                 if base != "Real" or size is not None:
@@ -213,7 +216,8 @@ def load_declaration(name: str, models_dir: Path = MODELS_DIR) -> Declaration:
             raise DeclarationError(f"{name}: {s.name} has unit {s.unit} with no definition")
     return Declaration(name, model["guid"], model.get("description", ""),
                        float(model.get("stop_time", 1.0)), float(model.get("step_size", 1e-3)),
-                       float(model.get("tolerance", 1e-8)), int(model.get("event_indicators", 0)),
+                       float(model.get("tolerance", 1e-8)),
+                       sum(1 for s in scalars if s.event_indicator),
                        enums, scalars, fields, states, derivatives)
 
 
@@ -316,6 +320,106 @@ def model_description_xml(d: Declaration) -> str:
     return "\n".join(out) + "\n"
 
 
+FMI3_TYPE = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean",
+             "Enumeration": "Enumeration"}
+
+
+def time_value_reference(d: Declaration) -> int:
+    """FMI 3.0 lists the independent variable: it gets the first free value reference."""
+    return len(d.scalars)
+
+
+def model_description_xml3(d: Declaration) -> str:
+    """The FMI 3.0 model description of the same declaration: FMI 3 types (Float64, Int32,
+    Boolean, Enumeration), the same value references, units and enumerations, the
+    independent variable time, and event indicators as variables."""
+    now = datetime.datetime.now(datetime.timezone.utc).replace(microsecond=0)
+    vr_of = {id(s): vr for vr, s in enumerate(d.scalars)}
+    out = ['<?xml version="1.0" encoding="UTF-8"?>']
+    out.append(
+        f'<fmiModelDescription fmiVersion="3.0" modelName="{d.name}" instantiationToken="{d.guid}"'
+        f' description={quoteattr(d.description)} version="{VERSION}"'
+        f' generationTool="WormGear fmubuild" generationDateAndTime="{now.isoformat().replace("+00:00", "Z")}"'
+        ' variableNamingConvention="structured">')
+    common = 'canGetAndSetFMUState="true" canSerializeFMUState="true"'
+    out.append(f'  <ModelExchange modelIdentifier="{d.name}" {common}'
+               ' needsCompletedIntegratorStep="false"/>')
+    out.append(f'  <CoSimulation modelIdentifier="{d.name}" {common}'
+               ' canHandleVariableCommunicationStepSize="true" hasEventMode="false"/>')
+    used_units = sorted({s.unit for s in d.scalars if s.unit})
+    out.append("  <UnitDefinitions>")
+    for u in used_units:
+        base, displays = UNITS[u]
+        attrs = " ".join(f'{k}="{v}"' for k, v in base.items())
+        out.append(f'    <Unit name="{u}">')
+        out.append(f"      <BaseUnit {attrs}/>")
+        for disp in displays:
+            offset = f' offset="{disp[2]!r}"' if len(disp) > 2 else ""
+            out.append(f'      <DisplayUnit name="{disp[0]}" factor="{disp[1]!r}"{offset}/>')
+        out.append("    </Unit>")
+    out.append("  </UnitDefinitions>")
+    out.append("  <TypeDefinitions>")
+    for e in d.enumerations.values():
+        out.append(f'    <EnumerationType name="{e.name}">')
+        for i, (lit, desc) in enumerate(e.items, start=1):
+            out.append(f'      <Item name="{lit}" value="{i}" description={quoteattr(desc)}/>')
+        out.append("    </EnumerationType>")
+    out.append("  </TypeDefinitions>")
+    out.append("  <LogCategories>")
+    for cat, desc in LOG_CATEGORIES:
+        out.append(f'    <Category name="{cat}" description="{desc}"/>')
+    out.append("  </LogCategories>")
+    out.append(f'  <DefaultExperiment startTime="0.0" stopTime="{d.stop_time!r}"'
+               f' tolerance="{d.tolerance!r}" stepSize="{d.step_size!r}"/>')
+    out.append("  <ModelVariables>")
+    out.append(f'    <Float64 name="time" valueReference="{time_value_reference(d)}" '
+               'causality="independent" variability="continuous" description="Simulation time"/>')
+    for vr, s in enumerate(d.scalars):
+        attrs = [f"name={quoteattr(s.name)}", f'valueReference="{vr}"']
+        if s.declared_type:
+            attrs.append(f'declaredType="{s.declared_type}"')
+        attrs += [f'causality="{s.causality}"', f'variability="{s.variability}"']
+        if s.initial:
+            attrs.append(f'initial="{s.initial}"')
+        attrs.append(f"description={quoteattr(s.description)}")
+        if s.unit:
+            attrs.append(f'unit="{s.unit}"')
+        if s.display_unit:
+            attrs.append(f'displayUnit="{s.display_unit}"')
+        if s.nominal is not None:
+            attrs.append(f'nominal="{s.nominal!r}"')
+        if s.derivative_of is not None:
+            attrs.append(f'derivative="{vr_of[id(d.scalars[s.derivative_of - 1])]}"')
+        if s.start is not None:
+            attrs.append(f'start="{_fmt(float(s.start) if s.base_type == "Real" else s.start)}"')
+        out.append(f"    <{FMI3_TYPE[s.base_type]} {' '.join(attrs)}/>")
+    out.append("  </ModelVariables>")
+    out.append("  <ModelStructure>")
+    for s in d.scalars:
+        if s.causality == "output":
+            out.append(f'    <Output valueReference="{vr_of[id(s)]}"/>')
+    for s in d.derivatives:
+        out.append(f'    <ContinuousStateDerivative valueReference="{vr_of[id(s)]}"/>')
+    for s in d.scalars:
+        if ((s.causality == "output" and s.initial == "calculated")
+                or s.causality == "calculatedParameter" or s.derivative_of is not None):
+            out.append(f'    <InitialUnknown valueReference="{vr_of[id(s)]}"/>')
+    for s in d.scalars:
+        if s.event_indicator:
+            out.append(f'    <EventIndicator valueReference="{vr_of[id(s)]}"/>')
+    out.append("  </ModelStructure>")
+    out.append("</fmiModelDescription>")
+    return "\n".join(out) + "\n"
+
+
+def build_description_xml3(d: Declaration) -> str:
+    """sources/buildDescription.xml of an FMI 3.0 source FMU: one translation unit."""
+    return ('<?xml version="1.0" encoding="UTF-8"?>\n<fmiBuildDescription fmiVersion="3.0">\n'
+            f'  <BuildConfiguration modelIdentifier="{d.name}">\n'
+            '    <SourceFileSet language="C99">\n      <SourceFile name="all3.c"/>\n'
+            '    </SourceFileSet>\n  </BuildConfiguration>\n</fmiBuildDescription>\n')
+
+
 # --------------------------------------------------------------------------- C side
 
 def _c_ident(s: Scalar) -> str:
@@ -390,6 +494,27 @@ def all_c(d: Declaration) -> str:
     return "\n".join(lines) + "\n"
 
 
+def fmi2_function_names() -> list[str]:
+    """Every function fmi2Functions.h declares."""
+    import re
+    text = (fmi_headers_dir() / "fmi2Functions.h").read_text()
+    return re.findall(r"^#define (fmi2\w+)\s+fmi2FullName", text, re.M)
+
+
+def all3_c(d: Declaration) -> str:
+    """The FMI 3.0 translation unit: the same model, physics and solver; the FMI 2.0 layer
+    with its functions renamed wg2_fmi2... (not exported: they are the FMI 3.0 layer's
+    engine, not this FMU's interface)."""
+    lines = [f"/* {d.name} as an FMI 3.0 FMU: one translation unit, compiled with no defines. */",
+             '#include "model_data.c"', '#include "model.c"']
+    lines += [f'#include "{src}"' for src in LAYER_SOURCES if src != "fmi2_layer.c"]
+    lines.append('#include "fmi2Functions.h"')
+    for name in fmi2_function_names():
+        lines += [f"#undef {name}", f"#define {name} wg2_{name}"]
+    lines += ['#include "fmi2_layer.c"', '#include "fmi3_layer.c"']
+    return "\n".join(lines) + "\n"
+
+
 # --------------------------------------------------------------------------- build
 
 def fmi_headers_dir() -> Path:
@@ -418,6 +543,11 @@ class Platform:
     suffix: str
     flags: tuple = ()
 
+    @property
+    def folder3(self) -> str:
+        """The FMI 3.0 platform tuple of the same binaries."""
+        return FMI3_FOLDERS.get(self.folder, self.folder)
+
     def cc(self) -> str:
         return self.compiler or os.environ.get("CC", "cc")
 
@@ -428,6 +558,8 @@ class Platform:
 # linux64 and win64 are FMI 2.0 platform names; for 64-bit ARM Linux, which FMI 2.0 does
 # not name, the folder is the FMI 3.0 platform tuple aarch64-linux (FMI 2.0.4 lets FMUs use
 # the FMI 3.0 names for platforms it does not list; Reference-FMUs do the same).
+FMI3_FOLDERS = {"linux64": "x86_64-linux", "win64": "x86_64-windows", "darwin64": "x86_64-darwin",
+                "aarch64-linux": "aarch64-linux"}
 CROSS_PLATFORMS = (
     Platform("win64", "x86_64-w64-mingw32-gcc", ".dll", ("-s", "-static-libgcc")),
     Platform("aarch64-linux", "aarch64-linux-gnu-gcc", ".so", ("-fPIC", "-fvisibility=hidden", "-s")),
@@ -484,14 +616,26 @@ def write_sources(d: Declaration, src_dir: Path) -> None:
         shutil.copy(fmi_headers_dir() / h, src_dir / h)
 
 
+def write_sources3(d: Declaration, src_dir: Path) -> None:
+    """The FMI 3.0 FMU's sources: those of the FMI 2.0 one plus its layer and headers."""
+    write_sources(d, src_dir)
+    (src_dir / "all3.c").write_text(all3_c(d))
+    (src_dir / "buildDescription.xml").write_text(build_description_xml3(d))
+    shutil.copy(FMU_ROOT / "src" / "fmi3_layer.c", src_dir / "fmi3_layer.c")
+    for h in ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h"):
+        shutil.copy(fmi_headers_dir() / h, src_dir / h)
+
+
 def compile_binary(src_dir: Path, output: Path, variant: str = "release",
-                   cc: str | None = None, platform: Platform | None = None) -> None:
+                   cc: str | None = None, platform: Platform | None = None,
+                   unit: str = "all.c") -> None:
+    """One shared library from one translation unit (all.c: FMI 2.0, all3.c: FMI 3.0)."""
     platform = platform or native_platform()
     cc = cc or platform.cc()
     output.parent.mkdir(parents=True, exist_ok=True)
     cmd = [cc, "-std=c99", "-shared", *platform.flags,
            "-Wall", "-Wextra", "-Wpedantic", "-Werror", *VARIANT_FLAGS[variant],
-           "-I", str(src_dir), str(src_dir / "all.c"), "-o", str(output), "-lm"]
+           "-I", str(src_dir), str(src_dir / unit), "-o", str(output), "-lm"]
     result = subprocess.run(cmd, capture_output=True, text=True)
     if result.returncode != 0:
         raise RuntimeError(f"compiling {src_dir.parent.name} failed:\n{' '.join(cmd)}\n"
@@ -506,13 +650,24 @@ class BuildResult:
     seconds: float
 
 
+def _zip(work: Path, fmu_path: Path) -> None:
+    fmu_path.parent.mkdir(parents=True, exist_ok=True)
+    with zipfile.ZipFile(fmu_path, "w", zipfile.ZIP_DEFLATED) as z:
+        for f in sorted(work.rglob("*")):
+            if f.is_file():
+                z.write(f, f.relative_to(work).as_posix())
+
+
 def build_fmu(name: str, out_dir: Path = DEFAULT_OUT, variant: str = "release",
-              work_root: Path | None = None, targets: list | None = None) -> BuildResult:
+              work_root: Path | None = None, targets: list | None = None,
+              out_dir3: Path | None = None) -> BuildResult:
     """One FMU with a binary for each target platform (default: this machine's own and
-    every cross platform whose compiler is installed; sanitized builds: this machine's)."""
+    every cross platform whose compiler is installed; sanitized builds: this machine's).
+    With out_dir3, the FMI 3.0 FMU of the same declaration and sources goes there too."""
     t0 = time.perf_counter()
     d = load_declaration(name)
-    work = (work_root or out_dir.parent / f"work-{variant}") / name
+    root = work_root or out_dir.parent / f"work-{variant}"
+    work = root / name
     if work.exists():
         shutil.rmtree(work)
     (work / "documentation").mkdir(parents=True)
@@ -520,25 +675,44 @@ def build_fmu(name: str, out_dir: Path = DEFAULT_OUT, variant: str = "release",
     (work / "modelDescription.xml").write_text(model_description_xml(d))
     if targets is None:
         targets = platforms() if variant == "release" else [native_platform()]
-    for target in targets:
-        binary = work / "binaries" / target.folder / (name + target.suffix)
-        compile_binary(work / "sources", binary, variant, platform=target)
+    jobs = [(work / "sources", work / "binaries" / t.folder / (name + t.suffix), t, "all.c")
+            for t in targets]
+    work3 = root / f"{name}-fmi3"
+    if out_dir3 is not None:
+        if work3.exists():
+            shutil.rmtree(work3)
+        write_sources3(d, work3 / "sources")
+        (work3 / "modelDescription.xml").write_text(model_description_xml3(d))
+        jobs += [(work3 / "sources", work3 / "binaries" / t.folder3 / (name + t.suffix), t, "all3.c")
+                 for t in targets]
+    # the compilers run side by side (each is one process on one translation unit)
+    with concurrent.futures.ThreadPoolExecutor(max_workers=os.cpu_count() or 2) as pool:
+        for f in [pool.submit(compile_binary, src, out, variant, platform=t, unit=unit)
+                  for src, out, t, unit in jobs]:
+            f.result()
     (work / "documentation" / "index.html").write_text(
         f"<html><body><h1>{d.name}</h1><p>{d.description}</p>"
         "<p>See WormGear's README and docs/ for variables, units and examples.</p>"
         "</body></html>\n")
-    out_dir.mkdir(parents=True, exist_ok=True)
     fmu_path = out_dir / f"{name}.fmu"
-    with zipfile.ZipFile(fmu_path, "w", zipfile.ZIP_DEFLATED) as z:
-        for f in sorted(work.rglob("*")):
-            if f.is_file():
-                z.write(f, f.relative_to(work).as_posix())
+    _zip(work, fmu_path)
+    if out_dir3 is not None:
+        shutil.copytree(work / "documentation", work3 / "documentation")
+        _zip(work3, out_dir3 / f"{name}.fmu")
     return BuildResult(name, fmu_path, fmu_path.stat().st_size, time.perf_counter() - t0)
 
 
+def fmi3_dir(out_dir: Path) -> Path:
+    """Where the FMI 3.0 set of a build goes: beside the FMI 2.0 one (fmus -> fmus3)."""
+    return out_dir.parent / (out_dir.name + "3")
+
+
 def build_all(out_dir: Path = DEFAULT_OUT, variant: str = "release",
-              names=MODEL_NAMES, targets: list | None = None) -> list[BuildResult]:
-    return [build_fmu(n, out_dir, variant, targets=targets) for n in names]
+              names=MODEL_NAMES, targets: list | None = None,
+              fmi3: bool = True) -> list[BuildResult]:
+    """Every FMU as FMI 2.0 into out_dir and, with fmi3, as FMI 3.0 into fmi3_dir(out_dir)."""
+    out3 = fmi3_dir(out_dir) if fmi3 else None
+    return [build_fmu(n, out_dir, variant, targets=targets, out_dir3=out3) for n in names]
 
 
 def openmodelica_script(names, out_dir: Path) -> str:

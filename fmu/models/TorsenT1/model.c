@@ -366,6 +366,8 @@ static int evaluate(ModelEnv *env, ModelData *m, int warm)
     m->der_E_loss = m->P_loss;
     m->der_E_heat = thermal ? m->Q_flow : 0.0;
     m->der_W_in = m->tau_case_drive * w_C + m->tau_left * m->w_L + m->tau_right * m->w_R;
+    /* locked: the friction reserve; slipping: the slip in its direction; smooth: none */
+    m->mode_indicator = !m->stick_slip ? 1.0 : (m->locked ? m->lock_reserve : d * m->slip_dir);
     return wg_outputs_finite(env, m);
 }
 
@@ -381,8 +383,7 @@ int model_evaluate_trial(ModelEnv *env, ModelData *m)
 
 void model_event_indicators(const ModelData *m, double z[])
 {
-    /* locked: the friction reserve; slipping: the slip in its direction; smooth: none */
-    z[0] = !m->stick_slip ? 1.0 : (m->locked ? m->lock_reserve : m->w_d * m->slip_dir);
+    z[0] = m->mode_indicator;
 }
 
 int model_derivatives_state_free(const ModelData *m)
