@@ -1003,7 +1003,7 @@ def test_logging_categories(native):
     model = native
     declared = {c.name for c in model.md.logCategories}
     assert declared == {"logEvents", "logStatusWarning", "logStatusDiscard",
-                        "logStatusError", "logStatusFatal", "logAll"}
+                        "logStatusError", "logStatusFatal", "logFmiCalls", "logAll"}
     with Inst(model) as quiet:
         quiet.start(SCENARIO[model.name])
         cs_trajectory(quiet, 0.0, 3)
@@ -1012,10 +1012,10 @@ def test_logging_categories(native):
         assert quiet.log.records[-1][:2] == (ERROR, "logStatusError")
         expect(quiet.log, lambda: quiet.fmu.setDebugLogging(True, ["logEvents", "logNoise"]),
                match="unknown log category 'logNoise'")
-        quiet.fmu.setDebugLogging(True, ["logAll"])
+        quiet.fmu.setDebugLogging(True, ["logFmiCalls"])
         n = len(quiet.log.records)
         quiet.fmu.doStep(3 * STEP, STEP)
-        assert any("fmi2DoStep" in r[2] and r[1] == "logAll" for r in quiet.log.since(n))
+        assert any("fmi2DoStep" in r[2] and r[1] == "logFmiCalls" for r in quiet.log.since(n))
         quiet.fmu.setDebugLogging(False, [])
         n = len(quiet.log.records)
         quiet.fmu.doStep(4 * STEP, STEP)
@@ -1027,6 +1027,8 @@ def test_logging_categories(native):
         cats = {r[1] for r in loud.log.records}
         assert "logEvents" in cats and cats <= declared
         assert all(r[0] == OK for r in loud.log.records)
+        # loggingOn alone: events, not a trace of every call (a host asks for logFmiCalls)
+        assert "logFmiCalls" not in cats and len(loud.log.records) < 20
     with Inst(model) as some:
         some.fmu.setDebugLogging(True, ["logEvents"])
         some.start(SCENARIO[model.name])

@@ -88,16 +88,20 @@ enum { WGL_FOR_BOTH, WGL_FOR_ME, WGL_FOR_CS };
 /* ------------------------------------------------------------------------------------ */
 
 enum {
-    WGL_LOG_EVENTS, WGL_LOG_WARNING, WGL_LOG_DISCARD, WGL_LOG_ERROR, WGL_LOG_FATAL, WGL_LOG_ALL,
+    WGL_LOG_EVENTS, WGL_LOG_WARNING, WGL_LOG_DISCARD, WGL_LOG_ERROR, WGL_LOG_FATAL, WGL_LOG_CALLS,
+    WGL_LOG_ALL,
     WGL_N_CATEGORIES
 };
 
 static const char *const wgl_category_names[WGL_N_CATEGORIES] = {
     "logEvents", "logStatusWarning", "logStatusDiscard", "logStatusError", "logStatusFatal",
-    "logAll"
+    "logFmiCalls", "logAll"
 };
 
 #define WGL_ALL_CATEGORIES ((1u << WGL_N_CATEGORIES) - 1u)
+/* what loggingOn = true at instantiation enables: events and statuses, not the call trace
+ * (a host asks for that by name, logFmiCalls, or with logAll) */
+#define WGL_DEFAULT_CATEGORIES (WGL_ALL_CATEGORIES & ~((1u << WGL_LOG_CALLS) | (1u << WGL_LOG_ALL)))
 #define WGL_MSG_LEN 1024
 
 /* ------------------------------------------------------------------------------------ */
@@ -258,8 +262,8 @@ static const char *wgl_state_name(unsigned int mode)
 /* Entry check of every function with an instance: interface and call sequence. */
 static int wgl_enter(ModelEnv *inst, const char *fn, unsigned int allowed, int iface)
 {
-    if (wgl_logs(inst, fmi2OK, WGL_LOG_ALL)) {
-        wgl_log(inst, fmi2OK, WGL_LOG_ALL, "%s (state %s)", fn, wgl_state_name(inst->v.mode));
+    if (wgl_logs(inst, fmi2OK, WGL_LOG_CALLS)) {
+        wgl_log(inst, fmi2OK, WGL_LOG_CALLS, "%s (state %s)", fn, wgl_state_name(inst->v.mode));
     }
     if (iface == WGL_FOR_ME && inst->type != fmi2ModelExchange) {
         wgl_error(inst, "%s: only available for Model Exchange; this is a Co-Simulation "
@@ -509,15 +513,15 @@ static fmi2Status wgl_set(ModelEnv *inst, const char *fn, const fmi2ValueReferen
         if (kind == WGL_KIND_REAL) {
             double x = ((const fmi2Real *)values)[i];
             memcpy(base + v->offset, &x, sizeof(double));
-            if (wgl_logs(inst, fmi2OK, WGL_LOG_ALL)) {
-                wgl_log(inst, fmi2OK, WGL_LOG_ALL, "%s: %s = %.17g", fn, v->name, x);
+            if (wgl_logs(inst, fmi2OK, WGL_LOG_CALLS)) {
+                wgl_log(inst, fmi2OK, WGL_LOG_CALLS, "%s: %s = %.17g", fn, v->name, x);
             }
         } else {
             int x = ((const fmi2Integer *)values)[i];
             if (kind == WGL_KIND_BOOLEAN) x = x ? 1 : 0;
             memcpy(base + v->offset, &x, sizeof(int));
-            if (wgl_logs(inst, fmi2OK, WGL_LOG_ALL)) {
-                wgl_log(inst, fmi2OK, WGL_LOG_ALL, "%s: %s = %d", fn, v->name, x);
+            if (wgl_logs(inst, fmi2OK, WGL_LOG_CALLS)) {
+                wgl_log(inst, fmi2OK, WGL_LOG_CALLS, "%s: %s = %d", fn, v->name, x);
             }
         }
         if (v->causality == CA_PARAMETER) inst->v.params_valid = 0;
@@ -583,7 +587,7 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nC
         if (found < 0) {
             return wgl_error(inst, "fmi2SetDebugLogging: unknown log category '%s' (known: "
                              "logEvents, logStatusWarning, logStatusDiscard, logStatusError, "
-                             "logStatusFatal, logAll).", categories[i]);
+                             "logStatusFatal, logFmiCalls, logAll).", categories[i]);
         }
         {
             unsigned int bits = (found == WGL_LOG_ALL) ? WGL_ALL_CATEGORIES : (1u << found);
@@ -659,7 +663,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     inst->magic = WGL_INSTANCE_MAGIC;
     inst->type = fmuType;
     inst->cb = *functions;
-    inst->log_mask = loggingOn ? WGL_ALL_CATEGORIES : 0u;
+    inst->log_mask = loggingOn ? WGL_DEFAULT_CATEGORIES : 0u;
     wgl_reset_values(inst);
     wgl_log(inst, fmi2OK, WGL_LOG_EVENTS, "fmi2Instantiate: %s instance of %s created.",
             fmuType == fmi2ModelExchange ? "Model Exchange" : "Co-Simulation",
@@ -672,7 +676,7 @@ void fmi2FreeInstance(fmi2Component c)
     ModelEnv *inst = wgl_instance(c);
     fmi2CallbackFreeMemory release;
     if (inst == NULL) return;
-    wgl_log(inst, fmi2OK, WGL_LOG_ALL, "fmi2FreeInstance (state %s)",
+    wgl_log(inst, fmi2OK, WGL_LOG_CALLS, "fmi2FreeInstance (state %s)",
             wgl_state_name(inst->v.mode));
     release = inst->cb.freeMemory;
     release(inst->name);
@@ -1316,8 +1320,8 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
     (void)noSetFMUStatePriorToCurrentPoint;
     {
         WGL_BEGIN(fn, WGL_STEP_COMPLETE, WGL_FOR_CS);
-        if (wgl_logs(inst, fmi2OK, WGL_LOG_ALL)) {
-            wgl_log(inst, fmi2OK, WGL_LOG_ALL, "%s: t = %.17g, h = %.17g", fn, tc, h);
+        if (wgl_logs(inst, fmi2OK, WGL_LOG_CALLS)) {
+            wgl_log(inst, fmi2OK, WGL_LOG_CALLS, "%s: t = %.17g, h = %.17g", fn, tc, h);
         }
         if (!isfinite(h) || !(h > 0.0)) {
             return wgl_error(inst, "%s: the communication step size h = %g must be finite and "
@@ -1358,8 +1362,8 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
         inst->v.last_successful_time = inst->v.time;
         inst->v.dirty = consistent ? 0 : 1;
         if (result == COSIM_OK) {
-            if (wgl_logs(inst, fmi2OK, WGL_LOG_ALL)) {
-                wgl_log(inst, fmi2OK, WGL_LOG_ALL, "%s: reached t = %.17g in %ld steps "
+            if (wgl_logs(inst, fmi2OK, WGL_LOG_CALLS)) {
+                wgl_log(inst, fmi2OK, WGL_LOG_CALLS, "%s: reached t = %.17g in %ld steps "
                         "(%ld rejected).", fn, t_end, report.n_accepted, report.n_rejected);
             }
             return fmi2OK;

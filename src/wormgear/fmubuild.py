@@ -39,6 +39,7 @@ LOG_CATEGORIES = (
     ("logStatusDiscard", "Log messages with status fmi2Discard"),
     ("logStatusError", "Log messages with status fmi2Error"),
     ("logStatusFatal", "Log messages with status fmi2Fatal"),
+    ("logFmiCalls", "Trace every FMI call and the values it sets (not enabled by loggingOn alone)"),
     ("logAll", "Log all messages"),
 )
 
