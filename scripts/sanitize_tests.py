@@ -23,7 +23,8 @@ sys.path.insert(0, str(REPO / "src"))
 from wormgear import fmubuild, reliability  # noqa: E402
 
 # The FMU test suite: every contract test that loads the FMUs.
-SUITE = ("tests/test_fmu_*.py", "tests/test_fmi_layer.py")
+SUITE = ("tests/test_fmu_*.py", "tests/test_fmi_layer.py", "tests/test_fmi3_layer.py",
+         "tests/test_self_locking.py")
 
 
 def suite_files() -> list[str]:
@@ -53,8 +54,8 @@ def main(argv=None) -> int:
             print(f"sanitize_tests: {e}", file=sys.stderr)
             return 2
         files = suite_files()
-        pytest_args = ["-q", "-p", "no:cacheprovider", "--fmu-dir", str(fmu_dir), *files,
-                       *args.pytest_args]
+        pytest_args = ["-q", "-p", "no:cacheprovider", "--fmu-dir", str(fmu_dir),
+                       "--fmu3-dir", str(fmubuild.fmi3_dir(fmu_dir)), *files, *args.pytest_args]
         # The runtime is needed in this interpreter only: drop LD_PRELOAD once it is loaded,
         # so that the tools the tests start (compilers, make, cmake) run uninstrumented.
         bootstrap = ("import os, sys, pytest; os.environ.pop('LD_PRELOAD', None); "
