@@ -26,9 +26,11 @@ def run(capsys, *argv) -> tuple[int, str, str]:
 
 
 def read_csv(path: Path) -> dict:
-    with open(path) as f:
-        names = f.readline().strip().split(",")
-    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    """A result CSV by numpy alone: '#' lines (metadata, units) are comments."""
+    lines = Path(path).read_text().splitlines()
+    header = next(i for i, ln in enumerate(lines) if not ln.startswith("#"))
+    names = lines[header].split(",")
+    data = np.loadtxt(path, delimiter=",", comments="#", skiprows=header + 1, ndmin=2)
     return {n: data[:, i] for i, n in enumerate(names)}
 
 
@@ -230,7 +232,7 @@ ERROR_CASES = [
     (["simulate", "torsen-split-tracton"], ["unknown scenario", "did you mean 'torsen-split-traction'"]),
     (["simulate"], ["name a scenario"]),
     (["simulate", "worm-drive-startup", "--set", "ration=3"], ["no parameter or input 'ration'", "'ratio'"]),
-    (["simulate", "worm-drive-startup", "--set", "ratio=-3"], ["ratio", "must be > 0", "run again"]),
+    (["simulate", "worm-drive-startup", "--set", "ratio=-3"], ["ratio", "must be > 0", "wormgear info WormDrive"]),
     (["simulate", "worm-drive-startup", "--set", "lambda=12 furlong"], ["unit 'furlong'", "'deg'"]),
     (["simulate", "worm-drive-startup", "--set", "frictionModel=Sticky"], ["NoMeshingLosses", "ConstantEfficiency"]),
     (["simulate", "worm-drive-startup", "--set", "ratio"], ["NAME=VALUE"]),

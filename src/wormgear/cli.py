@@ -29,7 +29,7 @@ Typical session:
     wormgear simulate torsen-split-traction --set J_R=30 --set "T_start=60 degC"
     wormgear map all --alpha 20                      # efficiency + bias-ratio heat maps
     wormgear sweep torsen-bias-study                 # the scenario's own parameter grid
-    wormgear sweep torsen-bias-study --grid k=0.04:0.12:5 --jobs 2
+    wormgear sweep torsen-bias-study --grid eta_GW=0.3:0.7:5 --jobs 2
     wormgear info TorsenT1                           # variables, units, defaults
 
 Run `wormgear COMMAND --help` for each command's options and more examples.
@@ -61,7 +61,7 @@ SCENARIO is a named scenario (see --list) or a .toml/.json file:
 examples:
   wormgear simulate --list
   wormgear simulate torsen-split-traction
-  wormgear simulate worm-drive-startup --set eta_WG=0.6 --stop-time 1 --out out/run2
+  wormgear simulate worm-drive-startup --set k=0.1 --stop-time 1 --out out/run2
   wormgear simulate my_run.toml --fmu-dir path/to/other/fmus --no-plot
 """
 
@@ -101,7 +101,7 @@ tcp://10.0.0.5:8786 uses your cluster (its workers need WormGear installed).
 examples:
   wormgear sweep torsen-bias-study
   wormgear sweep torsen-bias-study --grid eta_GW=0.3:0.7:5 --grid eta_WG=0.7,0.8,0.9
-  wormgear sweep worm-drive-startup --random eta_WG=0.5:0.95 --samples 40 --seed 1
+  wormgear sweep worm-drive-startup --random k=0.03:0.12 --samples 40 --seed 1
   wormgear sweep torsen-bias-study --scheduler local --jobs 2 --table out/bias.parquet
   wormgear sweep torsen-bias-study --scheduler tcp://scheduler-host:8786
 """
@@ -110,7 +110,7 @@ INFO_HELP = """\
 examples:
   wormgear info TorsenT1                  # from the FMU declaration in fmu/models
   wormgear info path/to/TorsenT1.fmu      # from a built FMU's modelDescription.xml
-  wormgear info WormDrive --markdown      # the table as in docs/fmi.md
+  wormgear info WormDrive --markdown      # the table as in docs/fmu-variables.md
 """
 
 
@@ -174,6 +174,13 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--out", type=Path, default=Path("out"), metavar="DIR",
                    help="output folder for NAME.csv and NAME.png (default: out)")
     g.add_argument("--no-plot", action="store_true", help="write no PNG")
+    g.add_argument("--plot", metavar="VAR,...",
+                   help="plot these variables (one panel each) instead of the model's layout")
+    g.add_argument("--mat", action="store_true",
+                   help="also write NAME.mat (MATLAB v4 result file: Dymola, OMEdit, MATLAB)")
+    g.add_argument("--rtol", type=float, metavar="TOL",
+                   help="relative tolerance: Model Exchange's CVode (default: the FMU's "
+                        "DefaultExperiment, 1e-8); co-simulation always integrates at 1e-10")
     _add_fmu_dir(g)
     p.set_defaults(func=cmd_simulate)
 
@@ -257,6 +264,50 @@ def _fmu_dir(args) -> Path:
     return Path(env) if env else fmubuild.DEFAULT_OUT
 
 
+def _writable_dir(path: Path, option: str = "--out") -> Path:
+    """Create the output folder now (with its parents) and prove it takes a file, so that a
+    run never ends in an unwritable folder after the work is done."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise UserError(f"{option} {path}: exists and is not a folder")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / f".wormgear-write-test-{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as e:
+        raise UserError(f"{option} {path}: cannot write there ({e.strerror or e})") from None
+    return path
+
+
+def _writable_file(path: Path, option: str, suffixes: tuple) -> Path:
+    path = Path(path)
+    if path.suffix.lower() not in suffixes:
+        raise UserError(f"{option} {path}: the table is written as "
+                        + " or ".join(suffixes) + "; give a file name ending in one of them")
+    if path.is_dir():
+        raise UserError(f"{option} {path}: is a folder; give a file name")
+    _writable_dir(path.parent if str(path.parent) else Path("."), option)
+    return path
+
+
+def _warn(message: str) -> None:
+    print(f"{PROG}: warning: {message}", file=sys.stderr)
+
+
+def _warn_not_in_effect(model, start_values: dict, named) -> None:
+    """Say which of the parameters the user gave have no effect in this run, and why."""
+    from . import scenarios
+    idle = scenarios.parameters_not_in_effect(model, start_values)
+    for name in sorted({scenarios.base_name(n) for n in named}):
+        if name in idle:
+            _warn(f"{name} is not in effect in this run: {idle[name]}")
+
+
+def _replaced(path: Path) -> str:
+    return " (replaced the previous one)" if path.exists() else ""
+
+
 def _overrides(pairs: list[str]) -> dict:
     import json
     out = {}
@@ -269,13 +320,27 @@ def _overrides(pairs: list[str]) -> dict:
             try:
                 out[name] = json.loads(value)
             except json.JSONDecodeError:
-                raise UserError(f"--set {pair!r}: a list is written [v1,v2,...]") from None
+                # items with units, e.g. [0 degC, 50 degC, 100 degC]: checked by the FMU model
+                if not value.endswith("]"):
+                    raise UserError(f"--set {pair!r}: a list is written [v1,v2,...]") from None
+                items = [x.strip().strip("'\"") for x in value[1:-1].split(",")]
+                if not all(items):
+                    raise UserError(f"--set {pair!r}: a list is written [v1,v2,...]") from None
+                out[name] = [float(x) if _is_number(x) else x for x in items]
             continue
         try:
             out[name] = float(value) if any(c in value for c in ".eE") or not value.lstrip("+-").isdigit() else int(value)
         except ValueError:
             out[name] = value  # enumeration item or 'value unit', checked against the FMU
     return out
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+        return True
+    except ValueError:
+        return False
 
 
 def _scenario(args):
@@ -341,18 +406,34 @@ def cmd_simulate(args) -> int:
     if not args.scenario:
         raise UserError("name a scenario (see `wormgear simulate --list`) or give a .toml file")
     s = _scenario(args)
+    out = _writable_dir(args.out)
     model = scenarios.FmuModel.open(scenarios.resolve_fmu(s.fmu, _fmu_dir(args)))
+    overrides = _overrides(args.set)
+    if args.rtol is not None:
+        if not (0 < args.rtol < 1):
+            raise UserError(f"--rtol {args.rtol:g}: give a relative tolerance in (0, 1), e.g. 1e-8")
+        s = s.replace(rtol=args.rtol)
+    start_values = scenarios.prepare(model, s, overrides)[0]
+    _warn_not_in_effect(model, start_values, list(s.parameters) + list(overrides))
     t0 = time.perf_counter()
-    result = scenarios.simulate(model, s, _overrides(args.set))
+    result = scenarios.simulate(model, s, overrides)
     seconds = time.perf_counter() - t0
     stem = s.name.replace(" ", "_")
-    csv = args.out / f"{stem}.csv"
-    scenarios.write_csv(result, csv)
-    written = [str(csv)]
+    csv = out / f"{stem}.csv"
+    note = _replaced(csv)
+    changed = {"overrides": ", ".join(args.set)} if args.set else {}
+    scenarios.write_csv(result, csv, changed)
+    written = [f"{csv}{note}"]
+    if args.mat:
+        mat = out / f"{stem}.mat"
+        scenarios.write_mat(result, mat)
+        written.append(str(mat))
     if not args.no_plot:
-        written.append(str(plotting.plot_result(result, args.out / f"{stem}.png")))
-    _say(*scenarios.summary_lines(result),
-         f"  ran in {seconds:.2f} s; wrote {' and '.join(written)}")
+        png = out / f"{stem}.png"
+        names = [n.strip() for n in args.plot.split(",")] if args.plot else None
+        written.append(str(plotting.plot_result(result, png, variables=names)))
+    lines = scenarios.summary_lines(result, overrides=args.set)
+    _say(*lines, f"  ran in {seconds:.2f} s; wrote {' and '.join(written)}")
     return 0
 
 
@@ -361,6 +442,10 @@ def cmd_map(args) -> int:
     lam = maps.parse_range(args.lam, "--lambda")
     k = maps.parse_range(args.k, "--k")
     maps.check_axes(args.alpha, lam, k)
+    if not (args.bias_max > 1.0 and math.isfinite(args.bias_max)):
+        raise UserError(f"--bias-max {args.bias_max:g}: the bias ratio is at least 1; give an "
+                        "upper end of the colour scale above 1, e.g. 20")
+    args.out = _writable_dir(args.out)
     t0 = time.perf_counter()
     if args.engine == "fmu":
         from . import scenarios
@@ -409,6 +494,8 @@ def cmd_sweep(args) -> int:
     if args.grid:
         design = sweep.grid_design([sweep.parse_axis(a) for a in args.grid])
     elif args.random:
+        if args.samples is not None and args.samples < 1:
+            raise UserError(f"--samples {args.samples}: give at least 1 sample")
         design = sweep.random_design([sweep.parse_axis(a, random=True) for a in args.random],
                                      args.samples or 20, args.seed)
     elif s.sweep:
@@ -418,7 +505,9 @@ def cmd_sweep(args) -> int:
                         "--grid k=0.04:0.12:5 or --random eta_WG=0.6:0.9 --samples 20")
     if args.jobs is not None and args.jobs < 1:
         raise UserError("--jobs must be at least 1")
-    table_path = args.table or args.out / f"{s.name.replace(' ', '_')}_sweep.csv"
+    out = _writable_dir(args.out)
+    table_path = _writable_file(args.table or out / f"{s.name.replace(' ', '_')}_sweep.csv",
+                                "--table", (".csv", ".parquet"))
     if table_path.suffix.lower() == ".parquet":
         sweep.check_parquet()  # before the runs, not after
     fmu = scenarios.resolve_fmu(s.fmu, _fmu_dir(args))
@@ -426,11 +515,16 @@ def cmd_sweep(args) -> int:
     if base:  # --set may also name inputs: move those to the scenario's inputs
         params, inputs = scenarios.split_overrides(model, base)
         s = s.replace(parameters={**s.parameters, **params}, inputs={**s.inputs, **inputs})
+    first = {**s.parameters, **design.overrides(design.cases[0])} if design.cases else s.parameters
+    first_params = scenarios.split_overrides(model, first)[0]
+    _warn_not_in_effect(model, model.start_values(first_params),
+                        list(design.columns) + list(s.parameters))
     t0 = time.perf_counter()
     rows = sweep.run_sweep(s, fmu, design, jobs=args.jobs, scheduler=args.scheduler,
                            progress=not args.no_progress, connect_timeout=args.connect_timeout)
     seconds = time.perf_counter() - t0
     stem = s.name.replace(" ", "_") + "_sweep"
+    args.out = out
     table = sweep.write_table(rows, table_path)
     ok = [r for r in rows if r["status"] == "ok"]
     metric = args.metric or DEFAULT_METRIC.get(model.name, "P_loss_end")
@@ -455,9 +549,13 @@ def cmd_sweep(args) -> int:
     if ok and not args.no_plot:
         numeric = [c for c in design.columns if all(isinstance(r[c], float) for r in ok)]
         if numeric:
+            theory = (("bias_ratio_theory_end", "1/(eta_WG*eta_GW), mesh friction alone")
+                      if metric.startswith("bias_ratio") and metric != "bias_ratio_theory_end"
+                      else None)
+            units = {c: scenarios.column_unit(model, c) for c in [metric, *numeric]}
             written.append(str(plotting.plot_sweep(rows, numeric, metric, args.out / f"{stem}.png",
                                                    f"{s.name}: {metric} ({len(rows)} runs)",
-                                                   design.kind)))
+                                                   design.kind, units, theory)))
     lines.append("  wrote " + " and ".join(written))
     _say(*lines)
     return 0 if ok else 1

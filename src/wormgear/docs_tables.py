@@ -50,7 +50,8 @@ def variable_rows(model: str) -> list[dict]:
         from fmpy import read_model_description
         path = Path(model)
         if not path.exists():
-            raise UserError(f"{path} does not exist: build it with `wormgear build`")
+            raise UserError(f"{path}: no such file (give the path of an .fmu, or a model name: "
+                            f"{', '.join(fmubuild.MODEL_NAMES)})")
         md = read_model_description(str(path), validate=False)
         enum_items = {t.name: [it.name for it in t.items] for t in md.typeDefinitions
                       if getattr(t, "items", None)}

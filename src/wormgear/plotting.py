@@ -50,12 +50,14 @@ LAYOUTS = {
          [("T", "temperature", "C4-", _degC)]),
     ],
     "WormDrive": [
-        ("Speeds", "sun speed [rad/s]", [("w_S", "sun w_S", "C0-", None)],
-         "worm speed [rad/s]", [("w_P", "worm w_P", "C1--", None)]),
-        ("Torques on the gear", "worm side [N.m]",
+        ("Sun speed", "speed [rad/s]", [("w_S", "sun w_S", "C0-", None)], None, []),
+        ("Worm speed", "speed [rad/s]", [("w_P", "worm w_P", "C1-", None)], None, []),
+        ("Torques at the sun", "torque [N.m]",
+         [("tau_sun", "applied to sun", "C0:", None), ("tau_S", "sun flange tau_S", "C0-", None)],
+         None, []),
+        ("Torques at the worm", "torque [N.m]",
          [("tau_worm", "applied to worm", "C1:", None), ("tau_P", "worm flange tau_P", "C1-", None)],
-         "sun side [N.m]",
-         [("tau_sun", "applied to sun", "C0:", None), ("tau_S", "sun flange tau_S", "C0-", None)]),
+         None, []),
         ("Power", "power [W]",
          [("p_mesh", "mesh power p (> 0: worm drives)", "C2-", None),
           ("P_loss", "loss power", "C3-", None)], None, []),
@@ -65,12 +67,13 @@ LAYOUTS = {
          [("T", "temperature", "C4-", _degC)]),
     ],
     "SunPlanetWormGear": [
-        ("Speeds", "carrier, sun [rad/s]",
-         [("w_C", "carrier w_C", "k--", None), ("w_S", "sun w_S", "C0-", None)],
-         "worm (rel. carrier) [rad/s]", [("w_P", "worm w_P", "C1-", None)]),
-        ("Torques on the gear", "sun, carrier [N.m]",
-         [("tau_S", "sun tau_S", "C0-", None), ("tau_C", "carrier tau_C", "k--", None)],
-         "worm [N.m]", [("tau_P", "worm tau_P", "C1-", None)]),
+        ("Carrier and sun speeds", "speed [rad/s]",
+         [("w_C", "carrier w_C", "k--", None), ("w_S", "sun w_S", "C0-", None)], None, []),
+        ("Worm speed (relative to the carrier)", "speed [rad/s]",
+         [("w_P", "worm w_P", "C1-", None)], None, []),
+        ("Torques at the sun and carrier", "torque [N.m]",
+         [("tau_S", "sun tau_S", "C0-", None), ("tau_C", "carrier tau_C", "k--", None)], None, []),
+        ("Torque at the worm", "torque [N.m]", [("tau_P", "worm tau_P", "C1-", None)], None, []),
         ("Power", "power [W]",
          [("p_mesh", "mesh power p (> 0: worm drives)", "C2-", None),
           ("P_loss", "loss power", "C3-", None)], None, []),
@@ -102,12 +105,30 @@ def _generic_layout(names):
              None, []) for i in range(0, len(chosen), 2)]
 
 
-def plot_result(result, path: Path, title: str | None = None) -> Path:
-    """Time histories of a run into a PNG (2x2 panels: speeds, torques, power, heat)."""
+def variables_layout(result, variables: list[str]):
+    """One panel per variable the user asked for (--plot), in the order given."""
+    from .errors import UserError
+    unknown = [v for v in variables if v not in result.names]
+    if unknown or not variables:
+        recorded = ", ".join(n for n in result.names if n != "time")
+        raise UserError(f"--plot {','.join(variables)}: "
+                        + (f"{', '.join(unknown)} not recorded in this run; " if unknown else "")
+                        + f"choose from {recorded}")
+    return [(v, f"{v} [{result.units.get(v) or '-'}]", [(v, v, "C0-", None)], None, [])
+            for v in variables]
+
+
+def plot_result(result, path: Path, title: str | None = None,
+                variables: list[str] | None = None) -> Path:
+    """Time histories of a run into a PNG: the model's panels (speeds, torques, power,
+    efficiency and heat), or one panel per variable of `variables`."""
     plt = _plt()
     d, names = result.data, set(result.names)
-    layout = LAYOUTS.get(result.model) or _generic_layout(result.names)
-    ncols = 2
+    if variables:
+        layout = variables_layout(result, variables)
+    else:
+        layout = LAYOUTS.get(result.model) or _generic_layout(result.names)
+    ncols = 1 if len(layout) == 1 else 2
     nrows = max(1, math.ceil(len(layout) / ncols))
     fig, axes = plt.subplots(nrows, ncols, figsize=(12, 3.6 * nrows + 0.6), sharex=True, squeeze=False)
     t = d["time"]
@@ -117,17 +138,18 @@ def plot_result(result, path: Path, title: str | None = None) -> Path:
             y = _series(d, names, var, transform)
             if y is not None:
                 handles += ax.plot(t, y, fmt, lw=1.6, label=label)
-        if twin_lines:
-            ax2 = None
-            for var, label, fmt, transform in twin_lines:
-                y = _series(d, names, var, transform)
-                if y is None or (var == "T" and np.ptp(y) == 0.0):  # no thermal model
-                    continue
-                ax2 = ax2 or ax.twinx()
-                handles += ax2.plot(t, y, fmt, lw=1.6, label=label)
-            if ax2 is not None:
-                ax2.set_ylabel(twin_label)
-                _pad_flat(ax2)
+        ax2 = None
+        for var, label, fmt, transform in twin_lines:
+            y = _series(d, names, var, transform)
+            if y is None or (var == "T" and np.ptp(y) == 0.0):  # no thermal model
+                continue
+            ax2 = ax2 or ax.twinx()
+            handles += ax2.plot(t, y, fmt, lw=1.6, label=label)
+        if ax2 is not None:
+            ax2.set_ylabel(twin_label)
+            _pad_flat(ax2)
+        elif twin_lines and ptitle.endswith(" and temperature"):
+            ptitle = ptitle[:-len(" and temperature")] + " (constant temperature)"
         if result.model == "TorsenT1" and ptitle.startswith("Torque bias") and "p_mesh_L" in names:
             handles += _shade_slip(ax, result)
             if np.nanmin(d["bias_ratio"]) >= 0:
@@ -136,8 +158,8 @@ def plot_result(result, path: Path, title: str | None = None) -> Path:
         ax.set_ylabel(ylabel)
         _pad_flat(ax)
         ax.grid(True, alpha=0.3)
-        if handles:
-            ax.legend(handles=handles, loc="best", fontsize=8, framealpha=0.85)
+        if handles:  # on the upper axes, so that no curve of a twin axis hides it
+            (ax2 or ax).legend(handles=handles, loc="best", fontsize=8, framealpha=0.9)
     for ax in axes.flat[len(layout):]:
         ax.set_visible(False)
     for ax in axes[-1]:
@@ -272,12 +294,22 @@ def plot_bias_map(m, path: Path, tbr_max: float = 20.0) -> Path:
 
 # --------------------------------------------------------------------------- sweeps
 
+def _labelled(name: str, units: dict) -> str:
+    unit = units.get(name)
+    return f"{name} [{unit}]" if unit else name
+
+
 def plot_sweep(rows: list[dict], parameters: list[str], metric: str, path: Path,
-               title: str, kind: str = "random") -> Path:
+               title: str, kind: str = "random", units: dict | None = None,
+               theory: tuple[str, str] | None = None) -> Path:
     """The metric against the swept parameters. A grid of one or two axes: one curve per
-    value of the second axis; otherwise one scatter panel per parameter (colour: the next)."""
+    value of the second axis; otherwise one scatter panel per parameter (colour: the next).
+    units labels the axes ({column: unit}); theory = (column, label) draws a column of
+    the same rows that the metric is to be read against (e.g. 1/(eta_WG*eta_GW))."""
     plt = _plt()
+    units = units or {}
     ok = [r for r in rows if r.get("status") == "ok" and metric in r]
+    has_theory = theory is not None and all(theory[0] in r for r in ok)
     y_all = np.array([r[metric] for r in ok], dtype=float)
     if kind == "grid" and len(parameters) <= 2:
         fig, ax = plt.subplots(figsize=(7.5, 4.8))
@@ -291,11 +323,15 @@ def plot_sweep(rows: list[dict], parameters: list[str], metric: str, path: Path,
             order = np.argsort(x)
             color = cmap(gi / max(1, len(groups) - 1)) if g is not None else "C0"
             ax.plot(x[order], y[order], "o-", color=color, ms=5,
-                    label=None if g is None else f"{parameters[1]} = {g:g}")
-        ax.set_xlabel(p)
-        ax.set_ylabel(metric)
+                    label=metric if g is None else f"{parameters[1]} = {g:g}")
+            if has_theory:
+                th = np.array([r[theory[0]] for r in sel], dtype=float)
+                ax.plot(x[order], th[order], ":", color=color if g is not None else "k", lw=1.4,
+                        label=theory[1] if gi == 0 else None)
+        ax.set_xlabel(_labelled(p, units))
+        ax.set_ylabel(_labelled(metric, units))
         ax.grid(True, alpha=0.3)
-        if len(groups) > 1:
+        if len(groups) > 1 or has_theory:
             ax.legend(fontsize=8)
     else:
         n = max(1, min(len(parameters), 3))
@@ -308,10 +344,14 @@ def plot_sweep(rows: list[dict], parameters: list[str], metric: str, path: Path,
                 sc = ax.scatter(x, y_all, c=c, cmap="viridis", s=28, edgecolor="k", linewidth=0.3)
                 fig.colorbar(sc, ax=ax, pad=0.02).set_label(other)
             else:
-                ax.scatter(x, y_all, s=28, edgecolor="k", linewidth=0.3)
-            ax.set_xlabel(p)
+                ax.scatter(x, y_all, s=28, edgecolor="k", linewidth=0.3, label=metric)
+            if has_theory:
+                th = np.array([r[theory[0]] for r in ok], dtype=float)
+                ax.scatter(x, th, marker="_", s=60, color="k", label=theory[1])
+                ax.legend(fontsize=8)
+            ax.set_xlabel(_labelled(p, units))
             ax.grid(True, alpha=0.3)
-        axes[0, 0].set_ylabel(metric)
+        axes[0, 0].set_ylabel(_labelled(metric, units))
     failed = len(rows) - len(ok)
     fig.suptitle(title + (f"   ({failed} run(s) failed, not shown)" if failed else ""), fontsize=11)
     fig.tight_layout()

@@ -62,6 +62,7 @@ class Scenario:
     outputs: list | None = None
     fmi_type: str = "CoSimulation"
     sweep: dict | None = None
+    rtol: float | None = None   # Model Exchange: the integrator's relative tolerance
     source: str | None = None
 
     @classmethod
@@ -94,10 +95,14 @@ class Scenario:
         if outputs is not None and not (isinstance(outputs, list)
                                         and all(isinstance(o, str) for o in outputs)):
             raise UserError(f"{where}: outputs must be a list of variable names")
+        rtol = d.get("rtol")
+        if rtol is not None and not (isinstance(rtol, (int, float)) and 0 < rtol < 1):
+            raise UserError(f"{where}: rtol must be a relative tolerance in (0, 1), e.g. 1e-8")
         return cls(name=str(d.get("name") or Path(source or "scenario").stem), fmu=str(d["fmu"]),
                    stop_time=stop_time, step=step, description=str(d.get("description", "")),
                    parameters=dict(d.get("parameters", {})), inputs=dict(d.get("inputs", {})),
-                   outputs=outputs, fmi_type=fmi_type, sweep=d.get("sweep"), source=source)
+                   outputs=outputs, fmi_type=fmi_type, sweep=d.get("sweep"), rtol=rtol,
+                   source=source)
 
     def replace(self, **changes) -> "Scenario":
         return dataclasses.replace(self, **changes)
@@ -281,7 +286,7 @@ class FmuModel:
         if isinstance(raw, (int, float)):
             value = float(raw)
         elif isinstance(raw, str):
-            m = re.fullmatch(r"\s*([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)\s*([A-Za-z./0-9]*)\s*", raw)
+            m = re.fullmatch(r"\s*([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)\s*([A-Za-z./0-9*^°]*)\s*", raw)
             if not m:
                 raise UserError(f"{what} = {raw!r}: expected a number, optionally with a unit "
                                 "(e.g. '12 deg')")
@@ -294,8 +299,15 @@ class FmuModel:
             raise UserError(f"{what} = {raw!r}: must be finite")
         return value
 
+    # how engineers write the units of the FMUs, and the FMI name of each
+    UNIT_ALIASES = {"Nm": "N.m", "N*m": "N.m", "Nms/rad": "N.m.s/rad", "N*m*s/rad": "N.m.s/rad",
+                    "kg*m^2": "kg.m2", "kgm2": "kg.m2", "kg.m^2": "kg.m2", "kg*m2": "kg.m2",
+                    "°": "deg", "degrees": "deg", "°C": "degC", "C": "degC", "rad/s^2": "rad/s2",
+                    "1/min": "rpm"}
+
     def _from_unit(self, v, value: float, unit: str, what: str) -> float:
         base = v.unit or (v.declaredType.unit if v.declaredType is not None else None)
+        unit = self.UNIT_ALIASES.get(unit, unit)
         if base is not None and unit == base:
             return value
         definition = self.units.get(base) if base else None
@@ -341,6 +353,84 @@ class FmuModel:
                                 "give them equal lengths")
             out["nTable"] = next(iter(tables.values()))
         return out
+
+
+# --------------------------------------------------------------------------- effect
+
+GEOMETRY_PARAMETERS = ("alpha", "lambda", "k")
+EFFICIENCY_PARAMETERS = ("eta_WG", "eta_GW")
+THERMAL_PARAMETERS = ("T_table", "eta_WG_table", "eta_GW_table", "nTable", "C_th", "T_start")
+
+
+def parameters_not_in_effect(model: FmuModel, start_values: dict) -> dict:
+    """{parameter: why it has no effect and what would use it} for the run these start
+    values (FMU defaults elsewhere) describe: the friction model and parameterization pick
+    some gear parameters, the case drive of the Torsen some of its own, and a Torsen in its
+    stick/slip formulation does not use p_th."""
+    def value(name):
+        return start_values[name] if name in start_values else model.default(name)
+
+    if "frictionModel" not in model.variables:
+        return {}
+    fm, fp = value("frictionModel"), value("frictionParameterization")
+    names = {1: "NoMeshingLosses", 2: "ConstantEfficiency", 3: "TemperatureDependentEfficiency"}
+    model_is = f"frictionModel = {names.get(fm, fm)}"
+    out = {}
+    for n in GEOMETRY_PARAMETERS:
+        if not (fm == 2 and fp == 1):
+            out[n] = (f"{model_is}" + (", frictionParameterization = Efficiencies" if fm == 2 else "")
+                      + "; set frictionModel = ConstantEfficiency, frictionParameterization = "
+                        "FrictionCoefficientAndGeometry to use it")
+    for n in EFFICIENCY_PARAMETERS:
+        if not (fm == 2 and fp == 2):
+            out[n] = (f"{model_is}" + (", frictionParameterization = FrictionCoefficientAndGeometry"
+                                       if fm == 2 else "")
+                      + "; set frictionModel = ConstantEfficiency, frictionParameterization = "
+                        "Efficiencies to use it")
+    if fm != 2:
+        out["frictionParameterization"] = f"{model_is}; it applies to ConstantEfficiency"
+    for n in THERMAL_PARAMETERS:
+        if fm != 3:
+            out[n] = f"{model_is}; set frictionModel = TemperatureDependentEfficiency to use it"
+    if fm == 1:
+        out["p_th"] = f"{model_is}; the power threshold shapes the meshing losses"
+    if model.name == "TorsenT1":
+        from . import oracle
+        try:
+            stick_slip = fm != 1 and oracle.torsen_stick_slip(gear_parameters(model, start_values))
+        except (ValueError, ZeroDivisionError, FloatingPointError):
+            stick_slip = False     # invalid efficiencies: the FMU will say so
+        if stick_slip:
+            out["p_th"] = ("the differential uses the stick/slip limit of the mesh law for "
+                           "these efficiencies (eta_GW small or negative, see docs/physics.md)")
+        if value("caseDrive") == 2:
+            out["w_C_start"] = "caseDrive = Speed: the case starts at w_case"
+            out["tau_case"] = "caseDrive = Speed: the case follows w_case and a_case"
+        else:
+            out["w_case"] = "caseDrive = Torque: the case is driven by tau_case"
+            out["a_case"] = "caseDrive = Torque: the case is driven by tau_case"
+    return out
+
+
+def gear_parameters(model: FmuModel, start_values: dict):
+    """The oracle's GearParameters of a run (start values over the FMU's defaults)."""
+    from . import oracle
+
+    def value(name):
+        return start_values[name] if name in start_values else model.default(name)
+
+    n = int(value("nTable")) if "nTable" in model.variables else 0
+    tables = {t: tuple(float(value(f"{t}[{i}]")) for i in range(1, n + 1)) for t in TABLE_PARAMETERS
+              if f"{t}[1]" in model.variables}
+    kwargs = {f.name: value("lambda" if f.name == "lambda_" else f.name)
+              for f in dataclasses.fields(oracle.GearParameters)
+              if ("lambda" if f.name == "lambda_" else f.name) in model.variables
+              and f.name not in TABLE_PARAMETERS}
+    return oracle.GearParameters(**kwargs, **tables)
+
+
+def base_name(name: str) -> str:
+    return name.split("[")[0]
 
 
 # --------------------------------------------------------------------------- inputs
@@ -417,6 +507,10 @@ class Result:
     start_values: dict
     units: dict
     inputs: tuple = ()          # recorded inputs (plotted, not metrics)
+    parameters: dict = dataclasses.field(default_factory=dict)  # every parameter's value
+
+    def parameter(self, name: str, default=None):
+        return self.start_values.get(name, self.parameters.get(name, default))
 
     def column(self, name: str) -> np.ndarray:
         return self.data[name]
@@ -475,27 +569,109 @@ def simulate(model: FmuModel, scenario: Scenario, overrides: dict | None = None)
             model.unzipdir, model_description=model.md, validate=False,
             fmi_type=scenario.fmi_type, start_time=0.0, stop_time=scenario.stop_time,
             step_size=scenario.step, output_interval=scenario.step,
-            start_values=start_values, input=signals, output=outputs, logger=logger)
+            relative_tolerance=scenario.rtol, start_values=start_values, input=signals, output=outputs, logger=logger)
     except FMICallException as e:
         errors = [m for status, _, m in records if status >= 3] or [str(e)]
         raise SimulationError(
-            f"{model.name} stopped the scenario '{scenario.name}' with an error:\n  "
-            + "\n  ".join(errors)
-            + "\nFix the value the message names (ranges: `wormgear info "
-            f"{model.name}`) and run again.", errors) from None
+            f"{model.name} stopped the scenario '{scenario.name}':\n  "
+            + "\n  ".join(concise_errors(errors))
+            + f"\n(parameter ranges: `wormgear info {model.name}`)", errors) from None
     units = {n: (model.variables[n].unit or "") if n in model.variables else "s"
              for n in data.dtype.names}
     return Result(scenario, model.name, data, start_values, units,
-                  tuple(n for n in data.dtype.names if n in model.inputs))
+                  tuple(n for n in data.dtype.names if n in model.inputs),
+                  {n: model.default(n) for n in model.parameters})
 
 
-def write_csv(result: Result, path: Path) -> None:
+def concise_errors(messages: list[str]) -> list[str]:
+    """The FMU's error messages as a user reads them: without the FMI bookkeeping that
+    follows every error (the error state and the calls that leave it), times rounded."""
+    out = []
+    for m in messages:
+        if "error state" in m or "instance is now" in m:
+            continue
+        m = re.sub(r"\bt = (-?\d+\.\d{7,}(?:[eE][+-]?\d+)?)",
+                   lambda g: f"t = {float(g.group(1)):.6g}", m)
+        if m not in out:
+            out.append(m)
+    return out or messages[:1]
+
+
+def write_mat(result: Result, path: Path) -> None:
+    """The result as a MATLAB v4 file in the trajectory layout of Dymola's dsres.mat, which
+    Dymola, OMEdit (and OMPython, DyMat, scipy.io.loadmat) open: names and units, the
+    start values as constant data_1, the time series as data_2."""
+    import struct
+    names = result.names
+    params = sorted((k, float(v)) for k, v in result.start_values.items()
+                    if isinstance(v, (int, float)) and not isinstance(v, bool))
+    all_names = names + [k for k, _ in params]
+    descriptions = [("time [s]" if n == "time" else
+                     f"{n} [{result.units.get(n, '')}]" if result.units.get(n) else n)
+                    for n in names] + [f"{k} (start value)" for k, _ in params]
+
+    def text(rows: list[str]) -> tuple[int, int, bytes]:
+        # stored transposed ("binTrans"): one column per string
+        width = max(1, max(len(r.encode()) for r in rows))
+        return width, len(rows), b"".join(r.encode().ljust(width, b"\0") for r in rows)
+
+    def matrix(f, name: str, mopt: int, mrows: int, ncols: int, payload: bytes) -> None:
+        f.write(struct.pack("<5i", mopt, mrows, ncols, 0, len(name) + 1))
+        f.write(name.encode() + b"\0" + payload)
+
+    t = result.data["time"].astype(float)
+    info = []
+    for i, n in enumerate(names):
+        info.append((0, 1, 0, -1) if n == "time" else (2, i + 1, 0, -1))
+    for j, _ in enumerate(params):
+        info.append((1, j + 2, 0, 0))
+    data1 = np.array([[t[0], t[-1]]] + [[v, v] for _, v in params])        # rows: variables
+    data2 = np.column_stack([result.data[n].astype(float) for n in names]).T
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "wb") as f:
+        # Aclass: 4 rows of 11 characters, blank-padded, stored by columns (this very
+        # layout is what readers check for); 51 = text of 8-bit characters
+        aclass = [r.ljust(11).encode() for r in ("Atrajectory", "1.1", "", "binTrans")]
+        matrix(f, "Aclass", 51, 4, 11, bytes(aclass[r][c] for c in range(11) for r in range(4)))
+        w, n, b = text(all_names)
+        matrix(f, "name", 51, w, n, b)
+        w, n, b = text(descriptions)
+        matrix(f, "description", 51, w, n, b)
+        matrix(f, "dataInfo", 20, 4, len(info), np.array(info, dtype="<i4").tobytes())
+        matrix(f, "data_1", 0, data1.shape[0], 2, data1.T.astype("<f8").tobytes())
+        matrix(f, "data_2", 0, data2.shape[0], data2.shape[1], data2.T.astype("<f8").tobytes())
+
+
+def write_csv(result: Result, path: Path, metadata: dict | None = None) -> None:
+    """The result as CSV: '#' lines with what was run (scenario, FMU, start values), the row
+    of names, a '# units:' row (commented, so plain CSV readers skip it), then the values,
+    each the shortest text that reads back to the same double."""
     path.parent.mkdir(parents=True, exist_ok=True)
     names = result.names
     table = np.column_stack([result.data[n].astype(float) for n in names])
-    with open(path, "w") as f:  # shortest text that reads back to the same double
+    s = result.scenario
+    head = {"scenario": s.name, "fmu": f"{result.model}.fmu ({s.fmi_type})",
+            "stop_time": f"{s.stop_time:g} s", "step": f"{s.step:g} s",
+            "start_values": json.dumps(result.start_values, sort_keys=True)}
+    head.update(metadata or {})
+    with open(path, "w") as f:
+        for k, v in head.items():
+            f.write(f"# {k}: {v}\n")
         f.write(",".join(names) + "\n")
+        f.write("# units: " + ",".join(result.units.get(n, "") for n in names) + "\n")
         f.writelines(",".join(map(repr, row)) + "\n" for row in table.tolist())
+
+
+def read_csv(path: Path) -> dict:
+    """A result CSV back as {name: array}, with its units under 'units'."""
+    lines = Path(path).read_text().splitlines()
+    body = [ln for ln in lines if not ln.startswith("#")]
+    names = body[0].split(",")
+    units_line = next((ln for ln in lines if ln.startswith("# units: ")), None)
+    data = np.array([[float(x) for x in ln.split(",")] for ln in body[1:]])
+    out = {n: data[:, i] for i, n in enumerate(names)}
+    out["units"] = dict(zip(names, units_line[len("# units: "):].split(","))) if units_line else {}
+    return out
 
 
 # --------------------------------------------------------------------------- summaries
@@ -537,13 +713,62 @@ def metrics(result: Result) -> dict:
     return out
 
 
-def summary_lines(result: Result) -> list[str]:
-    """A short human-readable account of a run."""
+def bias_prediction(result: Result) -> dict | None:
+    """The slipping Torsen's bias compared like with like, instant by instant: the FMU's
+    bias ratio, the mesh law alone 1/(eta_WG*eta_GW), and the mesh law with the bearing
+    losses, T_fast = eta^2*T_slow - [mu_SC*(1 + eta^2) + 2*eta_WG*mu_WC*R^2]*|w_d|
+    (eta^2 = eta_WG*eta_GW), over the rows where the axles slip."""
+    d = result.data
+    need = {"w_L", "w_R", "w_d", "tau_axle_L", "tau_axle_R", "bias_ratio", "eta_WG_eff",
+            "eta_GW_eff", "p_mesh_L"}
+    if result.model != "TorsenT1" or not need <= set(result.names):
+        return None
+    slip = _slipping(result)
+    eta2 = d["eta_WG_eff"] * d["eta_GW_eff"]
+    slip &= eta2 > 0
+    if not slip.any():
+        return None
+    left_fast = np.abs(d["w_L"]) > np.abs(d["w_R"])
+    t_slow = np.abs(np.where(left_fast, d["tau_axle_R"], d["tau_axle_L"]))[slip]
+    e2, e_wg, w_d = eta2[slip], d["eta_WG_eff"][slip], np.abs(d["w_d"][slip])
+    mu_SC, mu_WC = result.parameter("mu_SC", 0.0), result.parameter("mu_WC", 0.0)
+    R = result.parameter("ratio", 1.0)
+    t_fast = e2 * t_slow - (mu_SC * (1.0 + e2) + 2.0 * e_wg * mu_WC * R * R) * w_d
+    with np.errstate(divide="ignore", invalid="ignore"):
+        predicted = np.where(t_fast > 0, t_slow / t_fast, np.nan)
+    bias = d["bias_ratio"][slip]
+    return {"bias": bias, "mesh_only": 1.0 / e2, "predicted": predicted,
+            "deviation": float(np.nanmax(np.abs(bias - predicted))) if np.isfinite(predicted).any()
+            else float("nan")}
+
+
+METRIC_UNITS = {"slip_fraction": "-", "T_rise": "K"}
+
+
+def column_unit(model: FmuModel, column: str) -> str:
+    """The unit of a sweep table's column: a parameter, or a metric of metrics()."""
+    if column in METRIC_UNITS:
+        return METRIC_UNITS[column]
+    if column.startswith("bias_ratio"):
+        return "-"
+    name = re.sub(r"_(end|mean|min|max)$", "", column)
+    v = model.variables.get(name) or model.variables.get(f"{name}[1]")
+    if v is None:
+        return ""
+    return v.unit or (v.declaredType.unit if v.declaredType is not None else "") or "-"
+
+
+def summary_lines(result: Result, overrides: list[str] | None = None) -> list[str]:
+    """A short human-readable account of a run; overrides (NAME=VALUE as given) are
+    stated after the scenario's description, which speaks of the scenario as filed."""
     d, m, s = result.data, metrics(result), result.scenario
     lines = [f"{s.name}: {result.model}.fmu ({s.fmi_type}), {s.stop_time:g} s in steps of {s.step:g} s"]
     if s.description:
         lines.append(textwrap.fill(" ".join(s.description.split()), width=92,
                                    initial_indent="  ", subsequent_indent="  "))
+    if overrides:
+        lines.append(textwrap.fill("changed from the scenario as described: " + ", ".join(overrides),
+                                   width=92, initial_indent="  ", subsequent_indent="    "))
 
     def has(*names):
         return all(n in result.names for n in names)
@@ -555,6 +780,16 @@ def summary_lines(result: Result) -> list[str]:
             if m["slip_fraction"] > 0:
                 lines.append(f"  bias ratio while slipping {m['bias_ratio_min']:.3f} .. {m['bias_ratio_max']:.3f}"
                              f" (mean {m['bias_ratio_mean']:.3f}, slipping {100 * m['slip_fraction']:.0f}% of the time)")
+                b = bias_prediction(result)
+                if b is not None:
+                    lines.append(f"    mesh friction alone, 1/(eta_WG*eta_GW) at the same instants: "
+                                 f"{np.min(b['mesh_only']):.3f} .. {np.max(b['mesh_only']):.3f}")
+                    if math.isfinite(b["deviation"]):
+                        lines.append("    with the bearing losses, T_fast = eta^2*T_slow - [mu_SC*(1+eta^2)"
+                                     " + 2*eta_WG*mu_WC*R^2]*|w_d|,")
+                        lines.append(f"    the same instants give {np.nanmin(b['predicted']):.3f} .. "
+                                     f"{np.nanmax(b['predicted']):.3f} (largest difference to the FMU "
+                                     f"{b['deviation']:.1e})")
             elif "locked" in result.names and np.all(d["locked"]):
                 split = d["bias_ratio"]
                 lines.append(f"  locked throughout: the axles turned as one; torque split (larger over "
