@@ -373,7 +373,7 @@ def cmd_build(args) -> int:
     try:
         if args.tool == "openmodelica":
             results = fmubuild.build_with_openmodelica(
-                args.out or fmubuild.FMU_ROOT / "build" / "openmodelica", names)
+                args.out or fmubuild.BUILD_ROOT / "openmodelica", names)
         else:
             targets = fmubuild.platforms(args.platform) if args.platform else None
             if targets is None and args.variant == "release":

@@ -23,12 +23,29 @@ import zipfile
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
-REPO = Path(__file__).resolve().parents[2]
+VERSION = "0.1.0"
+# The files the tool works from (FMU declarations and C sources, scenarios, WormGear.mo):
+# the checkout when run from one, else the copy an installed wheel carries as package data
+# (setup.py puts it there). FMUs are built into the checkout, or a per-user cache.
+PACKAGE_DATA = Path(__file__).resolve().parent / "data"
+_CHECKOUT = Path(__file__).resolve().parents[2]
+INSTALLED = not ((_CHECKOUT / "fmu" / "models").is_dir() and (_CHECKOUT / "WormGear.mo").is_file())
+REPO = PACKAGE_DATA if INSTALLED else _CHECKOUT
 FMU_ROOT = REPO / "fmu"
 MODELS_DIR = FMU_ROOT / "models"
-DEFAULT_OUT = FMU_ROOT / "build" / "fmus"
+
+
+def _user_cache() -> Path:
+    if os.name == "nt":
+        base = Path(os.environ.get("LOCALAPPDATA") or Path.home() / "AppData" / "Local")
+    else:
+        base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    return base / "wormgear" / VERSION
+
+
+BUILD_ROOT = _user_cache() if INSTALLED else FMU_ROOT / "build"
+DEFAULT_OUT = BUILD_ROOT / "fmus"
 MODEL_NAMES = ("SunPlanetWormGear", "WormDrive", "TorsenT1")
-VERSION = "0.1.0"
 
 # Order of inclusion into the single translation unit all.c.
 LAYER_SOURCES = ("wormgear_physics.c", "cosim_solver.c", "fmi2_layer.c")

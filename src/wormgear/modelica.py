@@ -14,7 +14,9 @@ import itertools
 import pathlib
 import re
 
-ROOT = pathlib.Path(__file__).resolve().parents[2]
+from . import fmubuild
+
+ROOT = fmubuild.REPO
 PACKAGE_FILE = ROOT / "WormGear.mo"
 
 _CLASS_KEYWORDS = {"class", "model", "block", "connector", "record", "type", "package", "function"}
