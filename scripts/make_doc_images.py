@@ -1,11 +1,14 @@
 #!/usr/bin/env python3
-"""Draw the documentation images of WormGear.mo into Resources/Images/:
+"""Draw every documentation image; tests/test_docs.py checks that the shipped ones are
+what this script draws today.
 
+Resources/Images/ (WormGear.mo's documentation):
     sign_convention.png   ports, positive directions and the kinematic relation
     efficiency.png        the mesh factor f(p) and the geometry efficiencies
+docs/img/ (the guides): the runs of `wormgear` named in DOC_RUNS, on the built FMUs.
 
 Usage:
-    python scripts/make_doc_images.py [--out DIR]
+    python scripts/make_doc_images.py [--out DIR] [--docs-out DIR] [--fmu-dir DIR]
 """
 
 from __future__ import annotations
@@ -26,6 +29,15 @@ sys.path.insert(0, str(ROOT / "src"))
 from wormgear import oracle  # noqa: E402
 
 IMAGE_DIR = ROOT / "Resources" / "Images"
+DOCS_IMAGE_DIR = ROOT / "docs" / "img"
+# docs/img/<image>: the wormgear command that draws it
+DOC_RUNS = {
+    "torsen-split-traction.png": ["simulate", "torsen-split-traction"],
+    "worm-drive-self-locking.png": ["simulate", "worm-drive-self-locking"],
+    "efficiency_map_alpha20.png": ["map", "efficiency", "--alpha", "20"],
+    "bias_map_alpha20.png": ["map", "bias", "--alpha", "20"],
+    "torsen-bias-study_sweep.png": ["sweep", "torsen-bias-study", "--jobs", "1", "--no-progress"],
+}
 
 
 def _curved_arrow(ax, center, radius, start_deg, end_deg, color):
@@ -37,30 +49,36 @@ def _curved_arrow(ax, center, radius, start_deg, end_deg, color):
 
 
 def sign_convention(path: pathlib.Path) -> None:
-    fig, ax = plt.subplots(figsize=(8.0, 4.6), dpi=110)
+    """Side view: the carrier and sun shafts lie on one axis in the image plane, so the sun
+    wheel is seen edge-on; the worm's axis is normal to the page (crossed axes)."""
+    fig, ax = plt.subplots(figsize=(8.0, 4.9), dpi=110)
     ax.set_xlim(0, 10)
-    ax.set_ylim(-1.3, 6)
+    ax.set_ylim(-1.3, 6.4)
     ax.set_aspect("equal")
     ax.axis("off")
-    # carrier shaft (left), sun wheel and shaft (right), worm on top of the wheel
-    ax.add_patch(Rectangle((0.4, 2.3), 2.6, 0.4, color="0.6"))
-    ax.add_patch(Rectangle((3.0, 1.2), 0.25, 2.6, color="0.45"))          # carrier arm
-    ax.add_patch(Circle((5.4, 2.5), 1.5, facecolor="0.85", edgecolor="0.3", lw=1.5))
-    ax.add_patch(Rectangle((6.9, 2.3), 2.6, 0.4, color="0.6"))
-    ax.add_patch(Rectangle((3.9, 4.0), 3.0, 0.7, facecolor="0.75", edgecolor="0.3"))
-    for x in np.linspace(4.05, 6.6, 9):
-        ax.plot([x, x + 0.25], [4.0, 4.7], color="0.3", lw=1)
-    ax.add_patch(Rectangle((3.0, 4.2), 0.9, 0.3, color="0.6"))            # worm shaft on the arm
-    ax.plot([3.125, 3.125], [3.8, 4.2], color="0.45", lw=4)
-    # positive directions
+    ax.plot([0.2, 9.8], [2.5, 2.5], color="0.3", lw=0.8, ls="-.")             # common axis
+    ax.add_patch(Rectangle((0.4, 2.3), 2.6, 0.4, color="0.6"))                # carrier shaft
+    ax.add_patch(Rectangle((3.0, 1.0), 0.25, 4.6, color="0.45"))              # carrier arm
+    ax.add_patch(Rectangle((3.0, 5.4), 2.55, 0.2, color="0.45"))              # to the worm pin
+    ax.add_patch(Rectangle((4.9, 0.9), 1.0, 3.2, facecolor="0.85", edgecolor="0.3", lw=1.5))
+    for y in np.linspace(1.05, 3.85, 12):                                      # sun teeth
+        ax.plot([4.9, 5.9], [y, y + 0.18], color="0.4", lw=0.8)
+    ax.add_patch(Rectangle((5.9, 2.3), 3.6, 0.4, color="0.6"))                # sun shaft
+    ax.add_patch(Circle((5.4, 4.6), 0.5, facecolor="0.75", edgecolor="0.3", lw=1.5))  # worm
+    ax.add_patch(Circle((5.4, 4.6), 0.09, color="0.2"))
+    ax.plot([5.4, 5.4], [4.6, 5.4], color="0.45", lw=3, solid_capstyle="butt")  # arm to pin
+    # positive directions (right-hand rule about each axis)
     _curved_arrow(ax, (1.3, 2.5), 0.75, 200, 140, "tab:blue")
     ax.text(0.25, 3.55, "carrier C\n$\\varphi_C$, $\\tau_C$", color="tab:blue", fontsize=10)
     _curved_arrow(ax, (8.6, 2.5), 0.75, 200, 140, "tab:red")
     ax.text(7.55, 3.55, "sun S\n$\\varphi_S$, $\\tau_S$", color="tab:red", fontsize=10)
-    _curved_arrow(ax, (3.45, 4.35), 0.6, 250, 190, "tab:green")
-    ax.text(3.2, 5.15, "worm P (relative to C): $\\varphi_P$, $\\tau_P$", color="tab:green", fontsize=10)
-    ax.text(5.6, 0.55, "heatPort: T, $Q_{flow}$ > 0 into the gear", color="tab:orange", fontsize=9)
-    ax.plot([5.4, 5.4], [0.5, 1.0], color="tab:orange", lw=3)
+    ax.add_patch(FancyArrowPatch((6.1, 4.35), (5.65, 5.25), connectionstyle="arc3,rad=0.6",
+                                 arrowstyle="-|>", mutation_scale=14, color="tab:green", lw=1.6))
+    ax.text(6.35, 4.85, "worm P (relative to C): $\\varphi_P$, $\\tau_P$\n"
+            "its axis is normal to the page,\nacross the sun's axis", color="tab:green",
+            fontsize=9.5, va="center")
+    ax.text(5.6, 0.45, "heatPort: T, $Q_{flow}$ > 0 into the gear", color="tab:orange", fontsize=9)
+    ax.plot([5.4, 5.4], [0.4, 0.9], color="tab:orange", lw=3)
     ax.text(0.3, -0.45, "$\\omega_S - \\omega_C = \\omega_P / R_{WG}$,   "
             "$R_{WG} = +R$ right-hand, $-R$ left-hand", fontsize=10)
     ax.text(0.3, -1.05, "every $\\tau$ acts on the gear from outside; power in = $\\tau\\,\\omega$",
@@ -101,14 +119,37 @@ def efficiency(path: pathlib.Path) -> None:
     plt.close(fig)
 
 
+def doc_runs(out: pathlib.Path, fmu_dir: pathlib.Path | None) -> list[pathlib.Path]:
+    """Run each command of DOC_RUNS into a scratch folder and keep its image."""
+    import shutil
+    import tempfile
+    from wormgear import cli
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    with tempfile.TemporaryDirectory() as scratch:
+        for image, argv in DOC_RUNS.items():
+            extra = ["--out", scratch] + (["--fmu-dir", str(fmu_dir)] if fmu_dir else [])
+            if cli.main(argv + extra) != 0:
+                raise SystemExit(f"wormgear {' '.join(argv)} failed")
+            shutil.copy(pathlib.Path(scratch) / image, out / image)
+            written.append(out / image)
+    return written
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--out", type=pathlib.Path, default=IMAGE_DIR, help="output directory")
+    parser.add_argument("--out", type=pathlib.Path, default=IMAGE_DIR,
+                        help="folder for the drawings (default: Resources/Images)")
+    parser.add_argument("--docs-out", type=pathlib.Path, default=DOCS_IMAGE_DIR,
+                        help="folder for the images of runs (default: docs/img)")
+    parser.add_argument("--fmu-dir", type=pathlib.Path, help="the built FMUs (default: wormgear's)")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     for name, draw in (("sign_convention.png", sign_convention), ("efficiency.png", efficiency)):
         draw(args.out / name)
         print(args.out / name)
+    for path in doc_runs(args.docs_out, args.fmu_dir):
+        print(path)
     return 0
 
 

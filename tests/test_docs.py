@@ -27,9 +27,9 @@ PY_PAGES = [p for p in PAGES if blocks(p, "python")]
 
 
 @pytest.mark.parametrize("page", PY_PAGES, ids=[p.name for p in PY_PAGES])
-def test_python_blocks_run(page, fmu_dir, tmp_path, monkeypatch):
+def test_python_blocks_run(page, fmu_dir, tmp_path, monkeypatch, capfd):
     """The blocks of a page run in order in one namespace, from a folder laid out like the
-    repository (fmu/build/fmus holds the FMUs under test)."""
+    repository (fmu/build/fmus holds the FMUs under test), and print no warning."""
     (tmp_path / "fmu" / "build").mkdir(parents=True)
     (tmp_path / "fmu" / "build" / "fmus").symlink_to(fmu_dir, target_is_directory=True)
     for name in ("scenarios", "WormGear.mo", "Resources"):
@@ -40,6 +40,8 @@ def test_python_blocks_run(page, fmu_dir, tmp_path, monkeypatch):
     namespace = {"__name__": "__doc__"}
     for i, code in enumerate(blocks(page, "python"), start=1):
         exec(compile(code, f"{page.name} python block {i}", "exec"), namespace)
+    out, err = capfd.readouterr()
+    assert "warning" not in (out + err).lower(), out + err
 
 
 MSL_TO_WORMGEAR = {
@@ -133,6 +135,26 @@ def test_every_documented_command_parses(where, line):
         assert scenarios.load_scenario(args.scenario).sweep, f"{line}: the scenario has no [sweep]"
 
 
+@pytest.mark.parametrize("where,line", COMMANDS, ids=[f"{w}: {l[:60]}" for w, l in COMMANDS])
+def test_every_parameter_a_documented_command_sets_is_in_effect(where, line, fmu_dir):
+    """An example that sets a parameter the run ignores teaches the wrong thing."""
+    args = cli.build_parser().parse_args(shlex.split(line)[1:])
+    if args.command not in ("simulate", "sweep") or not getattr(args, "scenario", None) \
+            or not args.scenario in {s.name for s in scenarios.list_scenarios()}:
+        return
+    s = scenarios.load_scenario(args.scenario)
+    named = [p.split("=")[0] for p in (args.set or [])]
+    if args.command == "sweep":
+        named += [a.split("=")[0] for a in (args.grid or []) + (args.random or [])]
+        if not (args.grid or args.random) and s.sweep:
+            named += [n for table in s.sweep.values() if isinstance(table, dict) for n in table]
+    model = scenarios.FmuModel.open(scenarios.resolve_fmu(s.fmu, fmu_dir))
+    params = {**s.parameters, **scenarios.split_overrides(
+        model, cli._overrides([p for p in (args.set or [])]))[0]}
+    idle = scenarios.parameters_not_in_effect(model, model.start_values(params))
+    assert not [n for n in named if scenarios.base_name(n) in idle], (line, idle)
+
+
 def test_every_scenario_is_documented():
     text = (REPO / "docs" / "cli.md").read_text()
     for s in scenarios.list_scenarios():
@@ -145,3 +167,27 @@ def test_links_and_images_resolve():
             if "://" in target:
                 continue
             assert (page.parent / target).exists(), f"{page.name}: {target}"
+
+
+def test_shipped_images_are_what_the_script_draws_today(fmu_dir, tmp_path):
+    """scripts/make_doc_images.py redraws every image of the docs and of WormGear.mo from
+    today's code and FMUs; the shipped PNGs must match it pixel for pixel (matplotlib is
+    pinned, so a difference means a stale image: run the script)."""
+    import importlib.util
+    from matplotlib.image import imread
+    spec = importlib.util.spec_from_file_location("make_doc_images",
+                                                  REPO / "scripts" / "make_doc_images.py")
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    drawings, runs = tmp_path / "drawings", tmp_path / "runs"
+    assert script.main(["--out", str(drawings), "--docs-out", str(runs),
+                        "--fmu-dir", str(fmu_dir)]) == 0
+    pairs = [(drawings / p.name, p) for p in (REPO / "Resources" / "Images").glob("*.png")]
+    pairs += [(runs / p.name, p) for p in (REPO / "docs" / "img").glob("*.png")]
+    assert len(pairs) >= 7
+    for fresh, shipped in pairs:
+        assert fresh.exists(), f"{shipped.name} is not drawn by scripts/make_doc_images.py"
+        a, b = imread(fresh), imread(shipped)
+        assert a.shape == b.shape, f"{shipped}: stale (size), run scripts/make_doc_images.py"
+        differing = np.mean(np.any(np.abs(a - b) > 1 / 255, axis=-1))
+        assert differing < 1e-4, f"{shipped}: stale ({differing:.2%} of the pixels differ)"

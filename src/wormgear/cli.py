@@ -31,6 +31,8 @@ Typical session:
     wormgear sweep torsen-bias-study                 # the scenario's own parameter grid
     wormgear sweep torsen-bias-study --grid eta_GW=0.3:0.7:5 --jobs 2
     wormgear info TorsenT1                           # variables, units, defaults
+    wormgear operating-point worm-drive --load -50   # worm torque to lift / hold a load
+    wormgear plot out/run1.csv out/run2.csv --var w_L,bias_ratio   # overlay runs
 
 Run `wormgear COMMAND --help` for each command's options and more examples.
 """
@@ -106,6 +108,35 @@ examples:
   wormgear sweep torsen-bias-study --scheduler tcp://scheduler-host:8786
 """
 
+OPERATING_POINT_HELP = """\
+Closed-form operating points from the FMU's parameters (its defaults, changed with --set),
+for sizing a gear before simulating it.
+
+worm-drive: the worm torque that lifts a sun load (the worm drives: 1/eta_WG) and the one
+  at which the load starts to drive the worm back (eta_GW); between the two the gear holds
+  still. A self-locking gear (eta_GW <= 0) holds the load with no worm torque at all.
+  With --speed, the same in steady motion with the bearing losses mu_SC, mu_WC.
+torsen: whether a Torsen T-1 stays locked (axles turning as one) under a case torque and
+  two road loads: the torque split the locked differential needs against the split the
+  worm friction carries (its bias ratio 1/(eta_WG*eta_GW)); if not, which axle spins up.
+
+examples:
+  wormgear operating-point worm-drive --load -50
+  wormgear operating-point worm-drive --load -50 --speed 5 --set frictionParameterization=Efficiencies --set eta_GW=-0.2
+  wormgear operating-point torsen --case-torque 500 --left -60 --right -50
+  wormgear operating-point torsen --case-torque 800 --left -20 --right -400 --set eta_GW=0.3
+"""
+
+PLOT_HELP = """\
+Overlay the result CSVs of several runs (`wormgear simulate` writes them): one panel per
+variable, one line per run, labelled with the file name (and the run's overrides).
+
+examples:
+  wormgear simulate torsen-bias-study --out out/a
+  wormgear simulate torsen-bias-study --set eta_GW=0.3 --out out/b
+  wormgear plot out/a/torsen-bias-study.csv out/b/torsen-bias-study.csv --var w_L,w_R,bias_ratio
+"""
+
 INFO_HELP = """\
 examples:
   wormgear info TorsenT1                  # from the FMU declaration in fmu/models
@@ -178,6 +209,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="plot these variables (one panel each) instead of the model's layout")
     g.add_argument("--mat", action="store_true",
                    help="also write NAME.mat (MATLAB v4 result file: Dymola, OMEdit, MATLAB)")
+    g.add_argument("--inputs", type=Path, metavar="FILE.csv",
+                   help="input signals from a CSV file (fmpy style: a 'time' column and one "
+                        "column per input, linear between rows; other columns are ignored)")
     g.add_argument("--rtol", type=float, metavar="TOL",
                    help="relative tolerance: Model Exchange's CVode (default: the FMU's "
                         "DefaultExperiment, 1e-8); co-simulation always integrates at 1e-10")
@@ -252,6 +286,36 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("model", metavar="MODEL", help=f"{', '.join(fmubuild.MODEL_NAMES)} or an .fmu file")
     g.add_argument("--markdown", action="store_true", help="print a Markdown table")
     p.set_defaults(func=cmd_info)
+
+    # operating-point
+    p = sub.add_parser("operating-point", help="worm torque to lift or hold a load; does a "
+                       "Torsen lock?", description="Operating points in closed form.",
+                       epilog=OPERATING_POINT_HELP, formatter_class=raw)
+    p.add_argument("case", choices=("worm-drive", "torsen"), metavar="CASE",
+                   help="worm-drive or torsen")
+    g = p.add_argument_group("worm-drive")
+    g.add_argument("--load", type=float, metavar="N.m",
+                   help="torque on the sun shaft (a braking load is negative)")
+    g.add_argument("--speed", type=float, default=0.0, metavar="RAD/S",
+                   help="sun speed of the steady motion (default 0: at rest)")
+    g = p.add_argument_group("torsen")
+    g.add_argument("--case-torque", type=float, metavar="N.m", help="torque driving the case")
+    g.add_argument("--left", type=float, metavar="N.m", help="road load on the left axle (< 0 brakes)")
+    g.add_argument("--right", type=float, metavar="N.m", help="road load on the right axle")
+    g = p.add_argument_group("parameters")
+    g.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="change a parameter of the FMU (repeatable), e.g. --set eta_GW=0.3")
+    _add_fmu_dir(g)
+    p.set_defaults(func=cmd_operating_point)
+
+    # plot
+    p = sub.add_parser("plot", help="overlay the result CSVs of several runs",
+                       description="Overlay runs.", epilog=PLOT_HELP, formatter_class=raw)
+    p.add_argument("csv", nargs="+", type=Path, metavar="RUN.csv", help="result CSVs")
+    p.add_argument("--var", required=True, metavar="VAR,...", help="variables to plot")
+    p.add_argument("--out", type=Path, default=Path("out") / "overlay.png", metavar="FILE.png",
+                   help="the PNG to write (default: out/overlay.png)")
+    p.set_defaults(func=cmd_plot)
     return parser
 
 
@@ -370,6 +434,8 @@ def _say(*lines) -> None:
 
 def cmd_build(args) -> int:
     names = tuple(args.model or fmubuild.MODEL_NAMES)
+    if args.out is not None:
+        _writable_dir(args.out)
     try:
         if args.tool == "openmodelica":
             results = fmubuild.build_with_openmodelica(
@@ -409,6 +475,8 @@ def cmd_simulate(args) -> int:
     out = _writable_dir(args.out)
     model = scenarios.FmuModel.open(scenarios.resolve_fmu(s.fmu, _fmu_dir(args)))
     overrides = _overrides(args.set)
+    if args.inputs is not None:
+        s = s.replace(inputs={**s.inputs, **scenarios.inputs_from_csv(model, args.inputs)})
     if args.rtol is not None:
         if not (0 < args.rtol < 1):
             raise UserError(f"--rtol {args.rtol:g}: give a relative tolerance in (0, 1), e.g. 1e-8")
@@ -559,6 +627,81 @@ def cmd_sweep(args) -> int:
     lines.append("  wrote " + " and ".join(written))
     _say(*lines)
     return 0 if ok else 1
+
+
+def cmd_operating_point(args) -> int:
+    from . import operating_point, scenarios
+    name = "WormDrive" if args.case == "worm-drive" else "TorsenT1"
+    model = scenarios.FmuModel.open(scenarios.resolve_fmu(name, _fmu_dir(args)))
+    params, inputs = scenarios.split_overrides(model, _overrides(args.set))
+    if inputs:
+        raise UserError(f"--set {', '.join(inputs)}: inputs are given by the options of "
+                        f"`operating-point {args.case}`")
+    start = model.start_values(params)
+    _warn_not_in_effect(model, start, list(params))
+    p = scenarios.gear_parameters(model, start)
+    value = lambda n: start[n] if n in start else model.default(n)
+    if args.case == "worm-drive":
+        if args.load is None:
+            raise UserError("worm-drive needs --load N.m (the torque on the sun, e.g. -50)")
+        r = operating_point.worm_drive(p, args.load, args.speed)
+        at = "at rest" if args.speed == 0 else f"in steady motion at |w_S| = {args.speed:g} rad/s"
+        lines = [f"worm drive, sun load {args.load:g} N.m, {at}: eta_WG {r['eta_WG']:.4f}, "
+                 f"eta_GW {r['eta_GW']:.4f}, R_WG {r['R_WG']:g}",
+                 f"  lift (the worm drives the load):      tau_worm = {r['lift']:.6g} N.m"]
+        if r["self_locking"]:
+            lines += [f"  self-locking (eta_GW <= 0): the load cannot drive the worm; it holds "
+                      "with no worm torque,",
+                      f"  and lowering it takes tau_worm = {r['lower']:.6g} N.m (the worm drives it down)"]
+        else:
+            lines += [f"  hold (the load starts to drive the worm back below): "
+                      f"tau_worm = {r['lower']:.6g} N.m",
+                      f"  the worm holds still for worm torques in [{r['hold_range'][0]:.6g}, "
+                      f"{r['hold_range'][1]:.6g}] N.m" if args.speed == 0 else
+                      "  (lowering at that speed: the worm torque above)"]
+        _say(*lines)
+        return 0
+    missing = [o for o, v in (("--case-torque", args.case_torque), ("--left", args.left),
+                              ("--right", args.right)) if v is None]
+    if missing:
+        raise UserError(f"torsen needs {', '.join(missing)} [N.m] (road loads < 0 brake)")
+    r = operating_point.torsen_lock(p, args.case_torque, args.left, args.right,
+                                    value("J_C"), value("J_L"), value("J_R"))
+    bias = "any split (self-locking)" if math.isinf(r["bias_ratio"]) else f"{r['bias_ratio']:.4g}"
+    lines = [f"Torsen T-1, case torque {args.case_torque:g} N.m, road loads left {args.left:g}, "
+             f"right {args.right:g} N.m: eta_WG {r['eta_WG']:.4f}, eta_GW {r['eta_GW']:.4f}",
+             f"  locked, the axles would take left {r['tau_axle_L']:.6g} N.m, right "
+             f"{r['tau_axle_R']:.6g} N.m (split {r['split']:.4g}; the worms carry {bias})"]
+    if r["locked"]:
+        lines.append(f"  stays locked: the axles turn as one (lock reserve {r['reserve']:.4g} N.m "
+                     "on the suns)")
+    else:
+        lines.append(f"  does not stay locked: the {r['faster_axle']} axle spins up (short of "
+                     f"{-r['reserve']:.4g} N.m on the suns)")
+    _say(*lines)
+    return 0
+
+
+def cmd_plot(args) -> int:
+    from . import plotting, scenarios
+    names = [n.strip() for n in args.var.split(",") if n.strip()]
+    runs = []
+    for path in args.csv:
+        if not path.is_file():
+            raise UserError(f"{path}: no such file (give result CSVs of `wormgear simulate`)")
+        try:
+            runs.append((path, scenarios.read_csv(path)))
+        except (ValueError, IndexError):
+            raise UserError(f"{path}: not a result CSV (a header row of names, then numbers)") from None
+    for path, data in runs:
+        missing = [n for n in names + ["time"] if n not in data]
+        if missing:
+            raise UserError(f"{path}: no column {', '.join(missing)}; it has "
+                            f"{', '.join(k for k in data if k not in ('units', 'metadata'))}")
+    out = _writable_file(args.out, "--out", (".png",))
+    plotting.plot_overlay(runs, names, out)
+    _say(f"overlaid {len(runs)} run(s), {len(names)} variable(s): wrote {out}")
+    return 0
 
 
 def cmd_info(args) -> int:

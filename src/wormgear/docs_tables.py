@@ -108,7 +108,8 @@ INTRO = """\
 Every parameter, input and output of the three WormGear FMUs: name, causality, type, unit
 (SI; empty: dimensionless), default, meaning. Parameters have variability `fixed`: set them
 before initialization (in fmpy: `start_values`). Enumerations are FMI enumerations; set them
-by number (the item is given in brackets). The `[1..8]` arrays are eight scalar variables
+by number (the default's item is given in brackets; every value is in the table of
+enumerations below). The `[1..8]` arrays are eight scalar variables
 `T_table[1]` ... `T_table[8]`, of which the first `nTable` are used.
 
 This page is generated from the FMU declarations in `fmu/models/` by
@@ -117,11 +118,31 @@ This page is generated from the FMU declarations in `fmu/models/` by
 """
 
 
+def enumerations_table() -> str:
+    """Every enumeration parameter of the FMUs with all its values."""
+    models, items = {}, {}     # parameter name -> FMUs using it, its (literal, meaning) list
+    for name in fmubuild.MODEL_NAMES:
+        d = fmubuild.load_declaration(name)
+        for s in d.scalars:
+            if s.base_type == "Enumeration" and s.causality == "parameter":
+                models.setdefault(s.name, []).append(name)
+                items[s.name] = d.enumerations[s.declared_type].items
+    lines = ["| parameter | FMU | value | item | meaning |", "|---|---|---|---|---|"]
+    for parameter, used_by in models.items():
+        for value, (literal, meaning) in enumerate(items[parameter], start=1):
+            meaning = meaning.replace("|", "\\|")
+            lines.append(f"| `{parameter}` | {', '.join(used_by)} | {value} | {literal} | {meaning} |")
+    return "\n".join(lines)
+
+
 def variables_page() -> str:
     parts = [INTRO]
     for name in fmubuild.MODEL_NAMES:
         d = fmubuild.load_declaration(name)
         parts.append(f"## {name}\n\n{d.description}.\n\n{markdown_table(variable_rows(name))}\n")
+    parts.append("## Enumerations\n\nSet an enumeration parameter by its value (an integer; "
+                 "in `wormgear` and scenario files also by its item name).\n\n"
+                 f"{enumerations_table()}\n")
     return "\n".join(parts)
 
 

@@ -123,6 +123,16 @@ def plot_result(result, path: Path, title: str | None = None,
     """Time histories of a run into a PNG: the model's panels (speeds, torques, power,
     efficiency and heat), or one panel per variable of `variables`."""
     plt = _plt()
+    fig = result_figure(result, title, variables)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def result_figure(result, title: str | None = None, variables: list[str] | None = None):
+    """The matplotlib figure plot_result saves."""
+    plt = _plt()
     d, names = result.data, set(result.names)
     if variables:
         layout = variables_layout(result, variables)
@@ -151,6 +161,13 @@ def plot_result(result, path: Path, title: str | None = None,
         elif twin_lines and ptitle.endswith(" and temperature"):
             ptitle = ptitle[:-len(" and temperature")] + " (constant temperature)"
         if result.model == "TorsenT1" and ptitle.startswith("Torque bias") and "p_mesh_L" in names:
+            from .scenarios import _slipping, bias_prediction
+            b = bias_prediction(result)
+            if b is not None and result.parameter("mu_SC", 0.0) + result.parameter("mu_WC", 0.0) > 0:
+                y = np.full(t.shape, np.nan)
+                y[_slipping(result) & (d["eta_WG_eff"] * d["eta_GW_eff"] > 0)] = b["predicted"]
+                handles += ax.plot(t, y, "C3--", lw=1.2,
+                                   label="theory with bearing losses (while slipping)")
             handles += _shade_slip(ax, result)
             if np.nanmin(d["bias_ratio"]) >= 0:
                 ax.set_ylim(bottom=0)
@@ -166,6 +183,34 @@ def plot_result(result, path: Path, title: str | None = None,
         ax.set_xlabel("time [s]")
     s = result.scenario
     fig.suptitle(title or f"{s.name}  ({result.model}.fmu, {s.fmi_type})", fontsize=12)
+    fig.tight_layout()
+    return fig
+
+
+def plot_overlay(runs: list, variables: list[str], path: Path) -> Path:
+    """Several runs, one panel per variable: runs = [(path, read_csv table), ...]."""
+    plt = _plt()
+    ncols = 1 if len(variables) == 1 else 2
+    nrows = math.ceil(len(variables) / ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(12 if ncols == 2 else 7, 3.4 * nrows + 0.6),
+                             sharex=True, squeeze=False)
+    for ax, var in zip(axes.flat, variables):
+        for i, (run_path, table) in enumerate(runs):
+            changed = table.get("metadata", {}).get("overrides")
+            label = Path(run_path).parent.name + "/" + Path(run_path).stem
+            ax.plot(table["time"], table[var], f"C{i % 10}-", lw=1.5,
+                    label=label + (f" ({changed})" if changed else ""))
+        unit = next((t["units"].get(var) for _, t in runs if t.get("units", {}).get(var)), "")
+        ax.set_title(var, fontsize=10, loc="left")
+        ax.set_ylabel(f"{var} [{unit}]" if unit else var)
+        ax.grid(True, alpha=0.3)
+        _pad_flat(ax)
+        ax.legend(fontsize=8, loc="best", framealpha=0.9)
+    for ax in axes.flat[len(variables):]:
+        ax.set_visible(False)
+    for ax in axes[-1]:
+        ax.set_xlabel("time [s]")
+    fig.suptitle(f"{len(runs)} run(s)", fontsize=12)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
@@ -326,7 +371,7 @@ def plot_sweep(rows: list[dict], parameters: list[str], metric: str, path: Path,
                     label=metric if g is None else f"{parameters[1]} = {g:g}")
             if has_theory:
                 th = np.array([r[theory[0]] for r in sel], dtype=float)
-                ax.plot(x[order], th[order], ":", color=color if g is not None else "k", lw=1.4,
+                ax.plot(x[order], th[order], "k:", lw=1.8, zorder=3,     # on top: it may coincide
                         label=theory[1] if gi == 0 else None)
         ax.set_xlabel(_labelled(p, units))
         ax.set_ylabel(_labelled(metric, units))

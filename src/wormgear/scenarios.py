@@ -63,6 +63,7 @@ class Scenario:
     fmi_type: str = "CoSimulation"
     sweep: dict | None = None
     rtol: float | None = None   # Model Exchange: the integrator's relative tolerance
+    inputs_file: str | None = None  # CSV of input signals, relative to the scenario file
     source: str | None = None
 
     @classmethod
@@ -102,7 +103,7 @@ class Scenario:
                    stop_time=stop_time, step=step, description=str(d.get("description", "")),
                    parameters=dict(d.get("parameters", {})), inputs=dict(d.get("inputs", {})),
                    outputs=outputs, fmi_type=fmi_type, sweep=d.get("sweep"), rtol=rtol,
-                   source=source)
+                   inputs_file=d.get("inputs_file"), source=source)
 
     def replace(self, **changes) -> "Scenario":
         return dataclasses.replace(self, **changes)
@@ -540,7 +541,11 @@ def prepare(model: FmuModel, scenario: Scenario, overrides: dict | None = None):
     params, const_inputs = split_overrides(model, overrides or {})
     parameters = {**scenario.parameters, **params}
     start_values = model.start_values(parameters)
-    inputs = {**scenario.inputs, **const_inputs}
+    inputs = dict(scenario.inputs)
+    if scenario.inputs_file:
+        where = Path(scenario.source).parent if scenario.source else Path(".")
+        inputs = {**inputs_from_csv(model, where / scenario.inputs_file), **inputs}
+    inputs.update(const_inputs)
     signals = input_signals(model, inputs, scenario.stop_time)
     if scenario.outputs is not None:
         for name in scenario.outputs:
@@ -576,6 +581,16 @@ def simulate(model: FmuModel, scenario: Scenario, overrides: dict | None = None)
             f"{model.name} stopped the scenario '{scenario.name}':\n  "
             + "\n  ".join(concise_errors(errors))
             + f"\n(parameter ranges: `wormgear info {model.name}`)", errors) from None
+    except RuntimeError as e:
+        if "CVode" not in str(e):
+            raise
+        where = re.search(r"At t = ([-\d.e+]+)", str(e))
+        at = f" at t = {float(where.group(1)):.6g} s" if where else ""
+        raise SimulationError(
+            f"{model.name}: the Model Exchange integrator (fmpy's CVode) gave up{at} in the "
+            f"scenario '{scenario.name}': loosen the tolerance (--rtol, default the FMU's 1e-8) "
+            "or run it as CoSimulation, whose own solver handles stiff phases",
+            [str(e)]) from None
     units = {n: (model.variables[n].unit or "") if n in model.variables else "s"
              for n in data.dtype.names}
     return Result(scenario, model.name, data, start_values, units,
@@ -663,15 +678,44 @@ def write_csv(result: Result, path: Path, metadata: dict | None = None) -> None:
 
 
 def read_csv(path: Path) -> dict:
-    """A result CSV back as {name: array}, with its units under 'units'."""
-    lines = Path(path).read_text().splitlines()
+    """A result CSV back as {name: array}, with its units under 'units' and its '#' header
+    under 'metadata'; plain CSVs (a row of names, then numbers) read too."""
+    lines = [ln for ln in Path(path).read_text().splitlines() if ln.strip()]
     body = [ln for ln in lines if not ln.startswith("#")]
-    names = body[0].split(",")
+    names = [n.strip() for n in body[0].split(",")]
     units_line = next((ln for ln in lines if ln.startswith("# units: ")), None)
-    data = np.array([[float(x) for x in ln.split(",")] for ln in body[1:]])
+    data = np.array([[float(x) for x in ln.split(",")] for ln in body[1:]], dtype=float)
+    data = data.reshape(len(body) - 1, len(names))
     out = {n: data[:, i] for i, n in enumerate(names)}
     out["units"] = dict(zip(names, units_line[len("# units: "):].split(","))) if units_line else {}
+    out["metadata"] = dict(ln[2:].split(": ", 1) for ln in lines
+                           if ln.startswith("# ") and ": " in ln and not ln.startswith("# units: "))
     return out
+
+
+def inputs_from_csv(model: FmuModel, path: Path) -> dict:
+    """Input tables from a CSV file, fmpy style: a 'time' column and one column per input
+    (linear between rows, a repeated time a step); columns that are not inputs of the FMU
+    (outputs of an earlier run, say) are left out. {input: {time, value}}."""
+    path = Path(path)
+    if not path.is_file():
+        raise UserError(f"inputs file {path}: no such file")
+    try:
+        table = read_csv(path)
+    except (ValueError, IndexError):
+        raise UserError(f"inputs file {path}: expected a row of names (time, then inputs) and "
+                        "rows of numbers") from None
+    if "time" not in table:
+        raise UserError(f"inputs file {path}: needs a 'time' column [s]")
+    columns = [n for n in table if n not in ("time", "units", "metadata")]
+    used = [n for n in columns if n in model.inputs]
+    if not used:
+        raise UserError(f"inputs file {path}: no column names an input of {model.name} "
+                        f"({', '.join(model.inputs)}); its columns: {', '.join(columns)}")
+    t = table["time"]
+    if np.any(np.diff(t) < 0) or not np.all(np.isfinite(t)):
+        raise UserError(f"inputs file {path}: 'time' must be finite and must not decrease")
+    return {n: {"time": t.tolist(), "value": table[n].tolist()} for n in used}
 
 
 # --------------------------------------------------------------------------- summaries
