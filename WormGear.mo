@@ -439,14 +439,14 @@ turn. The sun speed, the worm and carrier torques and the loss follow in closed 
       Types.Efficiency eta_WG_eff "Worm-to-sun efficiency in effect";
       Types.Efficiency eta_GW_eff "Sun-to-worm efficiency in effect";
       Types.Power P_loss "Dissipated power: meshing plus viscous (>= 0)";
-      Types.Temperature T(start=T_start, fixed=true)
-        "Gear temperature (stays T_start unless the efficiency depends on temperature)";
+      Types.Temperature T(start=T_start)
+        "Gear temperature (T_start unless the efficiency depends on temperature)";
       Types.HeatFlowRate Q_flow "Heat flowing into the gear through the heat port";
 
 
     equation
       // kinematics, exact at position level (phi_P is measured relative to the carrier)
-      R_WG_used*(sun.phi - carrier.phi) = worm.phi;
+      R_WG*(sun.phi - carrier.phi) = worm.phi;
       w_P = der(worm.phi);
       w_C = der(carrier.phi);
       w_S = der(sun.phi);
@@ -464,16 +464,16 @@ turn. The sun speed, the worm and carrier torques and the loss follow in closed 
       if frictionModel == Types.FrictionModel.NoMeshingLosses then
         f_mesh = 1;
       else
-        f_mesh = Functions.meshFactor(p_mesh, eta_WG_eff, eta_GW_eff, p_th_used);
+        f_mesh = Functions.meshFactor(p_mesh, eta_WG_eff, eta_GW_eff, p_th);
       end if;
-      R_WG_used*tau_Pm = -tau_Sm*f_mesh;
+      R_WG*tau_Pm = -tau_Sm*f_mesh;
       P_loss = p_mesh*(f_mesh - 1) + mu_SC*(w_S - w_C)^2 + mu_WC*w_P^2;
 
       // thermal model
       if useHeatPort then
-        C_th_used*der(T) = P_loss + Q_flow;
+        C_th*der(T) = P_loss + Q_flow;
       else
-        der(T) = 0;
+        T = T_start;
         Q_flow = 0;
       end if;
       annotation (Icon(graphics={Text(extent={{-150,-110},{150,-140}}, textString="ratio=%ratio")}),
@@ -591,19 +591,23 @@ unconnected heat port is adiabatic.</p>
       Real f_L(final unit="1") "Mesh factor of the left gear";
       Real f_R(final unit="1") "Mesh factor of the right gear";
       Types.Power P_loss "Dissipated power of both gears (>= 0)";
-      Real bias_ratio(final unit="1") = Functions.biasRatio(w_d, tau_axle_L, tau_axle_R)
+      Real bias_ratio(final unit="1") = Functions.biasRatio(if locked then 0 else w_d, tau_axle_L, tau_axle_R)
         "Torque bias ratio: slower over faster axle torque while slipping, larger over smaller without slip";
       Types.HeatFlowRate Q_flow "Heat flowing into the differential through its heat port";
       Integer slipDirection(start=0, fixed=true)
         "Stick/slip limit: 0 while locked, +1 or -1 while slipping (w_d > 0 or < 0)";
       Boolean locked = stickSlip and slipDirection == 0 "= true, while the differential is locked";
-      Types.Torque lockReserve = if locked then Functions.lockReserve(tau_SL, tau_SR, eta_GW_eff, 1/eta_WG_eff) else 0
+      Types.Torque lockReserve = if lockedMode then Functions.lockReserve(tau_SL, tau_SR, eta_GW_eff, 1/eta_WG_eff) else 0
         "Friction torque the lock holds in reserve while locked (>= 0 while it holds; 0 when not locked)";
     protected
+      // The equations take the mode from pre(slipDirection): the new mode acts from the next
+      // event iteration on (the same motion, as the iteration ends with pre = new), and the
+      // when-equations that switch it stay outside the algebraic loop of the mesh torques.
+      Boolean lockedMode = stickSlip and pre(slipDirection) == 0 "The mode the equations use";
       Real s "Path variable: the slip acceleration while slipping, the worm torque imbalance the lock takes while locked";
     equation
       // locked, w_d keeps its start value (to round-off): a self-locking differential must start at 0
-      assert(not selfLocking or abs(w_d) <= 1e-10*(1 + abs(w_C)), getInstanceName() + ": parameter eta_GW = "
+      assert(not selfLocking or noEvent(abs(w_d) <= 1e-10*(1 + abs(w_C))), getInstanceName() + ": parameter eta_GW = "
         + String(eta_GW_start) + " makes the differential self-locking (eta_GW <= 0): no sun can "
         + "drive its worm, so it cannot slip and must start locked (equal axle speeds).");
 
@@ -630,17 +634,17 @@ unconnected heat port is adiabatic.</p>
         f_R = 1;
       elseif stickSlip then
         // by the sign of each mesh power (tau_Sm*f is continuous where the factor switches)
-        f_L = if locked then 1 elseif tau_SLm*slipDirection < 0 then 1/eta_WG_eff else eta_GW_eff;
-        f_R = if locked then 1 elseif tau_SRm*slipDirection > 0 then 1/eta_WG_eff else eta_GW_eff;
+        f_L = if lockedMode then 1 elseif tau_SLm*pre(slipDirection) < 0 then 1/eta_WG_eff else eta_GW_eff;
+        f_R = if lockedMode then 1 elseif tau_SRm*pre(slipDirection) > 0 then 1/eta_WG_eff else eta_GW_eff;
       else
-        f_L = Functions.meshFactor(p_mesh_L, eta_WG_eff, eta_GW_eff, p_th_used);
-        f_R = Functions.meshFactor(p_mesh_R, eta_WG_eff, eta_GW_eff, p_th_used);
+        f_L = Functions.meshFactor(p_mesh_L, eta_WG_eff, eta_GW_eff, p_th);
+        f_R = Functions.meshFactor(p_mesh_R, eta_WG_eff, eta_GW_eff, p_th);
       end if;
 
       // massless worms, coupled without loss: equal worm torques; or the lock takes the imbalance
-      tau_SLm*f_L - tau_SRm*f_R - 2*mu_WC*R_WG_used^2*w_d = if locked then s else 0;
-      a_d = if locked then 0 else s;
-      P_loss = p_mesh_L*(f_L - 1) + p_mesh_R*(f_R - 1) + 2*(mu_SC + mu_WC*R_WG_used^2)*w_d^2;
+      tau_SLm*f_L - tau_SRm*f_R - 2*mu_WC*R_WG^2*w_d = if lockedMode then s else 0;
+      a_d = if lockedMode then 0 else s;
+      P_loss = p_mesh_L*(f_L - 1) + p_mesh_R*(f_R - 1) + 2*(mu_SC + mu_WC*R_WG^2)*w_d^2;
 
       // stick/slip: unlock when the reserve is used up, lock when the slip reaches zero
       when lockReserve < 0 then
@@ -651,9 +655,9 @@ unconnected heat port is adiabatic.</p>
 
       // thermal model: one capacity for the whole differential
       if useHeatPort then
-        C_th_used*der(T) = P_loss + Q_flow;
+        C_th*der(T) = P_loss + Q_flow;
       else
-        der(T) = 0;
+        T = T_start;
         Q_flow = 0;
       end if;
       annotation (Icon(graphics={
@@ -698,10 +702,12 @@ and one thermal mass <code>C_th</code>.</p>
 
     model Inertia "One-dimensional rotational inertia"
       parameter Types.Inertia J(min=0, start=1) "Moment of inertia";
+      parameter StateSelect stateSelect=StateSelect.default
+        "Priority to use phi and w as states" annotation (HideResult=true, Dialog(tab="Advanced"));
       Interfaces.Flange_a flange_a "Left flange" annotation (Placement(transformation(extent={{-110,-10},{-90,10}})));
       Interfaces.Flange_b flange_b "Right flange" annotation (Placement(transformation(extent={{90,-10},{110,10}})));
-      Types.Angle phi "Absolute rotation angle";
-      Types.AngularVelocity w "Absolute angular velocity";
+      Types.Angle phi(stateSelect=stateSelect) "Absolute rotation angle";
+      Types.AngularVelocity w(stateSelect=stateSelect) "Absolute angular velocity";
       Types.AngularAcceleration a "Absolute angular acceleration";
     equation
       phi = flange_a.phi;
@@ -1157,6 +1163,10 @@ the gears.</p></html>"));
       parameter Types.Temperature T_start = 293.15
         "Initial gear temperature" annotation (Dialog(tab="Thermal",
         enable=frictionModel == Types.FrictionModel.TemperatureDependentEfficiency));
+      parameter Boolean fixedStartTemperature = true
+        "= true: T starts at T_start; false where the heat port is connected to a fixed or prescribed temperature, which then sets T"
+        annotation (Evaluate=true, Dialog(tab="Thermal", group="Initialization",
+        enable=frictionModel == Types.FrictionModel.TemperatureDependentEfficiency));
       final parameter Real R_WG(final unit="1") = if threadType == Types.ThreadType.RightHand then ratio else -ratio
         "Signed gear ratio: +ratio for a right-hand worm, -ratio for a left-hand one";
       final parameter Boolean useHeatPort = frictionModel == Types.FrictionModel.TemperatureDependentEfficiency
@@ -1174,26 +1184,7 @@ the gears.</p></html>"));
       final parameter Types.Efficiency eta_GW_geometry = if validGeometry then
         Functions.sunToWormEfficiency(alpha, lambda, k) else 1
         "Sun-to-worm efficiency from thread geometry and friction";
-      // The equations use the values below. They equal the parameters whenever those are
-      // valid; an invalid value is replaced by a harmless one only so that the model stays
-      // computable until the asserts stop the simulation with a message that names it.
-      final parameter Real R_WG_used(final unit="1") = if ratio > 0 then R_WG else 1;
-      final parameter Types.Power p_th_used = if p_th > 0 then p_th else 1;
-      final parameter Types.HeatCapacity C_th_used = if C_th > 0 then C_th else 1;
-      final parameter Types.Efficiency eta_WG_used = if eta_WG > 0 then eta_WG else 1;
-      final parameter Types.Efficiency eta_WG_geometry_used = if eta_WG_geometry > 0 then eta_WG_geometry else 1;
-      final parameter Types.Temperature T_table_used[size(T_table, 1)] = Functions.guardedAbscissae(T_table, nTable);
-      final parameter Types.Efficiency eta_WG_table_used[size(eta_WG_table, 1)] =
-        Functions.guardedEfficiencies(eta_WG_table, nTable);
       final parameter Types.Angle rightAngle = asin(1.0) "90 deg";
-      final parameter Types.Efficiency eta_WG_start = if frictionModel == Types.FrictionModel.NoMeshingLosses then 1
-        elseif fromGeometry then eta_WG_geometry_used elseif givenEfficiencies then eta_WG_used
-        else Functions.interpolateHeld(T_start, T_table_used, eta_WG_table_used, nTable)
-        "Worm-to-sun efficiency in effect at T_start";
-      final parameter Types.Efficiency eta_GW_start = if frictionModel == Types.FrictionModel.NoMeshingLosses then 1
-        elseif fromGeometry then eta_GW_geometry elseif givenEfficiencies then eta_GW
-        else Functions.interpolateHeld(T_start, T_table_used, eta_GW_table, nTable)
-        "Sun-to-worm efficiency in effect at T_start";
       final parameter Boolean fromGeometry = frictionModel == Types.FrictionModel.ConstantEfficiency
         and frictionParameterization == Types.FrictionParameterization.FrictionCoefficientAndGeometry
         annotation (Evaluate=true);
@@ -1202,13 +1193,18 @@ the gears.</p></html>"));
         annotation (Evaluate=true);
 
     public
+      parameter Types.Efficiency eta_GW_start(fixed=false) "Sun-to-worm efficiency in effect at the start";
       parameter Real slopeMin(final unit="1", fixed=false)
         "Least slope d(p*f)/dp of the mesh law over every efficiency the friction model reaches";
-      Types.Temperature T(start=T_start, fixed=true)
-        "Gear temperature (stays T_start unless the efficiency depends on temperature)";
+      Types.Temperature T(start=T_start)
+        "Gear temperature (T_start unless the efficiency depends on temperature)";
       Types.Efficiency eta_WG_eff "Worm-to-sun efficiency in effect";
       Types.Efficiency eta_GW_eff "Sun-to-worm efficiency in effect";
     initial equation
+      if useHeatPort and fixedStartTemperature then
+        T = T_start;
+      end if;
+      eta_GW_start = eta_GW_eff;
       slopeMin = Functions.reachableSlopeMin(frictionModel,
         frictionParameterization, alpha, lambda, k, eta_WG, eta_GW, T_table, eta_WG_table, eta_GW_table, nTable);
     equation
@@ -1263,15 +1259,15 @@ the gears.</p></html>"));
         eta_GW_eff = 1;
       elseif frictionModel == Types.FrictionModel.ConstantEfficiency then
         if frictionParameterization == Types.FrictionParameterization.FrictionCoefficientAndGeometry then
-          eta_WG_eff = eta_WG_geometry_used;
+          eta_WG_eff = eta_WG_geometry;
           eta_GW_eff = eta_GW_geometry;
         else
-          eta_WG_eff = eta_WG_used;
+          eta_WG_eff = eta_WG;
           eta_GW_eff = eta_GW;
         end if;
       else
-        eta_WG_eff = Functions.interpolateHeld(T, T_table_used, eta_WG_table_used, nTable);
-        eta_GW_eff = Functions.interpolateHeld(T, T_table_used, eta_GW_table, nTable);
+        eta_WG_eff = Functions.interpolateHeld(T, T_table, eta_WG_table, nTable);
+        eta_GW_eff = Functions.interpolateHeld(T, T_table, eta_GW_table, nTable);
       end if;
 
     end PartialMeshEfficiency;
@@ -1326,9 +1322,11 @@ the gears.</p></html>"));
       Real B "1 - eta_GW";
       Real h "tanh(4*p/p_th)";
     algorithm
-      A := 1/eta_WG - 1;
+      // outside the domain (eta_WG <= 0 or p_th <= 0, which the gear's asserts reject) the
+      // factor stays finite, so that a tool evaluating equations first still reaches them
+      A := if eta_WG > 0 then 1/eta_WG - 1 else 0;
       B := 1 - eta_GW;
-      h := tanh(4*p/p_th);
+      h := if p_th > 0 then tanh(4*p/p_th) else 0;
       f := 1 + ((A + B)*h + (A - B)*h^2)/2;
       annotation (smoothOrder=100, Documentation(info="<html>
 <pre>  f = 1 + ((A + B)*h + (A - B)*h^2)/2,   h = tanh(4*p/p_th)
@@ -1573,31 +1571,6 @@ torque <code>tau_0</code> is <code>|p*|/|tau_0|</code>.</p></html>"));
       end for;
     end allPositive;
 
-    function guardedAbscissae "The abscissae if their first n values strictly increase, else 1, 2, 3, ..."
-      extends WormGear.Icons.Function;
-      input Real x[:] "Abscissae";
-      input Integer n = size(x, 1) "Number of leading values used";
-      output Real y[size(x, 1)] "x, or an increasing replacement that keeps interpolation finite";
-    protected
-      Boolean ok = strictlyIncreasing(x, n);
-    algorithm
-      for i in 1:size(x, 1) loop
-        y[i] := if ok then x[i] else i;
-      end for;
-    end guardedAbscissae;
-
-    function guardedEfficiencies "The efficiencies if their first n values lie in (0, 1], else ones"
-      extends WormGear.Icons.Function;
-      input Real eta[:] "Efficiencies";
-      input Integer n = size(eta, 1) "Number of leading values used";
-      output Real y[size(eta, 1)] "eta, or ones (which keep 1/eta finite)";
-    protected
-      Boolean ok = allWithin(eta, n, 0, 1);
-    algorithm
-      for i in 1:size(eta, 1) loop
-        y[i] := if ok then eta[i] else 1;
-      end for;
-    end guardedEfficiencies;
 
     function biasRatio "Torque bias ratio: slower over faster axle torque while slipping, larger over smaller without slip"
       extends WormGear.Icons.Function;
@@ -1624,7 +1597,8 @@ torque <code>tau_0</code> is <code>|p*|/|tau_0|</code>.</p></html>"));
       output Types.AngularVelocity y "Speed";
     algorithm
       y := w;
-      annotation (derivative(noDerivative=w, noDerivative=a) = followSpeed_der);
+      annotation (derivative(noDerivative=w, noDerivative=a) = followSpeed_der,
+        InlineAfterIndexReduction=true);
     end followSpeed;
 
     function followSpeed_der "Derivative of followSpeed"

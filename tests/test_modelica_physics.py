@@ -414,3 +414,30 @@ def test_torsen_thermal_mass_is_that_of_the_whole_differential():
     assert float(np.max(np.abs(p.C_th * rise - r["E_loss"]))) < 1e-6 * r["E_loss"][-1]
     eta_WG, _ = oracle.efficiencies(p, r["differential.T"])
     np.testing.assert_allclose(r["differential.eta_WG_eff"], eta_WG, rtol=1e-13)
+
+
+FIXED_TEMPERATURE_GEAR = """
+model {name} "The gear's heat port held at 80 degC: T follows it from the start"
+  WormGear.Components.SunPlanetWormGear gear(
+    frictionModel=WormGear.Types.FrictionModel.TemperatureDependentEfficiency,
+    fixedStartTemperature=false, T_start=293.15, C_th=100);
+  WormGear.Components.Fixed carrier;
+  WormGear.Sources.Speed worm(w_ref=100);
+  WormGear.Sources.ConstantTorque load(tau_constant=-5);
+  WormGear.Thermal.FixedTemperature ambient(T=353.15);
+equation
+  connect(carrier.flange, gear.carrier);
+  connect(worm.flange, gear.worm);
+  connect(load.flange, gear.sun);
+  connect(gear.heatPort, ambient.port);
+end {name};
+"""
+
+
+def test_a_heat_port_at_a_fixed_temperature_initialises():
+    """The temperature is not fixed twice: with fixedStartTemperature = false the port's
+    fixed temperature sets T, and all the loss leaves through the port."""
+    _, r = wm.run_source(FIXED_TEMPERATURE_GEAR, dict(StopTime=1.0, Interval=0.01, Tolerance=1e-8))
+    np.testing.assert_allclose(r["gear.T"], 353.15, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(r["gear.Q_flow"], -r["gear.P_loss"], rtol=1e-9, atol=1e-9)
+    assert np.max(r["gear.P_loss"]) > 1.0

@@ -255,3 +255,12 @@ def test_a_state_taken_in_the_error_state_deserializes(fmu_paths, kind):
         inst.fmu.freeFMUstate(state)
         again = inst.fmu.deSerializeFMUstate(blob)   # raises while the bug is there
         inst.fmu.freeFMUstate(again)
+
+
+def test_the_fuzz_harness_knows_every_log_category_the_fmus_declare():
+    """The harness traps on a category it does not know: its list must follow the FMUs'."""
+    import re
+    from wormgear import fmubuild
+    source = (fmubuild.FMU_ROOT / "host" / "fuzz_fmu.c").read_text()
+    known = re.search(r"known\[\] = \{(.*?)\};", source, re.S).group(1)
+    assert set(re.findall(r'"(\w+)"', known)) == {name for name, _ in fmubuild.LOG_CATEGORIES}

@@ -54,6 +54,19 @@ OUTPUT;SunPlanetWormGear.fmu;tau_P;;gear_tau_P
 """
 
 
+CONTAINER_RUN = """
+import sys
+from pathlib import Path
+import fmpy
+import numpy as np
+where = Path(sys.argv[1])
+signal = np.load(where / "signal.npy")
+box = fmpy.simulate_fmu(str(where / "drive_gear.fmu"), stop_time=1.0, output_interval=0.01,
+                        input=signal)
+np.save(where / "box.npy", box)
+"""
+
+
 def test_container_of_drive_and_gear_reproduces_the_direct_result(fmu_paths, tmp_path):
     for name in ("WormDrive", "SunPlanetWormGear"):
         shutil.copy(fmu_paths[name], tmp_path / f"{name}.fmu")
@@ -64,8 +77,13 @@ def test_container_of_drive_and_gear_reproduces_the_direct_result(fmu_paths, tmp
     assert r.returncode == 0 and (tmp_path / "drive_gear.fmu").exists(), r.stdout + r.stderr
     signal = np.array([(0.0, 2.0, -5.0), (1.0, 2.0, -5.0)],
                       dtype=[("time", float), ("tau_worm", float), ("tau_sun", float)])
-    box = fmpy.simulate_fmu(str(tmp_path / "drive_gear.fmu"), stop_time=1.0, output_interval=0.01,
-                            input=signal)
+    # the container's own binary runs in a process of its own: a crash in a foreign FMU
+    # fails this test, not the suite
+    np.save(tmp_path / "signal.npy", signal)
+    run = subprocess.run([sys.executable, "-c", CONTAINER_RUN, str(tmp_path)], capture_output=True,
+                         text=True, timeout=600)
+    assert run.returncode == 0, f"the container run failed ({run.returncode}):\n{run.stderr[-3000:]}"
+    box = np.load(tmp_path / "box.npy")
     direct = fmpy.simulate_fmu(fmu_paths["WormDrive"], stop_time=1.0, output_interval=0.01,
                                input=signal, output=["w_S", "tau_P"])
     scale = np.abs(direct["w_S"]).max()

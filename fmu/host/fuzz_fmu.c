@@ -130,8 +130,10 @@ static void fz_free(void *p)
 static void fz_logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status,
                       fmi2String category, fmi2String message, ...)
 {
+    /* every category the model description declares (fmubuild.LOG_CATEGORIES) */
     static const char *const known[] = {"logEvents", "logStatusWarning", "logStatusDiscard",
-                                        "logStatusError", "logStatusFatal", "logAll"};
+                                        "logStatusError", "logStatusFatal", "logFmiCalls",
+                                        "logAll"};
     char text[4096];
     va_list args;
     size_t i;
@@ -554,15 +556,15 @@ static void set_int_by_name(Slot *s, const char *name, int value)
 static void do_misc(Bytes *b, Slot *s)
 {
     static const char *const CATS[] = {"logEvents", "logStatusWarning", "logStatusDiscard",
-                                       "logStatusError", "logStatusFatal", "logAll", "bogus",
-                                       NULL};
+                                       "logStatusError", "logStatusFatal", "logFmiCalls",
+                                       "logAll", "bogus", NULL};
     const uint8_t op = u8(b);
     switch (op % 10) {
     case 0: {
         fmi2String cats[4];
         const size_t n = u8(b) % 5;
         size_t i;
-        for (i = 0; i < n; i++) cats[i] = CATS[u8(b) % 8];
+        for (i = 0; i < n; i++) cats[i] = CATS[u8(b) % (sizeof(CATS) / sizeof(CATS[0]))];
         CALL(fmi2SetDebugLogging(s->c, (op & 0x10) ? fmi2True : fmi2False, n,
                                  (op & 0x20) ? NULL : cats));
         break;

@@ -754,7 +754,9 @@ def build_with_openmodelica(out_dir: Path, names=MODEL_NAMES) -> list[BuildResul
     script = out_dir / "export_fmus.mos"
     script.write_text(openmodelica_script(names, out_dir))
     t0 = time.perf_counter()
-    result = subprocess.run([omc, str(script)], capture_output=True, text=True, cwd=out_dir)
+    # the new frontend: the old one of omc 1.17 and earlier mis-types valid models
+    result = subprocess.run([omc, "-d=newInst", str(script)], capture_output=True, text=True,
+                            cwd=out_dir)
     if result.returncode != 0 or "error" in result.stdout.lower():
         raise RuntimeError(f"omc failed:\n{result.stdout}{result.stderr}")
     seconds = (time.perf_counter() - t0) / max(len(names), 1)

@@ -1,0 +1,149 @@
+"""OpenModelica checks the Modelica face: every example passes checkModel and simulates in
+omc (new frontend, and checkModel with the old one), its result matches the reference
+result in Resources/Reference; the parameter asserts that rumoca cannot reach stop omc with
+their messages; a heat port at a fixed temperature initialises; the export path builds
+FMUs that fmpy accepts. Skipped, with the reason, where omc is not installed."""
+from __future__ import annotations
+
+import re
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
+import make_reference_results  # noqa: E402
+import omc_helpers as omc  # noqa: E402
+
+from wormgear import fmubuild, modelica  # noqa: E402
+
+pytestmark = omc.needs_omc
+EXAMPLES = modelica.examples()
+
+
+def short(cls):
+    return cls.name.rsplit(".", 1)[-1]
+
+
+def event_times(t: np.ndarray) -> np.ndarray:
+    """Times omc recorded twice (before and after an event)."""
+    return t[1:][np.diff(t) == 0]
+
+
+@pytest.mark.parametrize("cls", EXAMPLES, ids=short)
+def test_example_checks_simulates_and_matches_its_reference_in_omc(cls, tmp_path):
+    out, result = omc.simulate(cls.name, tmp_path)
+    assert f"Check of {cls.name} completed successfully" in out, out
+    assert result is not None, out
+    assert "Error" not in out.split("r.resultFile")[0].split("completed successfully")[-1], out
+    r = omc.read_result(result)
+    ref = make_reference_results.read_reference(
+        make_reference_results.REFERENCE_DIR / f"{short(cls)}.csv")
+    # at an event the reference holds one side of the jump: compare off the event instants
+    events = event_times(r["time"])
+    keep = np.array([not np.any(np.abs(events - t) < 1e-9) for t in ref["time"]])
+    worst = {}
+    for name, column in ref.items():
+        if name == "time":
+            continue
+        assert name in r, f"{name} missing from the omc result of {cls.name}"
+        y = np.interp(ref["time"][keep], r["time"], r[name])
+        scale = max(1.0, float(np.max(np.abs(column))))
+        worst[name] = float(np.max(np.abs(y - column[keep]))) / scale
+    assert max(worst.values()) < 1e-6, {k: v for k, v in worst.items() if v >= 1e-6}
+
+
+def test_every_example_passes_checkmodel_with_the_old_frontend(tmp_path):
+    """Plain `omc` (the old frontend, as in older OpenModelica releases) flattens the
+    package too: no construct of it needs the new frontend."""
+    lines = [f'loadFile("{omc.PACKAGE}"); getErrorString();']
+    for cls in EXAMPLES:
+        lines.append(f"checkModel({cls.name}); getErrorString();")
+    out = omc.run_script(lines, tmp_path, new_frontend=False)
+    for cls in EXAMPLES:
+        assert f"Check of {cls.name} completed successfully" in out, out
+    assert "Error" not in out, out
+
+
+@pytest.mark.parametrize("modifier,fragment", [
+    ("ratio=-3", "parameter ratio = -3 is out of range"),
+    # omc, like rumoca, solves the initial equations before it checks the asserts: a ratio
+    # of exactly 0 stops it at the division by R_WG, which its message names
+    ("ratio=0", "divisor b expression is: gear.R_WG"),
+    ("p_th=0", "parameter p_th = 0 is out of range"),
+    ("eta_WG=0", "parameter eta_WG = 0 is out of range"),
+    ("eta_GW=1.5", "parameter eta_GW = 1.5 is out of range"),
+])
+def test_a_bad_parameter_stops_omc_with_its_message(modifier, fragment, tmp_path):
+    source = (f"model BadGear\n  extends WormGear.Examples.PowerFlowRegimes(gear({modifier}));\n"
+              "end BadGear;\n")
+    out, _ = omc.simulate("BadGear", tmp_path, source=source, stopTime=0.01)
+    assert fragment in out, out
+
+
+def test_thermal_capacity_zero_stops_omc_with_its_message(tmp_path):
+    source = ("model BadThermal\n  extends WormGear.Examples.ThermalWarmUp(gear(C_th=0));\n"
+              "end BadThermal;\n")
+    out, _ = omc.simulate("BadThermal", tmp_path, source=source, stopTime=0.01)
+    # the same limit as ratio = 0: the division by C_th comes first, and is named
+    assert "divisor b expression is: gear.C_th" in out and "terminated" in out, out
+
+
+FIXED_TEMPERATURE = """
+model FixedTemperatureGear "The gear's heat port held at 80 degC: T follows it from the start"
+  WormGear.Components.SunPlanetWormGear gear(
+    frictionModel=WormGear.Types.FrictionModel.TemperatureDependentEfficiency,
+    fixedStartTemperature=false, T_start=293.15, C_th=100);
+  WormGear.Components.Fixed carrier;
+  WormGear.Sources.Speed worm(w_ref=100);
+  WormGear.Sources.ConstantTorque load(tau_constant=-5);
+  WormGear.Thermal.FixedTemperature ambient(T=353.15);
+equation
+  connect(carrier.flange, gear.carrier);
+  connect(worm.flange, gear.worm);
+  connect(load.flange, gear.sun);
+  connect(gear.heatPort, ambient.port);
+end FixedTemperatureGear;
+"""
+
+
+def test_a_heat_port_at_a_fixed_temperature_initialises_in_omc(tmp_path):
+    out, result = omc.simulate("FixedTemperatureGear", tmp_path, source=FIXED_TEMPERATURE,
+                               stopTime=1.0, numberOfIntervals=100)
+    assert result is not None, out
+    r = omc.read_result(result)
+    np.testing.assert_allclose(r["gear.T"], 353.15, rtol=0, atol=1e-9)
+    # at constant temperature all the loss leaves through the port
+    np.testing.assert_allclose(r["gear.Q_flow"], -r["gear.P_loss"], rtol=1e-9, atol=1e-9)
+    assert np.max(r["gear.P_loss"]) > 1.0
+
+
+def test_the_export_path_builds_every_fmu_that_fmpy_runs(tmp_path, fmu_dir):
+    """`wormgear build --tool openmodelica`: three FMUs that fmpy simulates, with the native
+    FMUs' results at their common defaults. omc 1.17 writes an incomplete ModelStructure
+    (InitialUnknowns empty, Outputs short), the one kind of finding fmpy's validation may
+    report on them."""
+    import fmpy
+    from fmpy.validation import validate_fmu
+    results = fmubuild.build_with_openmodelica(tmp_path, fmubuild.MODEL_NAMES)
+    signals = {"WormDrive": ("tau_worm", 2.0), "TorsenT1": ("tau_case", 100.0),
+               "SunPlanetWormGear": ("w_P", 50.0)}
+    for r in results:
+        assert r.path.exists() and r.size > 10_000
+        problems = [p for p in validate_fmu(str(r.path)) if not p.startswith("ModelStructure/")]
+        assert problems == [], (r.name, problems)
+        name, value = signals[r.name]
+        signal = np.array([(0.0, value), (1.0, value)], dtype=[("time", float), (name, float)])
+        outputs = {"WormDrive": ["w_S"], "TorsenT1": ["w_L", "w_R"],
+                   "SunPlanetWormGear": ["tau_P"]}[r.name]
+        theirs = fmpy.simulate_fmu(str(r.path), fmi_type="ModelExchange", stop_time=0.5,
+                                   output_interval=0.01, input=signal, output=outputs,
+                                   validate=False, relative_tolerance=1e-8)
+        ours = fmpy.simulate_fmu(str(fmu_dir / f"{r.name}.fmu"), fmi_type="ModelExchange",
+                                 stop_time=0.5, output_interval=0.01, input=signal,
+                                 output=outputs, validate=False, relative_tolerance=1e-8)
+        for out in outputs:
+            scale = max(1.0, float(np.max(np.abs(ours[out]))))
+            assert np.max(np.abs(theirs[out] - ours[out])) < 1e-5 * scale, (r.name, out)
