@@ -16,6 +16,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
 import make_reference_results  # noqa: E402
 import omc_helpers as omc  # noqa: E402
+from test_modelica_physics import FIXED_TEMPERATURE_GEAR  # noqa: E402
 
 from wormgear import fmubuild, modelica  # noqa: E402
 
@@ -91,22 +92,8 @@ def test_thermal_capacity_zero_stops_omc_with_its_message(tmp_path):
     assert "divisor b expression is: gear.C_th" in out and "terminated" in out, out
 
 
-FIXED_TEMPERATURE = """
-model FixedTemperatureGear "The gear's heat port held at 80 degC: T follows it from the start"
-  WormGear.Components.SunPlanetWormGear gear(
-    frictionModel=WormGear.Types.FrictionModel.TemperatureDependentEfficiency,
-    fixedStartTemperature=false, T_start=293.15, C_th=100);
-  WormGear.Components.Fixed carrier;
-  WormGear.Sources.Speed worm(w_ref=100);
-  WormGear.Sources.ConstantTorque load(tau_constant=-5);
-  WormGear.Thermal.FixedTemperature ambient(T=353.15);
-equation
-  connect(carrier.flange, gear.carrier);
-  connect(worm.flange, gear.worm);
-  connect(load.flange, gear.sun);
-  connect(gear.heatPort, ambient.port);
-end FixedTemperatureGear;
-"""
+# the same model as rumoca's test of it
+FIXED_TEMPERATURE = FIXED_TEMPERATURE_GEAR.format(name="FixedTemperatureGear")
 
 
 def test_a_heat_port_at_a_fixed_temperature_initialises_in_omc(tmp_path):
