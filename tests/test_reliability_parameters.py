@@ -140,6 +140,12 @@ def is_enumeration_out_of_range(md, values: dict) -> bool:
     return False
 
 
+# A divisor of exactly zero: rumoca solves the equations at t = 0 before it checks the
+# asserts (so does omc 1.17), and stops at the division instead (docs/modelica-tools.md);
+# the WormGear.mo equations stay as documented rather than dividing by guarded copies.
+RUMOCA_EVALUATES_FIRST = {"ratio_zero", "C_th_zero", "eta_WG_table_zero"}
+
+
 @pytest.mark.parametrize("fmu,case,values,name", CASES, ids=[f"{c[0]}-{c[1]}" for c in CASES])
 def test_rejected_by_fmu_and_modelica_twin_alike(fmu_paths, descriptions, fmu, case,
                                                  values, name):
@@ -157,6 +163,10 @@ def test_rejected_by_fmu_and_modelica_twin_alike(fmu_paths, descriptions, fmu, c
         assert modelica_verdict(fmu, md, valid)[0] == "accepted"
         return
 
+    if case in RUMOCA_EVALUATES_FIRST and not "assert failed at t=0" in message:
+        assert re.search(r"non-finite|NaN|singular|not computable", message), message
+        assert any(name.strip(" =").split("[")[0] in m for m in fmu_errors), fmu_errors
+        return
     assert kind == "assert" and "assert failed at t=0" in message, message
     mo_message = message.split(": ", 2)[-1] if "d." in message else message
     base = name.strip(" =").split("[")[0]
