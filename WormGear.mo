@@ -127,11 +127,11 @@ and thermal components of <code>Modelica.Mechanics.Rotational</code> and
     equation
       der(W_in) = tau_0*wormInertia.w;
       der(E_loss) = P_loss;
-      connect(fixed.flange, gear.carrier) annotation (Line(points={{-40,-20},{-10,0}}));
+      connect(fixed.flange, gear.carrier) annotation (Line(points={{-40,-20},{-40,0},{-10,0}}));
       connect(wormTorque.flange, wormInertia.flange_a) annotation (Line(points={{-30,40},{-10,40}}));
-      connect(wormInertia.flange_b, gear.worm) annotation (Line(points={{10,40},{0,10}}));
+      connect(wormInertia.flange_b, gear.worm) annotation (Line(points={{10,40},{0,40},{0,10}}));
       connect(gear.sun, sunInertia.flange_a) annotation (Line(points={{10,0},{30,0}}));
-      annotation (experiment(StopTime=1, Interval=0.002, Tolerance=1e-10), Documentation(info="<html>
+      annotation (experiment(StopTime=1, Interval=0.002, Tolerance=1e-8), Documentation(info="<html>
 <p>The worm drives: once the mesh power exceeds a few <code>p_th</code>, the sun accelerates
 at the constant rate</p>
 <pre>  (J_S + eta_WG*R^2*J_P)*der(w_S) = eta_WG*R_WG*tau_0</pre>
@@ -162,11 +162,11 @@ plus dissipated energy.</p>
     equation
       der(W_in) = tau_0*sunInertia.w;
       der(E_loss) = P_loss;
-      connect(fixed.flange, gear.carrier) annotation (Line(points={{-40,-20},{-10,0}}));
-      connect(wormInertia.flange_b, gear.worm) annotation (Line(points={{10,40},{0,10}}));
+      connect(fixed.flange, gear.carrier) annotation (Line(points={{-40,-20},{-40,0},{-10,0}}));
+      connect(wormInertia.flange_b, gear.worm) annotation (Line(points={{10,40},{0,40},{0,10}}));
       connect(gear.sun, sunInertia.flange_a) annotation (Line(points={{10,0},{30,0}}));
       connect(sunTorque.flange, sunInertia.flange_b) annotation (Line(points={{60,0},{50,0}}));
-      annotation (experiment(StopTime=1, Interval=0.002, Tolerance=1e-10), Documentation(info="<html>
+      annotation (experiment(StopTime=1, Interval=0.002, Tolerance=1e-8), Documentation(info="<html>
 <p>The sun drives the worm. With <code>0 &lt; eta_GW</code> and mesh power beyond a few
 <code>p_th</code> the sun accelerates at the constant rate</p>
 <pre>  (J_S + R^2*J_P/eta_GW)*der(w_S) = tau_0</pre>
@@ -193,11 +193,11 @@ plus dissipated energy.</p>
       Types.AngularVelocity w_S = sunInertia.w "Sun speed";
       Real f_mesh = gear.f_mesh "Mesh factor (tends to 0)";
     equation
-      connect(fixed.flange, gear.carrier) annotation (Line(points={{-40,-20},{-10,0}}));
-      connect(wormInertia.flange_b, gear.worm) annotation (Line(points={{10,40},{0,10}}));
+      connect(fixed.flange, gear.carrier) annotation (Line(points={{-40,-20},{-40,0},{-10,0}}));
+      connect(wormInertia.flange_b, gear.worm) annotation (Line(points={{10,40},{0,40},{0,10}}));
       connect(gear.sun, sunInertia.flange_a) annotation (Line(points={{10,0},{30,0}}));
       connect(sunTorque.flange, sunInertia.flange_b) annotation (Line(points={{60,0},{50,0}}));
-      annotation (experiment(StopTime=2, Interval=0.004, Tolerance=1e-10), Documentation(info="<html>
+      annotation (experiment(StopTime=2, Interval=0.004, Tolerance=1e-8), Documentation(info="<html>
 <p>With a negative gear-to-worm efficiency the sun cannot drive the worm. Under a constant
 sun torque <code>tau_0</code> the gear settles where the mesh factor <code>f</code> vanishes,
 at the creep speed <code>|w_S| = |p*|/|tau_0|</code>, where <code>p*</code>
@@ -222,11 +222,11 @@ at the creep speed <code>|w_S| = |p*|/|tau_0|</code>, where <code>p*</code>
       Types.AngularAcceleration a_S = sunInertia.a "Sun acceleration";
       Types.AngularVelocity w_P = wormInertia.w "Worm speed (negative)";
     equation
-      connect(fixed.flange, gear.carrier) annotation (Line(points={{-40,-20},{-10,0}}));
+      connect(fixed.flange, gear.carrier) annotation (Line(points={{-40,-20},{-40,0},{-10,0}}));
       connect(wormTorque.flange, wormInertia.flange_a) annotation (Line(points={{-30,40},{-10,40}}));
-      connect(wormInertia.flange_b, gear.worm) annotation (Line(points={{10,40},{0,10}}));
+      connect(wormInertia.flange_b, gear.worm) annotation (Line(points={{10,40},{0,40},{0,10}}));
       connect(gear.sun, sunInertia.flange_a) annotation (Line(points={{10,0},{30,0}}));
-      annotation (experiment(StopTime=1, Interval=0.002, Tolerance=1e-10), Documentation(info="<html>
+      annotation (experiment(StopTime=1, Interval=0.002, Tolerance=1e-8), Documentation(info="<html>
 <p>Mirror image of <a href=\"modelica://WormGear.Examples.WormDrivesSun\">WormDrivesSun</a>:
 a left-hand worm driven by <code>-tau_0</code> turns the sun exactly as a right-hand worm
 driven by <code>+tau_0</code>, with worm speed and worm torque negated.</p>
@@ -250,10 +250,10 @@ driven by <code>+tau_0</code>, with worm speed and worm torque negated.</p>
       Types.Energy E_loss(start=0, fixed=true) "Dissipated energy";
     equation
       der(E_loss) = P_loss;
-      connect(fixed.flange, gear.carrier) annotation (Line(points={{-40,-20},{-10,0}}));
-      connect(wormInertia.flange_b, gear.worm) annotation (Line(points={{10,40},{0,10}}));
+      connect(fixed.flange, gear.carrier) annotation (Line(points={{-40,-20},{-40,0},{-10,0}}));
+      connect(wormInertia.flange_b, gear.worm) annotation (Line(points={{10,40},{0,40},{0,10}}));
       connect(gear.sun, sunInertia.flange_a) annotation (Line(points={{10,0},{30,0}}));
-      annotation (experiment(StopTime=10, Interval=0.02, Tolerance=1e-10), Documentation(info="<html>
+      annotation (experiment(StopTime=10, Interval=0.02, Tolerance=1e-8), Documentation(info="<html>
 <p>No meshing losses, only the viscous bearing terms: the speeds decay exponentially,</p>
 <pre>  (J_S + R^2*J_P)*der(w_S) = -(mu_SC + R^2*mu_WC)*w_S</pre>
 <p>and the kinetic energy lost equals the dissipated energy.</p>
@@ -286,12 +286,12 @@ driven by <code>+tau_0</code>, with worm speed and worm torque negated.</p>
     equation
       der(E_loss) = P_loss;
       der(E_heat) = Q_flow;
-      connect(fixed.flange, gear.carrier) annotation (Line(points={{-40,-20},{-10,0}}));
-      connect(wormSpeed.flange, gear.worm) annotation (Line(points={{-20,40},{0,10}}));
+      connect(fixed.flange, gear.carrier) annotation (Line(points={{-40,-20},{-40,0},{-10,0}}));
+      connect(wormSpeed.flange, gear.worm) annotation (Line(points={{-20,40},{0,40},{0,10}}));
       connect(load.flange, gear.sun) annotation (Line(points={{30,0},{10,0}}));
-      connect(gear.heatPort, convection.port_a) annotation (Line(points={{0,-10},{10,-40}}));
+      connect(gear.heatPort, convection.port_a) annotation (Line(points={{0,-10},{0,-40},{10,-40}}));
       connect(convection.port_b, ambient.port) annotation (Line(points={{30,-40},{40,-40}}));
-      annotation (experiment(StopTime=3000, Interval=5, Tolerance=1e-10), Documentation(info="<html>
+      annotation (experiment(StopTime=3000, Interval=5, Tolerance=1e-8), Documentation(info="<html>
 <p>The worm turns at constant speed against a constant sun load. The dissipated power
 heats the thermal mass <code>C_th</code>; the efficiencies follow the temperature tables
 and the convective link returns heat to ambient:</p>
@@ -330,12 +330,12 @@ and the convective link returns heat to ambient:</p>
       der(W_in) = tau_case*caseInertia.w + tau_left*leftAxle.w + tau_right*rightAxle.w;
       der(E_loss) = P_loss;
       connect(caseTorque.flange, caseInertia.flange_a) annotation (Line(points={{-30,40},{-10,40}}));
-      connect(caseInertia.flange_b, differential.housing) annotation (Line(points={{10,40},{0,10}}));
+      connect(caseInertia.flange_b, differential.housing) annotation (Line(points={{10,40},{0,40},{0,10}}));
       connect(leftLoad.flange, leftAxle.flange_a) annotation (Line(points={{-70,0},{-50,0}}));
       connect(leftAxle.flange_b, differential.left) annotation (Line(points={{-30,0},{-10,0}}));
       connect(differential.right, rightAxle.flange_a) annotation (Line(points={{10,0},{30,0}}));
       connect(rightLoad.flange, rightAxle.flange_b) annotation (Line(points={{70,0},{50,0}}));
-      annotation (experiment(StopTime=2, Interval=0.004, Tolerance=1e-10), Documentation(info="<html>
+      annotation (experiment(StopTime=2, Interval=0.004, Tolerance=1e-8), Documentation(info="<html>
 <p>The case is driven by a constant torque; the left wheel has little grip, the right one a
 large load. The left axle runs faster, the worms turn and the mesh power flows from the
 slow side to the fast side. Once the slip power is well above <code>p_th</code>, the axle
@@ -404,10 +404,10 @@ consistent mesh torque after these steps, so this set uses the stick/slip limit 
       Types.AngularVelocity kinematicError = gear.R_WG*(gear.w_S - gear.w_C) - gear.w_P
         "Kinematic residual (zero)";
     equation
-      connect(wormSpeed.flange, gear.worm) annotation (Line(points={{-20,40},{0,10}}));
+      connect(wormSpeed.flange, gear.worm) annotation (Line(points={{-20,40},{0,40},{0,10}}));
       connect(carrierSpeed.flange, gear.carrier) annotation (Line(points={{-30,0},{-10,0}}));
       connect(sunTorque.flange, gear.sun) annotation (Line(points={{30,0},{10,0}}));
-      annotation (experiment(StopTime=20, Interval=0.02, Tolerance=1e-10), Documentation(info="<html>
+      annotation (experiment(StopTime=20, Interval=0.02, Tolerance=1e-8), Documentation(info="<html>
 <p>The worm speed, the carrier speed and the sun torque are prescribed; the mesh power
 changes sign several times, so the worm drives, the sun drives and the carrier drives in
 turn. The sun speed, the worm and carrier torques and the loss follow in closed form, and
@@ -899,10 +899,10 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
     equation
       der(E_loss) = P_loss;
       der(E_heat) = if useHeatPort then Q_flow else 0;
-      connect(wormSpeed.flange, gear.worm) annotation (Line(points={{-20,40},{0,10}}));
+      connect(wormSpeed.flange, gear.worm) annotation (Line(points={{-20,40},{0,40},{0,10}}));
       connect(carrierSpeed.flange, gear.carrier) annotation (Line(points={{-30,0},{-10,0}}));
       connect(sunTorque.flange, gear.sun) annotation (Line(points={{30,0},{10,0}}));
-      connect(heatFlow.port, gear.heatPort) annotation (Line(points={{-20,-40},{0,-10}}));
+      connect(heatFlow.port, gear.heatPort) annotation (Line(points={{-20,-40},{0,-40},{0,-10}}));
       annotation (Documentation(info="<html><p>Interface twin of the FMU
 <code>SunPlanetWormGear</code>. The temperature tables hold 8 points of which the first
 <code>nTable</code> are used.</p></html>"));
@@ -967,12 +967,12 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
       der(E_loss) = P_loss;
       der(E_heat) = if useHeatPort then Q_flow else 0;
       der(W_in) = tau_worm*w_P + tau_sun*w_S;
-      connect(fixed.flange, gear.carrier) annotation (Line(points={{-40,-20},{-10,0}}));
+      connect(fixed.flange, gear.carrier) annotation (Line(points={{-40,-20},{-40,0},{-10,0}}));
       connect(wormTorque.flange, wormInertia.flange_a) annotation (Line(points={{-30,40},{-10,40}}));
-      connect(wormInertia.flange_b, gear.worm) annotation (Line(points={{10,40},{0,10}}));
+      connect(wormInertia.flange_b, gear.worm) annotation (Line(points={{10,40},{0,40},{0,10}}));
       connect(gear.sun, sunInertia.flange_a) annotation (Line(points={{10,0},{30,0}}));
       connect(sunTorque.flange, sunInertia.flange_b) annotation (Line(points={{60,0},{50,0}}));
-      connect(heatFlow.port, gear.heatPort) annotation (Line(points={{-20,-50},{0,-10}}));
+      connect(heatFlow.port, gear.heatPort) annotation (Line(points={{-20,-50},{0,-50},{0,-10}}));
       annotation (Documentation(info="<html><p>Interface twin of the FMU <code>WormDrive</code>.</p></html>"));
     end WormDrive;
 
@@ -1052,12 +1052,12 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
       der(W_in) = tau_case_drive*w_C + tau_left*w_L + tau_right*w_R;
       connect(caseTorque.flange, caseInertia.flange_a) annotation (Line(points={{-30,40},{-10,40}}));
       connect(caseSpeed.flange, caseInertia.flange_a) annotation (Line(points={{-30,70},{-20,70},{-20,40},{-10,40}}));
-      connect(caseInertia.flange_b, differential.housing) annotation (Line(points={{10,40},{0,10}}));
+      connect(caseInertia.flange_b, differential.housing) annotation (Line(points={{10,40},{0,40},{0,10}}));
       connect(leftLoad.flange, leftAxle.flange_a) annotation (Line(points={{-70,0},{-50,0}}));
       connect(leftAxle.flange_b, differential.left) annotation (Line(points={{-30,0},{-10,0}}));
       connect(differential.right, rightAxle.flange_a) annotation (Line(points={{10,0},{30,0}}));
       connect(rightLoad.flange, rightAxle.flange_b) annotation (Line(points={{70,0},{50,0}}));
-      connect(heatFlow.port, differential.heatPort) annotation (Line(points={{-20,-50},{0,-10}}));
+      connect(heatFlow.port, differential.heatPort) annotation (Line(points={{-20,-50},{0,-50},{0,-10}}));
       annotation (Documentation(info="<html><p>Interface twin of the FMU <code>TorsenT1</code>.
 In speed drive the case follows <code>w_case</code> and uses <code>a_case</code> as its
 derivative; <code>tau_case_drive</code> is then <code>J_C*a_case</code> plus the reaction of

@@ -236,9 +236,14 @@ def test_power_flow_variants_match_the_oracle_pointwise(modifiers):
 
 # ------------------------------------------------------------------ thermal
 
+# the examples' experiments are set for users (tolerance 1e-8); these comparisons with the
+# oracle at 1e-6 K over a 70 K rise integrate tighter
+TIGHT_THERMAL = {**wm.example_class("ThermalWarmUp").experiment, "Tolerance": 1e-10}
+
+
 def test_thermal_warm_up_matches_the_oracle():
-    model, r = wm.example_run("ThermalWarmUp")
     base = EX + "ThermalWarmUp"
+    model, r = wm.run_variant(base, "", TIGHT_THERMAL)
     p = wm.gear_parameters(base)
     assert p.thermal
     w_worm, tau_load, G, T_amb = (param(model, n) for n in ("w_worm", "tau_load", "G", "T_ambient"))
@@ -282,7 +287,7 @@ def test_without_heat_exchange_the_temperature_rises_linearly_beyond_the_table()
 
 def test_without_heat_exchange_inside_the_table_the_rise_follows_the_efficiency():
     base = EX + "ThermalWarmUp"
-    model, r = wm.run_variant(base, "G=0")
+    model, r = wm.run_variant(base, "G=0", TIGHT_THERMAL)
     p = wm.gear_parameters(base)
     w_worm, tau_load = param(model, "w_worm"), param(model, "tau_load")
     P = oracle.gear_state(p, w_worm, 0.0, tau_load, r["T"])["P_loss"]
