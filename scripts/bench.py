@@ -854,18 +854,13 @@ def render(res: dict) -> str:
               "| Function | Share | Instructions per step |", "|---|---|---|"]
         for p in prof["rows"]:
             L.append(f"| {p['function']} | {p['share'] * 100:.1f} % | {p['per_step']:.0f} |")
-        L += ["", "Why the gear misses its targets: with the thermal model off its derivatives "
-              "(E_loss, E_heat, T) do not depend on its states, so over a communication step with "
-              "the inputs held they are constant and one evaluation plus an Euler update is the "
-              f"exact answer (that is the floor). The CS step instead evaluates the model "
-              f"{prof['evaluations_per_step']:.0f} times (once after the new inputs, then the six "
-              "trial stages of the Dormand-Prince step) and spends "
-              f"{prof['integrator_share'] * 100:.0f} % of its instructions in the integrator's own "
-              "stage, error-norm and step-size arithmetic; the FMI layer's argument checks in "
-              f"get/set/doStep take {prof['fmi_share'] * 100:.0f} %. What would close it: a model "
-              "hook that says whether the derivatives are free of the states (the gear: thermal "
-              "model off), and in cosim_integrate, when it says so, x += h*dx from the derivatives "
-              "already evaluated, with no stages and no error estimate."]
+        L += ["", f"The gear's CS step costs {prof['evaluations_per_step']:.2f} model evaluations: "
+              "with the thermal model off its derivatives (E_loss, E_heat, T) do not depend on "
+              "its states, so over a step with the inputs held one evaluation and an Euler update "
+              "are the exact answer, which the co-simulation solver takes. Of the rest, the "
+              f"integrator's own arithmetic takes {prof['integrator_share'] * 100:.0f} % and the "
+              f"FMI layer's argument checks in get/set/doStep {prof['fmi_share'] * 100:.0f} % "
+              "(reading 11 outputs after every step is most of it)."]
     return "\n".join(L) + "\n"
 
 
