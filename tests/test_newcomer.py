@@ -5,10 +5,8 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import re
 import tomllib
-from pathlib import Path
 
 import numpy as np
 import pytest

@@ -5,7 +5,6 @@ their messages; a heat port at a fixed temperature initialises; the export path 
 FMUs that fmpy accepts. Skipped, with the reason, where omc is not installed."""
 from __future__ import annotations
 
-import re
 import sys
 from pathlib import Path
 

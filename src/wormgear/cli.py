@@ -650,7 +650,7 @@ def cmd_operating_point(args) -> int:
                  f"eta_GW {r['eta_GW']:.4f}, R_WG {r['R_WG']:g}",
                  f"  lift (the worm drives the load):      tau_worm = {r['lift']:.6g} N.m"]
         if r["self_locking"]:
-            lines += [f"  self-locking (eta_GW <= 0): the load cannot drive the worm; it holds "
+            lines += ["  self-locking (eta_GW <= 0): the load cannot drive the worm; it holds "
                       "with no worm torque,",
                       f"  and lowering it takes tau_worm = {r['lower']:.6g} N.m (the worm drives it down)"]
         else:

@@ -36,7 +36,6 @@ import tempfile
 import textwrap
 import tomllib
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
