@@ -177,10 +177,7 @@ def result_figure(result, title: str | None = None, variables: list[str] | None 
         ax.grid(True, alpha=0.3)
         if handles:  # on the upper axes, so that no curve of a twin axis hides it
             (ax2 or ax).legend(handles=handles, loc="best", fontsize=8, framealpha=0.9)
-    for ax in axes.flat[len(layout):]:
-        ax.set_visible(False)
-    for ax in axes[-1]:
-        ax.set_xlabel("time [s]")
+    _label_time_axes(axes, len(layout))
     s = result.scenario
     fig.suptitle(title or f"{s.name}  ({result.model}.fmu, {s.fmi_type})", fontsize=12)
     fig.tight_layout()
@@ -206,16 +203,27 @@ def plot_overlay(runs: list, variables: list[str], path: Path) -> Path:
         ax.grid(True, alpha=0.3)
         _pad_flat(ax)
         ax.legend(fontsize=8, loc="best", framealpha=0.9)
-    for ax in axes.flat[len(variables):]:
-        ax.set_visible(False)
-    for ax in axes[-1]:
-        ax.set_xlabel("time [s]")
+    _label_time_axes(axes, len(variables))
     fig.suptitle(f"{len(runs)} run(s)", fontsize=12)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def _label_time_axes(axes, used: int) -> None:
+    """Hide the unused panels of a grid and label time on the lowest panel of each column."""
+    nrows, ncols = axes.shape
+    for i, ax in enumerate(axes.flat):
+        if i >= used:
+            ax.set_visible(False)
+    for c in range(ncols):
+        rows = [r for r in range(nrows) if r * ncols + c < used]
+        if rows:
+            ax = axes[rows[-1], c]
+            ax.xaxis.set_tick_params(labelbottom=True)
+            ax.set_xlabel("time [s]")
 
 
 def _pad_flat(ax):
