@@ -249,6 +249,22 @@ def _fmt(value) -> str:
     return str(value)
 
 
+def unit_definitions_xml(d) -> list[str]:
+    """The UnitDefinitions element of the units the FMU uses (the same in FMI 2.0 and 3.0)."""
+    out = ["  <UnitDefinitions>"]
+    for u in sorted({s.unit for s in d.scalars if s.unit}):
+        base, displays = UNITS[u]
+        attrs = " ".join(f'{k}="{v}"' for k, v in base.items())
+        out.append(f'    <Unit name="{u}">')
+        out.append(f"      <BaseUnit {attrs}/>")
+        for disp in displays:
+            offset = f' offset="{disp[2]!r}"' if len(disp) > 2 else ""
+            out.append(f'      <DisplayUnit name="{disp[0]}" factor="{disp[1]!r}"{offset}/>')
+        out.append("    </Unit>")
+    out.append("  </UnitDefinitions>")
+    return out
+
+
 def model_description_xml(d: Declaration) -> str:
     now = datetime.datetime.now(datetime.timezone.utc).replace(microsecond=0)
     out = ['<?xml version="1.0" encoding="UTF-8"?>']
@@ -265,18 +281,7 @@ def model_description_xml(d: Declaration) -> str:
     out.append(f'  <CoSimulation modelIdentifier="{d.name}" {common}'
                ' canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false"'
                f' maxOutputDerivativeOrder="0">{sources}</CoSimulation>')
-    used_units = sorted({s.unit for s in d.scalars if s.unit})
-    out.append("  <UnitDefinitions>")
-    for u in used_units:
-        base, displays = UNITS[u]
-        attrs = " ".join(f'{k}="{v}"' for k, v in base.items())
-        out.append(f'    <Unit name="{u}">')
-        out.append(f"      <BaseUnit {attrs}/>")
-        for disp in displays:
-            offset = f' offset="{disp[2]!r}"' if len(disp) > 2 else ""
-            out.append(f'      <DisplayUnit name="{disp[0]}" factor="{disp[1]!r}"{offset}/>')
-        out.append("    </Unit>")
-    out.append("  </UnitDefinitions>")
+    out += unit_definitions_xml(d)
     out.append("  <TypeDefinitions>")
     for e in d.enumerations.values():
         out.append(f'    <SimpleType name="{e.name}">')
@@ -364,18 +369,7 @@ def model_description_xml3(d: Declaration) -> str:
                ' needsCompletedIntegratorStep="false"/>')
     out.append(f'  <CoSimulation modelIdentifier="{d.name}" {common}'
                ' canHandleVariableCommunicationStepSize="true" hasEventMode="false"/>')
-    used_units = sorted({s.unit for s in d.scalars if s.unit})
-    out.append("  <UnitDefinitions>")
-    for u in used_units:
-        base, displays = UNITS[u]
-        attrs = " ".join(f'{k}="{v}"' for k, v in base.items())
-        out.append(f'    <Unit name="{u}">')
-        out.append(f"      <BaseUnit {attrs}/>")
-        for disp in displays:
-            offset = f' offset="{disp[2]!r}"' if len(disp) > 2 else ""
-            out.append(f'      <DisplayUnit name="{disp[0]}" factor="{disp[1]!r}"{offset}/>')
-        out.append("    </Unit>")
-    out.append("  </UnitDefinitions>")
+    out += unit_definitions_xml(d)
     out.append("  <TypeDefinitions>")
     for e in d.enumerations.values():
         out.append(f'    <EnumerationType name="{e.name}">')

@@ -50,20 +50,4 @@ int model_derivatives_state_free(const ModelData *m)
     return m->frictionModel != FrictionModel_TemperatureDependentEfficiency;
 }
 
-/* Smooth model: no event indicators, no modes, nothing to follow within a step. */
-void model_event_indicators(const ModelData *m, double z[])
-{
-    (void)m, (void)z;
-}
-
-int model_event_update(ModelEnv *env, ModelData *m)
-{
-    (void)env, (void)m;
-    return 0;
-}
-
-int model_begin_step(ModelData *m)
-{
-    (void)m;
-    return 0;
-}
+#include "smooth_model_hooks.h"   /* no events, no modes */
