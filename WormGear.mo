@@ -420,55 +420,15 @@ turn. The sun speed, the worm and carrier torques and the loss follow in closed 
     extends WormGear.Icons.Package;
 
     model SunPlanetWormGear "Sun-planet worm gear: carrier, worm (planet) and sun, with meshing and viscous losses and an optional thermal model"
-      extends WormGear.Interfaces.PartialSunPlanetGear;
-      extends WormGear.Interfaces.PartialMeshEfficiency;
+      extends WormGear.Interfaces.PartialSunPlanetWormGear;
       Interfaces.HeatPort_a heatPort(final T=T, final Q_flow=Q_flow) if useHeatPort
         "Thermal port at the gear temperature (temperature-dependent efficiency only)"
         annotation (Placement(transformation(extent={{-10,-110},{10,-90}})));
-
-      Types.AngularVelocity w_P "Worm speed relative to the carrier";
-      Types.AngularVelocity w_C "Carrier speed";
-      Types.AngularVelocity w_S "Sun speed";
-      Types.Torque tau_P "Torque acting on the gear at the worm flange";
-      Types.Torque tau_C "Torque acting on the gear at the carrier flange";
-      Types.Torque tau_S "Torque acting on the gear at the sun flange";
-      Types.Torque tau_Pm "Mesh part of the worm torque";
-      Types.Torque tau_Sm "Mesh part of the sun torque";
-      Types.Power p_mesh "Mesh power flow indicator p (> 0: the worm drives the sun)";
-      Real f_mesh(final unit="1") "Smooth efficiency factor f of the mesh law";
-      Types.Efficiency eta_WG_eff "Worm-to-sun efficiency in effect";
-      Types.Efficiency eta_GW_eff "Sun-to-worm efficiency in effect";
-      Types.Power P_loss "Dissipated power: meshing plus viscous (>= 0)";
-      Types.Temperature T(start=T_start)
-        "Gear temperature (T_start unless the efficiency depends on temperature)";
-      Types.HeatFlowRate Q_flow "Heat flowing into the gear through the heat port";
-
-
-    equation
-      // kinematics, exact at position level (phi_P is measured relative to the carrier)
-      R_WG*(sun.phi - carrier.phi) = worm.phi;
-      w_P = der(worm.phi);
-      w_C = der(carrier.phi);
-      w_S = der(sun.phi);
-
-      // torques: mesh part plus viscous part; the carrier reacts the sun torque
-      tau_P = worm.tau;
-      tau_C = carrier.tau;
-      tau_S = sun.tau;
-      tau_C = -tau_S;
-      tau_P = tau_Pm + mu_WC*w_P;
-      tau_S = tau_Sm + mu_SC*(w_S - w_C);
-
-      // smooth, event-free mesh law
-      p_mesh = -tau_Sm*(w_S - w_C);
-      if frictionModel == Types.FrictionModel.NoMeshingLosses then
-        f_mesh = 1;
-      else
-        f_mesh = Functions.meshFactor(p_mesh, eta_WG_eff, eta_GW_eff, p_th);
+    initial equation
+      if useHeatPort and fixedStartTemperature then
+        T = T_start;
       end if;
-      R_WG*tau_Pm = -tau_Sm*f_mesh;
-      P_loss = p_mesh*(f_mesh - 1) + mu_SC*(w_S - w_C)^2 + mu_WC*w_P^2;
-
+    equation
       // thermal model
       if useHeatPort then
         C_th*der(T) = P_loss + Q_flow;
@@ -559,100 +519,15 @@ unconnected heat port is adiabatic.</p>
     end SunPlanetWormGear;
 
     model TorsenT1 "Torsen T-1 differential: two sun-planet worm gears on one case, worms coupled 1:1 reversing"
-      extends WormGear.Interfaces.PartialMeshEfficiency(ratio=4, eta_WG=0.75, eta_GW=0.5);
-      Interfaces.Flange_a housing "Differential case: the carrier of both gears"
-        annotation (Placement(transformation(extent={{-10,90},{10,110}})));
-      Interfaces.Flange_b left "Left axle: the sun of the left gear"
-        annotation (Placement(transformation(extent={{-110,-10},{-90,10}})));
-      Interfaces.Flange_b right "Right axle: the sun of the right gear"
-        annotation (Placement(transformation(extent={{90,-10},{110,10}})));
+      extends WormGear.Interfaces.PartialTorsenT1;
       Interfaces.HeatPort_a heatPort(final T=T, final Q_flow=Q_flow) if useHeatPort
         "Thermal port of the differential (temperature-dependent efficiency only)"
         annotation (Placement(transformation(extent={{-10,-110},{10,-90}})));
-
-      final parameter Boolean stickSlip = slopeMin <= 0
-        "= true, if the mesh torques of the smooth law are not unique for these efficiencies: the stick/slip limit of the law is used";
-      final parameter Boolean selfLocking = eta_GW_start <= 0
-        "= true, if no sun can drive its worm: the differential never slips (then also stickSlip)";
-
-      Types.AngularVelocity w_C "Case speed";
-      Types.AngularVelocity w_L "Left axle speed";
-      Types.AngularVelocity w_R "Right axle speed";
-      Types.AngularVelocity w_d "Half speed difference (w_L - w_R)/2: the left sun turns at +w_d, the right at -w_d relative to the case";
-      Types.AngularAcceleration a_d "Slip acceleration der(w_d)";
-      Types.Torque tau_SL "Torque acting on the left sun from the left axle";
-      Types.Torque tau_SR "Torque acting on the right sun from the right axle";
-      Types.Torque tau_axle_L = -tau_SL "Torque the differential applies to the left axle";
-      Types.Torque tau_axle_R = -tau_SR "Torque the differential applies to the right axle";
-      Types.Torque tau_SLm "Mesh part of the left sun torque";
-      Types.Torque tau_SRm "Mesh part of the right sun torque";
-      Types.Power p_mesh_L "Mesh power flow indicator of the left gear";
-      Types.Power p_mesh_R "Mesh power flow indicator of the right gear";
-      Real f_L(final unit="1") "Mesh factor of the left gear";
-      Real f_R(final unit="1") "Mesh factor of the right gear";
-      Types.Power P_loss "Dissipated power of both gears (>= 0)";
-      Real bias_ratio(final unit="1") = Functions.biasRatio(if locked then 0 else w_d, tau_axle_L, tau_axle_R)
-        "Torque bias ratio: slower over faster axle torque while slipping, larger over smaller without slip";
-      Types.HeatFlowRate Q_flow "Heat flowing into the differential through its heat port";
-      Integer slipDirection(start=0, fixed=true)
-        "Stick/slip limit: 0 while locked, +1 or -1 while slipping (w_d > 0 or < 0)";
-      Boolean locked = stickSlip and slipDirection == 0 "= true, while the differential is locked";
-      Types.Torque lockReserve = if lockedMode then Functions.lockReserve(tau_SL, tau_SR, eta_GW_eff, 1/eta_WG_eff) else 0
-        "Friction torque the lock holds in reserve while locked (>= 0 while it holds; 0 when not locked)";
-    protected
-      // The equations take the mode from pre(slipDirection): the new mode acts from the next
-      // event iteration on (the same motion, as the iteration ends with pre = new), and the
-      // when-equations that switch it stay outside the algebraic loop of the mesh torques.
-      Boolean lockedMode = stickSlip and pre(slipDirection) == 0 "The mode the equations use";
-      Real s "Path variable: the slip acceleration while slipping, the worm torque imbalance the lock takes while locked";
-    equation
-      // locked, w_d keeps its start value (to round-off): a self-locking differential must start at 0
-      assert(not selfLocking or noEvent(abs(w_d) <= 1e-10*(1 + abs(w_C))), getInstanceName() + ": parameter eta_GW = "
-        + String(eta_GW_start) + " makes the differential self-locking (eta_GW <= 0): no sun can "
-        + "drive its worm, so it cannot slip and must start locked (equal axle speeds).");
-
-      // kinematics: the suns turn at +w_d and -w_d relative to the case (worms coupled 1:1 reversing)
-      left.phi + right.phi = 2*housing.phi;
-      w_C = der(housing.phi);
-      w_L = der(left.phi);
-      w_R = der(right.phi);
-      w_d = 0.5*(w_L - w_R);
-      a_d = der(w_d);
-
-      // torques: massless gears, the case reacts both suns
-      tau_SL = left.tau;
-      tau_SR = right.tau;
-      housing.tau + tau_SL + tau_SR = 0;
-      tau_SLm = tau_SL - mu_SC*w_d;
-      tau_SRm = tau_SR + mu_SC*w_d;
-      p_mesh_L = -tau_SLm*w_d;
-      p_mesh_R = tau_SRm*w_d;
-
-      // mesh factors: the smooth law, or its limit p_th -> 0 (by the direction of each mesh power)
-      if frictionModel == Types.FrictionModel.NoMeshingLosses then
-        f_L = 1;
-        f_R = 1;
-      elseif stickSlip then
-        // by the sign of each mesh power (tau_Sm*f is continuous where the factor switches)
-        f_L = if lockedMode then 1 elseif tau_SLm*pre(slipDirection) < 0 then 1/eta_WG_eff else eta_GW_eff;
-        f_R = if lockedMode then 1 elseif tau_SRm*pre(slipDirection) > 0 then 1/eta_WG_eff else eta_GW_eff;
-      else
-        f_L = Functions.meshFactor(p_mesh_L, eta_WG_eff, eta_GW_eff, p_th);
-        f_R = Functions.meshFactor(p_mesh_R, eta_WG_eff, eta_GW_eff, p_th);
+    initial equation
+      if useHeatPort and fixedStartTemperature then
+        T = T_start;
       end if;
-
-      // massless worms, coupled without loss: equal worm torques; or the lock takes the imbalance
-      tau_SLm*f_L - tau_SRm*f_R - 2*mu_WC*R_WG^2*w_d = if lockedMode then s else 0;
-      a_d = if lockedMode then 0 else s;
-      P_loss = p_mesh_L*(f_L - 1) + p_mesh_R*(f_R - 1) + 2*(mu_SC + mu_WC*R_WG^2)*w_d^2;
-
-      // stick/slip: unlock when the reserve is used up, lock when the slip reaches zero
-      when lockReserve < 0 then
-        slipDirection = Functions.unlockDirection(tau_SL, tau_SR, eta_GW_eff, 1/eta_WG_eff);
-      elsewhen pre(slipDirection) <> 0 and w_d*pre(slipDirection) < 0 then
-        slipDirection = 0;
-      end when;
-
+    equation
       // thermal model: one capacity for the whole differential
       if useHeatPort then
         C_th*der(T) = P_loss + Q_flow;
@@ -884,25 +759,22 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
       output Types.Energy E_loss(start=0, fixed=true) "Dissipated energy, integral of P_loss";
       output Types.Energy E_heat(start=0, fixed=true) "Heat received through the heat port, integral of Q_flow (thermal model only)";
 
-      Components.SunPlanetWormGear gear(final ratio=ratio, final threadType=threadType,
+      BaseClasses.SunPlanetWormGear gear(final ratio=ratio, final threadType=threadType,
         final frictionModel=frictionModel, final frictionParameterization=frictionParameterization,
         final alpha=alpha, final lambda=lambda, final k=k, final eta_WG=eta_WG, final eta_GW=eta_GW,
         final T_table=T_table, final eta_WG_table=eta_WG_table, final eta_GW_table=eta_GW_table,
         final nTable=nTable, final p_th=p_th, final mu_WC=mu_WC, final mu_SC=mu_SC,
-        final C_th=C_th, final T_start=T_start) annotation (Placement(transformation(extent={{-10,-10},{10,10}})));
+        final C_th=C_th, final T_start=T_start, Q_flow_port=Q_flow) annotation (Placement(transformation(extent={{-10,-10},{10,10}})));
     protected
       Sources.Speed wormSpeed(w_ref=w_P) annotation (Placement(transformation(extent={{-40,30},{-20,50}})));
       Sources.Speed carrierSpeed(w_ref=w_C) annotation (Placement(transformation(extent={{-50,-10},{-30,10}})));
       Sources.Torque sunTorque(tau=tau_S) annotation (Placement(transformation(extent={{50,-10},{30,10}})));
-      Thermal.PrescribedHeatFlow heatFlow(Q_flow=Q_flow) if useHeatPort
-        annotation (Placement(transformation(extent={{-40,-50},{-20,-30}})));
     equation
       der(E_loss) = P_loss;
       der(E_heat) = if useHeatPort then Q_flow else 0;
       connect(wormSpeed.flange, gear.worm) annotation (Line(points={{-20,40},{0,40},{0,10}}));
       connect(carrierSpeed.flange, gear.carrier) annotation (Line(points={{-30,0},{-10,0}}));
       connect(sunTorque.flange, gear.sun) annotation (Line(points={{30,0},{10,0}}));
-      connect(heatFlow.port, gear.heatPort) annotation (Line(points={{-20,-40},{0,-40},{0,-10}}));
       annotation (Documentation(info="<html><p>Interface twin of the FMU
 <code>SunPlanetWormGear</code>. The temperature tables hold 8 points of which the first
 <code>nTable</code> are used.</p></html>"));
@@ -939,12 +811,12 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
       output Types.Energy E_heat(start=0, fixed=true) "Heat received through the heat port, integral of Q_flow (thermal model only)";
       output Types.Energy W_in(start=0, fixed=true) "Work done by tau_worm and tau_sun";
 
-      Components.SunPlanetWormGear gear(final ratio=ratio, final threadType=threadType,
+      BaseClasses.SunPlanetWormGear gear(final ratio=ratio, final threadType=threadType,
         final frictionModel=frictionModel, final frictionParameterization=frictionParameterization,
         final alpha=alpha, final lambda=lambda, final k=k, final eta_WG=eta_WG, final eta_GW=eta_GW,
         final T_table=T_table, final eta_WG_table=eta_WG_table, final eta_GW_table=eta_GW_table,
         final nTable=nTable, final p_th=p_th, final mu_WC=mu_WC, final mu_SC=mu_SC,
-        final C_th=C_th, final T_start=T_start) annotation (Placement(transformation(extent={{-10,-10},{10,10}})));
+        final C_th=C_th, final T_start=T_start, Q_flow_port=Q_flow) annotation (Placement(transformation(extent={{-10,-10},{10,10}})));
     protected
       Components.Fixed fixed(final phi0=phi_S_start) "Carrier mount: at phi_S_start, so that the worm angle starts at 0"
         annotation (Placement(transformation(extent={{-50,-30},{-30,-10}})));
@@ -953,8 +825,6 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
         annotation (Placement(transformation(extent={{30,-10},{50,10}})));
       Sources.Torque wormTorque(tau=tau_worm) annotation (Placement(transformation(extent={{-50,30},{-30,50}})));
       Sources.Torque sunTorque(tau=tau_sun) annotation (Placement(transformation(extent={{80,-10},{60,10}})));
-      Thermal.PrescribedHeatFlow heatFlow(Q_flow=Q_flow) if useHeatPort
-        annotation (Placement(transformation(extent={{-40,-60},{-20,-40}})));
     equation
       assert(J_P > 0, getInstanceName() + ": parameter J_P = " + String(J_P)
         + " is out of range: the worm inertia must be > 0.");
@@ -972,7 +842,6 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
       connect(wormInertia.flange_b, gear.worm) annotation (Line(points={{10,40},{0,40},{0,10}}));
       connect(gear.sun, sunInertia.flange_a) annotation (Line(points={{10,0},{30,0}}));
       connect(sunTorque.flange, sunInertia.flange_b) annotation (Line(points={{60,0},{50,0}}));
-      connect(heatFlow.port, gear.heatPort) annotation (Line(points={{-20,-50},{0,-50},{0,-10}}));
       annotation (Documentation(info="<html><p>Interface twin of the FMU <code>WormDrive</code>.</p></html>"));
     end WormDrive;
 
@@ -982,7 +851,7 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
         eta_WG_table={0.8, 0.9, 0.92, 0.92, 0.92, 0.92, 0.92, 0.92},
         eta_GW_table={0.6, 0.75, 0.8, 0.8, 0.8, 0.8, 0.8, 0.8}, nTable=3);
       parameter Types.CaseDrive caseDrive = Types.CaseDrive.Torque "How the differential case is driven"
-        annotation (Evaluate=true, Dialog(group="Bench"));
+        annotation (Dialog(group="Bench"));
       parameter Types.Inertia J_C = 0.05 "Case inertia, ring gear included (J_C > 0; torque drive)" annotation (Dialog(group="Bench"));
       parameter Types.Inertia J_L = 1 "Left axle and wheel inertia (J_L > 0)" annotation (Dialog(group="Bench"));
       parameter Types.Inertia J_R = 1 "Right axle and wheel inertia (J_R > 0)" annotation (Dialog(group="Bench"));
@@ -1001,7 +870,7 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
       output Types.AngularVelocity w_P = R_WG*differential.w_d "Left worm speed relative to the case (the right worm turns at -w_P)";
       output Types.Torque tau_axle_L = differential.tau_axle_L "Torque the differential applies to the left axle";
       output Types.Torque tau_axle_R = differential.tau_axle_R "Torque the differential applies to the right axle";
-      output Types.Torque tau_case_drive = caseInertia.flange_a.tau
+      output Types.Torque tau_case_drive
         "Torque driving the case (torque drive: tau_case; speed drive: the torque the prescribed motion needs)";
       output Real bias_ratio(final unit="1") = differential.bias_ratio
         "Torque bias ratio: slower over faster axle torque while slipping, larger over smaller without slip (negative for opposite signs)";
@@ -1018,51 +887,88 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
       output Boolean locked = differential.locked
         "True while the differential is locked (stick/slip formulation: eta_GW small or negative); false in the smooth formulation";
 
-      Components.TorsenT1 differential(final ratio=ratio, final threadType=threadType,
+      BaseClasses.TorsenT1 differential(w_d(stateSelect=StateSelect.prefer), final ratio=ratio, final threadType=threadType,
         final frictionModel=frictionModel, final frictionParameterization=frictionParameterization,
         final alpha=alpha, final lambda=lambda, final k=k, final eta_WG=eta_WG, final eta_GW=eta_GW,
         final T_table=T_table, final eta_WG_table=eta_WG_table, final eta_GW_table=eta_GW_table,
         final nTable=nTable, final p_th=p_th, final mu_WC=mu_WC, final mu_SC=mu_SC,
-        final C_th=C_th, final T_start=T_start) annotation (Placement(transformation(extent={{-10,-10},{10,10}})));
+        final C_th=C_th, final T_start=T_start, Q_flow_port=Q_flow) annotation (Placement(transformation(extent={{-10,-10},{10,10}})));
     protected
-      final parameter Boolean torqueDrive = caseDrive == Types.CaseDrive.Torque annotation (Evaluate=true);
-      Components.Inertia caseInertia(final J=J_C, phi(start=0, fixed=torqueDrive), w(start=w_C_start, fixed=torqueDrive))
+      // The case in either drive, with one structure: in speed drive its speed is the input
+      // w_case with derivative a_case (followSpeed), in torque drive the state w_Ct, which
+      // merely integrates a_case in speed drive.
+      final parameter Boolean torqueDrive = caseDrive == Types.CaseDrive.Torque;
+      Types.AngularVelocity w_Ct(start=w_C_start, fixed=true) "Case speed of the torque drive";
+      Types.AngularAcceleration a_Ct = der(w_Ct) "Case acceleration of the torque drive";
+      constant Types.Inertia unitInertia = 1 "Scales the speed-drive residual to a torque";
+      Components.Inertia caseInertia(final J=J_C, phi(start=0, fixed=true))
         annotation (Placement(transformation(extent={{-10,30},{10,50}})));
+      Sources.Torque caseTorque(tau=tau_case_drive) "Drive torque: tau_case, or what the prescribed speed needs"
+        annotation (Placement(transformation(extent={{-50,30},{-30,50}})));
       Components.Inertia leftAxle(final J=J_L) annotation (Placement(transformation(extent={{-50,-10},{-30,10}})));
       Components.Inertia rightAxle(final J=J_R) annotation (Placement(transformation(extent={{30,-10},{50,10}})));
-      Sources.Torque caseTorque(tau=tau_case) if torqueDrive annotation (Placement(transformation(extent={{-50,30},{-30,50}})));
-      Sources.SpeedAndAcceleration caseSpeed(w_ref=w_case, a_ref=a_case) if not torqueDrive
-        annotation (Placement(transformation(extent={{-50,60},{-30,80}})));
       Sources.Torque leftLoad(tau=tau_left) annotation (Placement(transformation(extent={{-90,-10},{-70,10}})));
       Sources.Torque rightLoad(tau=tau_right) annotation (Placement(transformation(extent={{90,-10},{70,10}})));
-      Thermal.PrescribedHeatFlow heatFlow(Q_flow=Q_flow) if useHeatPort
-        annotation (Placement(transformation(extent={{-40,-60},{-20,-40}})));
     initial equation
       leftAxle.phi = caseInertia.phi;
       w_d = w_d_start;
     equation
+      assert(Integer(caseDrive) >= 1 and Integer(caseDrive) <= 2, getInstanceName() + ": parameter caseDrive = "
+        + String(Integer(caseDrive)) + " is out of range: it must be 1 (Torque) or 2 (Speed).");
       assert(not torqueDrive or J_C > 0, getInstanceName() + ": parameter J_C = " + String(J_C)
         + " is out of range: the case inertia must be > 0.");
       assert(J_L > 0, getInstanceName() + ": parameter J_L = " + String(J_L)
         + " is out of range: the left axle inertia must be > 0.");
       assert(J_R > 0, getInstanceName() + ": parameter J_R = " + String(J_R)
         + " is out of range: the right axle inertia must be > 0.");
+      caseInertia.w = Functions.followSpeed(if torqueDrive then w_Ct else w_case, if torqueDrive then a_Ct else a_case, time);
+      0 = if torqueDrive then tau_case_drive - tau_case else unitInertia*(a_Ct - a_case);
       der(E_loss) = P_loss;
       der(E_heat) = if useHeatPort then Q_flow else 0;
       der(W_in) = tau_case_drive*w_C + tau_left*w_L + tau_right*w_R;
       connect(caseTorque.flange, caseInertia.flange_a) annotation (Line(points={{-30,40},{-10,40}}));
-      connect(caseSpeed.flange, caseInertia.flange_a) annotation (Line(points={{-30,70},{-20,70},{-20,40},{-10,40}}));
       connect(caseInertia.flange_b, differential.housing) annotation (Line(points={{10,40},{0,40},{0,10}}));
       connect(leftLoad.flange, leftAxle.flange_a) annotation (Line(points={{-70,0},{-50,0}}));
       connect(leftAxle.flange_b, differential.left) annotation (Line(points={{-30,0},{-10,0}}));
       connect(differential.right, rightAxle.flange_a) annotation (Line(points={{10,0},{30,0}}));
       connect(rightLoad.flange, rightAxle.flange_b) annotation (Line(points={{70,0},{50,0}}));
-      connect(heatFlow.port, differential.heatPort) annotation (Line(points={{-20,-50},{0,-50},{0,-10}}));
       annotation (Documentation(info="<html><p>Interface twin of the FMU <code>TorsenT1</code>.
 In speed drive the case follows <code>w_case</code> and uses <code>a_case</code> as its
 derivative; <code>tau_case_drive</code> is then <code>J_C*a_case</code> plus the reaction of
 the gears.</p></html>"));
     end TorsenT1;
+    package BaseClasses "The gear and the differential as the twins use them: no structural parameter"
+      extends WormGear.Icons.InterfacesPackage;
+
+      model SunPlanetWormGear "The gear with a temperature state for every friction model and the heat flow an input"
+        extends WormGear.Interfaces.PartialSunPlanetWormGear;
+        input Types.HeatFlowRate Q_flow_port "Heat flow into the gear (acts with temperature-dependent friction only)";
+      initial equation
+        T = T_start;
+      equation
+        Q_flow = if useHeatPort then Q_flow_port else 0;
+        der(T) = if useHeatPort then (P_loss + Q_flow)/C_th else 0;
+        annotation (Documentation(info="<html><p>The equations of
+<a href=\"modelica://WormGear.Components.SunPlanetWormGear\">Components.SunPlanetWormGear</a>
+with the heat port replaced by the input <code>Q_flow_port</code> and the temperature a state
+in every friction model (constant without the thermal model), so that the friction model
+and its parameterization stay settable parameters of an exported FMU.</p></html>"));
+      end SunPlanetWormGear;
+
+      model TorsenT1 "The differential with a temperature state for every friction model and the heat flow an input"
+        extends WormGear.Interfaces.PartialTorsenT1;
+        input Types.HeatFlowRate Q_flow_port "Heat flow into the differential (acts with temperature-dependent friction only)";
+      initial equation
+        T = T_start;
+      equation
+        Q_flow = if useHeatPort then Q_flow_port else 0;
+        der(T) = if useHeatPort then (P_loss + Q_flow)/C_th else 0;
+        annotation (Documentation(info="<html><p>The equations of
+<a href=\"modelica://WormGear.Components.TorsenT1\">Components.TorsenT1</a> with the heat
+port replaced by the input <code>Q_flow_port</code> and the temperature a state in every
+friction model.</p></html>"));
+      end TorsenT1;
+    end BaseClasses;
   end FMU;
 
   package Interfaces "Connectors and partial classes"
@@ -1114,9 +1020,9 @@ the gears.</p></html>"));
       parameter Types.ThreadType threadType = Types.ThreadType.RightHand
         "Worm thread hand (sets the sign of R_WG)" annotation (Dialog(group="Main"));
       parameter Types.FrictionModel frictionModel = Types.FrictionModel.ConstantEfficiency
-        "Meshing friction model" annotation (Evaluate=true, Dialog(tab="Meshing losses", group="Friction model"));
+        "Meshing friction model" annotation (Dialog(tab="Meshing losses", group="Friction model"));
       parameter Types.FrictionParameterization frictionParameterization = Types.FrictionParameterization.Efficiencies
-        "How constant efficiencies are given" annotation (Evaluate=true, Dialog(tab="Meshing losses",
+        "How constant efficiencies are given" annotation (Dialog(tab="Meshing losses",
         group="Friction model", enable=frictionModel == Types.FrictionModel.ConstantEfficiency));
       parameter Types.Angle alpha = 0.3490658503988659
         "Normal pressure angle of the thread (0 < alpha < 90 deg)" annotation (Dialog(tab="Meshing losses",
@@ -1170,7 +1076,7 @@ the gears.</p></html>"));
       final parameter Real R_WG(final unit="1") = if threadType == Types.ThreadType.RightHand then ratio else -ratio
         "Signed gear ratio: +ratio for a right-hand worm, -ratio for a left-hand one";
       final parameter Boolean useHeatPort = frictionModel == Types.FrictionModel.TemperatureDependentEfficiency
-        "= true, if the heat port and the thermal model are enabled" annotation (Evaluate=true);
+        "= true, if the heat port and the thermal model are enabled";
     end PartialGearParameters;
 
     partial model PartialMeshEfficiency "Gear parameters, their checks, and the efficiencies in effect at the gear temperature T"
@@ -1186,11 +1092,9 @@ the gears.</p></html>"));
         "Sun-to-worm efficiency from thread geometry and friction";
       final parameter Types.Angle rightAngle = asin(1.0) "90 deg";
       final parameter Boolean fromGeometry = frictionModel == Types.FrictionModel.ConstantEfficiency
-        and frictionParameterization == Types.FrictionParameterization.FrictionCoefficientAndGeometry
-        annotation (Evaluate=true);
+        and frictionParameterization == Types.FrictionParameterization.FrictionCoefficientAndGeometry;
       final parameter Boolean givenEfficiencies = frictionModel == Types.FrictionModel.ConstantEfficiency
-        and frictionParameterization == Types.FrictionParameterization.Efficiencies
-        annotation (Evaluate=true);
+        and frictionParameterization == Types.FrictionParameterization.Efficiencies;
 
     public
       parameter Types.Efficiency eta_GW_start(fixed=false) "Sun-to-worm efficiency in effect at the start";
@@ -1201,14 +1105,20 @@ the gears.</p></html>"));
       Types.Efficiency eta_WG_eff "Worm-to-sun efficiency in effect";
       Types.Efficiency eta_GW_eff "Sun-to-worm efficiency in effect";
     initial equation
-      if useHeatPort and fixedStartTemperature then
-        T = T_start;
-      end if;
       eta_GW_start = eta_GW_eff;
       slopeMin = Functions.reachableSlopeMin(frictionModel,
         frictionParameterization, alpha, lambda, k, eta_WG, eta_GW, T_table, eta_WG_table, eta_GW_table, nTable);
     equation
       // parameter validation: each message names the instance, the parameter and its range
+      // (an enumeration is always in range in Modelica; an FMU host may set any Integer)
+      assert(Integer(threadType) >= 1 and Integer(threadType) <= 2, getInstanceName() + ": parameter threadType = "
+        + String(Integer(threadType)) + " is out of range: it must be 1 (RightHand) or 2 (LeftHand).");
+      assert(Integer(frictionModel) >= 1 and Integer(frictionModel) <= 3, getInstanceName() + ": parameter frictionModel = "
+        + String(Integer(frictionModel)) + " is out of range: it must be 1 (NoMeshingLosses), 2 (ConstantEfficiency) "
+        + "or 3 (TemperatureDependentEfficiency).");
+      assert(Integer(frictionParameterization) >= 1 and Integer(frictionParameterization) <= 2, getInstanceName()
+        + ": parameter frictionParameterization = " + String(Integer(frictionParameterization))
+        + " is out of range: it must be 1 (FrictionCoefficientAndGeometry) or 2 (Efficiencies).");
       assert(ratio > 0, getInstanceName() + ": parameter ratio = " + String(ratio)
         + " is out of range: the gear ratio must be > 0.");
       assert(mu_WC >= 0, getInstanceName() + ": parameter mu_WC = " + String(mu_WC)
@@ -1244,33 +1154,166 @@ the gears.</p></html>"));
         + ": parameter T_table is out of range: temperatures must be > 0 K.");
       assert(not useHeatPort or Functions.strictlyIncreasing(T_table, nTable), getInstanceName()
         + ": parameter T_table must be strictly increasing.");
-      assert(not useHeatPort or Functions.allWithin(eta_WG_table, nTable, 0, 1), getInstanceName()
-        + ": parameter eta_WG_table is out of range: every value must be in (0, 1].");
-      assert(not useHeatPort or Functions.allWithin(eta_GW_table, nTable, 0, 1), getInstanceName()
-        + ": parameter eta_GW_table is out of range: every value must be in (0, 1].");
+      assert(not useHeatPort or Functions.firstOutside(eta_WG_table, nTable, 0, 1) == 0, getInstanceName()
+        + ": parameter eta_WG_table[" + String(Functions.firstOutside(eta_WG_table, nTable, 0, 1))
+        + "] is out of range: every value must be in (0, 1].");
+      assert(not useHeatPort or Functions.firstOutside(eta_GW_table, nTable, 0, 1) == 0, getInstanceName()
+        + ": parameter eta_GW_table[" + String(Functions.firstOutside(eta_GW_table, nTable, 0, 1))
+        + "] is out of range: every value must be in (0, 1].");
       assert(not useHeatPort or C_th > 0, getInstanceName() + ": parameter C_th = " + String(C_th)
         + " is out of range: the thermal mass must be > 0.");
       assert(not useHeatPort or T_start > 0, getInstanceName() + ": parameter T_start = "
         + String(T_start) + " is out of range: the temperature must be > 0 K.");
 
       // efficiencies by friction model
-      if frictionModel == Types.FrictionModel.NoMeshingLosses then
-        eta_WG_eff = 1;
-        eta_GW_eff = 1;
-      elseif frictionModel == Types.FrictionModel.ConstantEfficiency then
-        if frictionParameterization == Types.FrictionParameterization.FrictionCoefficientAndGeometry then
-          eta_WG_eff = eta_WG_geometry;
-          eta_GW_eff = eta_GW_geometry;
-        else
-          eta_WG_eff = eta_WG;
-          eta_GW_eff = eta_GW;
-        end if;
-      else
-        eta_WG_eff = Functions.interpolateHeld(T, T_table, eta_WG_table, nTable);
-        eta_GW_eff = Functions.interpolateHeld(T, T_table, eta_GW_table, nTable);
-      end if;
+      // (if-expressions: the choices stay parameters of an exported FMU)
+      eta_WG_eff = if frictionModel == Types.FrictionModel.NoMeshingLosses then 1
+        elseif frictionModel == Types.FrictionModel.ConstantEfficiency then (if fromGeometry then eta_WG_geometry else eta_WG)
+        else Functions.interpolateHeld(T, T_table, eta_WG_table, nTable);
+      eta_GW_eff = if frictionModel == Types.FrictionModel.NoMeshingLosses then 1
+        elseif frictionModel == Types.FrictionModel.ConstantEfficiency then (if fromGeometry then eta_GW_geometry else eta_GW)
+        else Functions.interpolateHeld(T, T_table, eta_GW_table, nTable);
 
     end PartialMeshEfficiency;
+    partial model PartialSunPlanetWormGear "Mechanics and losses of the sun-planet worm gear; the extending model adds the thermal model"
+      extends PartialSunPlanetGear;
+      extends PartialMeshEfficiency;
+
+      Types.AngularVelocity w_P "Worm speed relative to the carrier";
+      Types.AngularVelocity w_C "Carrier speed";
+      Types.AngularVelocity w_S "Sun speed";
+      Types.Torque tau_P "Torque acting on the gear at the worm flange";
+      Types.Torque tau_C "Torque acting on the gear at the carrier flange";
+      Types.Torque tau_S "Torque acting on the gear at the sun flange";
+      Types.Torque tau_Pm "Mesh part of the worm torque";
+      Types.Torque tau_Sm "Mesh part of the sun torque";
+      Types.Power p_mesh "Mesh power flow indicator p (> 0: the worm drives the sun)";
+      Real f_mesh(final unit="1") "Smooth efficiency factor f of the mesh law";
+      Types.Efficiency eta_WG_eff "Worm-to-sun efficiency in effect";
+      Types.Efficiency eta_GW_eff "Sun-to-worm efficiency in effect";
+      Types.Power P_loss "Dissipated power: meshing plus viscous (>= 0)";
+      Types.Temperature T(start=T_start)
+        "Gear temperature (T_start unless the efficiency depends on temperature)";
+      Types.HeatFlowRate Q_flow "Heat flowing into the gear through the heat port";
+    equation
+      // kinematics, exact at position level (phi_P is measured relative to the carrier)
+      R_WG*(sun.phi - carrier.phi) = worm.phi;
+      w_P = der(worm.phi);
+      w_C = der(carrier.phi);
+      w_S = der(sun.phi);
+
+      // torques: mesh part plus viscous part; the carrier reacts the sun torque
+      tau_P = worm.tau;
+      tau_C = carrier.tau;
+      tau_S = sun.tau;
+      tau_C = -tau_S;
+      tau_P = tau_Pm + mu_WC*w_P;
+      tau_S = tau_Sm + mu_SC*(w_S - w_C);
+
+      // smooth, event-free mesh law
+      p_mesh = -tau_Sm*(w_S - w_C);
+      // (if-expressions, not if-equations, on the friction model: a tool must not pick a
+      // branch at translation, the choice stays a parameter of an exported FMU)
+      f_mesh = if frictionModel == Types.FrictionModel.NoMeshingLosses then 1
+        else Functions.meshFactor(p_mesh, eta_WG_eff, eta_GW_eff, p_th);
+      R_WG*tau_Pm = -tau_Sm*f_mesh;
+      P_loss = p_mesh*(f_mesh - 1) + mu_SC*(w_S - w_C)^2 + mu_WC*w_P^2;
+    end PartialSunPlanetWormGear;
+
+    partial model PartialTorsenT1 "Kinematics, mesh torques, stick/slip and losses of the Torsen T-1; the extending model adds the thermal model"
+      extends PartialMeshEfficiency(ratio=4, eta_WG=0.75, eta_GW=0.5);
+      Interfaces.Flange_a housing "Differential case: the carrier of both gears"
+        annotation (Placement(transformation(extent={{-10,90},{10,110}})));
+      Interfaces.Flange_b left "Left axle: the sun of the left gear"
+        annotation (Placement(transformation(extent={{-110,-10},{-90,10}})));
+      Interfaces.Flange_b right "Right axle: the sun of the right gear"
+        annotation (Placement(transformation(extent={{90,-10},{110,10}})));
+
+      final parameter Boolean stickSlip = slopeMin <= 0
+        "= true, if the mesh torques of the smooth law are not unique for these efficiencies: the stick/slip limit of the law is used";
+      final parameter Boolean selfLocking = eta_GW_start <= 0
+        "= true, if no sun can drive its worm: the differential never slips (then also stickSlip)";
+
+      Types.AngularVelocity w_C "Case speed";
+      Types.AngularVelocity w_L "Left axle speed";
+      Types.AngularVelocity w_R "Right axle speed";
+      Types.AngularVelocity w_d "Half speed difference (w_L - w_R)/2: the left sun turns at +w_d, the right at -w_d relative to the case";
+      Types.AngularAcceleration a_d "Slip acceleration der(w_d)";
+      Types.Torque tau_SL "Torque acting on the left sun from the left axle";
+      Types.Torque tau_SR "Torque acting on the right sun from the right axle";
+      Types.Torque tau_axle_L = -tau_SL "Torque the differential applies to the left axle";
+      Types.Torque tau_axle_R = -tau_SR "Torque the differential applies to the right axle";
+      Types.Torque tau_SLm "Mesh part of the left sun torque";
+      Types.Torque tau_SRm "Mesh part of the right sun torque";
+      Types.Power p_mesh_L "Mesh power flow indicator of the left gear";
+      Types.Power p_mesh_R "Mesh power flow indicator of the right gear";
+      Real f_L(final unit="1") "Mesh factor of the left gear";
+      Real f_R(final unit="1") "Mesh factor of the right gear";
+      Types.Power P_loss "Dissipated power of both gears (>= 0)";
+      Real bias_ratio(final unit="1") = Functions.biasRatio(if locked then 0 else w_d, tau_axle_L, tau_axle_R)
+        "Torque bias ratio: slower over faster axle torque while slipping, larger over smaller without slip";
+      Types.HeatFlowRate Q_flow "Heat flowing into the differential through its heat port";
+      Integer slipDirection(start=0, fixed=true)
+        "Stick/slip limit: 0 while locked, +1 or -1 while slipping (w_d > 0 or < 0)";
+      Boolean locked = stickSlip and slipDirection == 0 "= true, while the differential is locked";
+      Types.Torque lockReserve = if lockedMode then Functions.lockReserve(tau_SL, tau_SR, eta_GW_eff, Functions.drivenFactor(eta_WG_eff)) else 0
+        "Friction torque the lock holds in reserve while locked (>= 0 while it holds; 0 when not locked)";
+    protected
+      // The equations take the mode from pre(slipDirection): the new mode acts from the next
+      // event iteration on (the same motion, as the iteration ends with pre = new), and the
+      // when-equations that switch it stay outside the algebraic loop of the mesh torques.
+      Boolean lockedMode = stickSlip and pre(slipDirection) == 0 "The mode the equations use";
+      Real s "Path variable: the slip acceleration while slipping, the worm torque imbalance the lock takes while locked";
+    initial equation
+      // a self-locking differential never slips, so it must start locked (it then stays locked)
+      assert(not selfLocking or noEvent(abs(w_d) <= 1e-10*(1 + abs(w_C))), getInstanceName() + ": parameter eta_GW = "
+        + String(eta_GW_start) + " makes the differential self-locking (eta_GW <= 0): no sun can "
+        + "drive its worm, so it cannot slip and must start locked (equal axle speeds).");
+    equation
+
+      // kinematics: the suns turn at +w_d and -w_d relative to the case (worms coupled 1:1 reversing)
+      left.phi + right.phi = 2*housing.phi;
+      w_C = der(housing.phi);
+      w_L = der(left.phi);
+      w_R = der(right.phi);
+      w_d = 0.5*(w_L - w_R);
+      a_d = der(w_d);
+
+      // torques: massless gears, the case reacts both suns
+      tau_SL = left.tau;
+      tau_SR = right.tau;
+      housing.tau + tau_SL + tau_SR = 0;
+      tau_SLm = tau_SL - mu_SC*w_d;
+      tau_SRm = tau_SR + mu_SC*w_d;
+      p_mesh_L = -tau_SLm*w_d;
+      p_mesh_R = tau_SRm*w_d;
+
+      // mesh factors: the smooth law, or its limit p_th -> 0 (by the direction of each mesh power)
+      // (stickSlip is computed at initialization, so no tool picks this branch at translation;
+      // the friction model is an if-expression so that it stays a parameter of an FMU)
+      if stickSlip then
+        // by the sign of each mesh power (tau_Sm*f is continuous where the factor switches)
+        f_L = if lockedMode then 1 elseif tau_SLm*pre(slipDirection) < 0 then Functions.drivenFactor(eta_WG_eff) else eta_GW_eff;
+        f_R = if lockedMode then 1 elseif tau_SRm*pre(slipDirection) > 0 then Functions.drivenFactor(eta_WG_eff) else eta_GW_eff;
+      else
+        f_L = if frictionModel == Types.FrictionModel.NoMeshingLosses then 1
+          else Functions.meshFactor(p_mesh_L, eta_WG_eff, eta_GW_eff, p_th);
+        f_R = if frictionModel == Types.FrictionModel.NoMeshingLosses then 1
+          else Functions.meshFactor(p_mesh_R, eta_WG_eff, eta_GW_eff, p_th);
+      end if;
+
+      // massless worms, coupled without loss: equal worm torques; or the lock takes the imbalance
+      tau_SLm*f_L - tau_SRm*f_R - 2*mu_WC*R_WG^2*w_d = if lockedMode then s else 0;
+      a_d = if lockedMode then 0 else s;
+      P_loss = p_mesh_L*(f_L - 1) + p_mesh_R*(f_R - 1) + 2*(mu_SC + mu_WC*R_WG^2)*w_d^2;
+
+      // stick/slip: unlock when the reserve is used up, lock when the slip reaches zero
+      when lockReserve < 0 then
+        slipDirection = Functions.unlockDirection(tau_SL, tau_SR, eta_GW_eff, Functions.drivenFactor(eta_WG_eff));
+      elsewhen pre(slipDirection) <> 0 and w_d*pre(slipDirection) < 0 then
+        slipDirection = 0;
+      end when;
+    end PartialTorsenT1;
   end Interfaces;
 
   package Functions "Efficiencies, the smooth mesh law, table interpolation and checks"
@@ -1335,6 +1378,15 @@ the gears.</p></html>"));
 <code>p &gt;&gt; p_th</code> and to <code>eta_GW</code> for <code>p &lt;&lt; -p_th</code>;
 <code>p*(f - 1) &gt;= 0</code> for every <code>p</code>.</p></html>"));
     end meshFactor;
+
+    function drivenFactor "Mesh factor of a worm-driven mesh in the limit p_th -> 0: 1/eta_WG"
+      extends WormGear.Icons.Function;
+      input Types.Efficiency eta_WG "Worm-to-sun efficiency (> 0)";
+      output Real f(final unit="1") "1/eta_WG";
+    algorithm
+      // finite outside the domain (eta_WG <= 0, which the asserts reject), as meshFactor
+      f := if eta_WG > 0 then 1/eta_WG else 1;
+    end drivenFactor;
 
     function efficiencies "Worm-to-sun (or sun-to-worm) efficiency in effect at temperature T, by friction model"
       extends WormGear.Icons.Function;
@@ -1545,19 +1597,21 @@ torque <code>tau_0</code> is <code>|p*|/|tau_0|</code>.</p></html>"));
       end for;
     end strictlyIncreasing;
 
-    function allWithin "True if each of the first n values lies in (lower, upper]"
+    function firstOutside "Index of the first of the first n values outside (lower, upper], 0 if none"
       extends WormGear.Icons.Function;
       input Real x[:] "Values";
       input Integer n = size(x, 1) "Number of leading values checked";
       input Real lower "Exclusive lower bound";
       input Real upper "Inclusive upper bound";
-      output Boolean result "= true, if lower < x[i] <= upper for i in 1:n";
+      output Integer index "Least i with not (lower < x[i] <= upper), or 0";
     algorithm
-      result := true;
-      for i in 1:min(n, size(x, 1)) loop
-        result := result and x[i] > lower and x[i] <= upper;
+      index := 0;
+      for i in min(n, size(x, 1)):-1:1 loop
+        if not (x[i] > lower and x[i] <= upper) then
+          index := i;
+        end if;
       end for;
-    end allWithin;
+    end firstOutside;
 
     function allPositive "True if each of the first n values is > 0"
       extends WormGear.Icons.Function;

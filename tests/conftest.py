@@ -4,11 +4,53 @@ By default the session builds the native FMUs from the current sources into a te
 directory. `--fmu-dir DIR` points the same contract tests at FMUs built elsewhere, e.g.
 by OpenModelica (`python scripts/build_fmus.py --tool openmodelica`).
 """
+import os
+import re
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
 
 from wormgear import fmubuild
+
+
+ISOLATED_CHILD = "WORMGEAR_ISOLATED_CHILD"
+ISOLATED_TIMEOUT = 60  # s; the slowest probe takes about 5 s on our FMUs
+
+
+def pytest_configure(config):
+    config.addinivalue_line(
+        "markers", "isolated_for_foreign_fmus: with --fmu-dir, run the test in its own pytest "
+        "process, so that an FMU crashing on a misuse probe fails that test, not the session")
+
+
+def pytest_pyfunc_call(pyfuncitem):
+    """With FMUs from elsewhere, a marked test runs in a child pytest (one per test)."""
+    config = pyfuncitem.config
+    if (pyfuncitem.get_closest_marker("isolated_for_foreign_fmus") is None
+            or not config.getoption("--fmu-dir") or os.environ.get(ISOLATED_CHILD)):
+        return None
+    root = Path(__file__).resolve().parent.parent
+    cmd = [sys.executable, "-m", "pytest", pyfuncitem.nodeid, "-q", "-rs", "-p", "no:cacheprovider",
+           "--fmu-dir", config.getoption("--fmu-dir")]
+    try:
+        child = subprocess.run(cmd, cwd=root, capture_output=True, text=True,
+                               timeout=ISOLATED_TIMEOUT, env={**os.environ, ISOLATED_CHILD: "1"})
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"the test process hung: no result in {ISOLATED_TIMEOUT} s", pytrace=False)
+    tail = (child.stdout + child.stderr)[-3000:]
+    if child.returncode < 0 or child.returncode > 5:
+        fatal = re.findall(r"Fatal Python error: .*", child.stderr)
+        pytest.fail(f"the test process crashed (exit status {child.returncode}"
+                    f"{': ' + fatal[0] if fatal else ''}): the FMU did not survive the probe",
+                    pytrace=False)
+    if child.returncode != 0:
+        pytest.fail(f"failed in its own process:\n{tail}", pytrace=False)
+    skipped = re.search(r"SKIPPED \[\d+\] [^:]+:\d+: (.*)", child.stdout)
+    if skipped:
+        pytest.skip(skipped.group(1))
+    return True
 
 
 def pytest_addoption(parser):

@@ -3,8 +3,12 @@ from __future__ import annotations
 
 import shutil
 import tempfile
+from ctypes import byref
+
 import numpy as np
-from fmpy import extract, read_model_description
+import pytest
+from fmpy import extract, read_model_description, simulate_fmu
+from fmpy.logging import addLoggerProxy
 from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE,
                        fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 from fmpy.fmi1 import calloc, free
@@ -14,16 +18,19 @@ from fmpy.fmi3 import FMU3Model, FMU3Slave
 class LogCapture:
     """FMI callbacks whose logger keeps (status, category, message) of every call.
 
-    No printf proxy: our FMI layer formats its messages itself (and fmpy's proxy keeps
-    one target per process, which would mix up the logs of coexisting instances)."""
+    No printf proxy for our FMUs: our FMI layer formats its messages itself (and fmpy's
+    proxy keeps one target per process, which would mix up the logs of coexisting
+    instances). FMUs of other tools get the proxy (format_arguments)."""
 
-    def __init__(self):
+    def __init__(self, format_arguments: bool = False):
         self.records = []
         self._logger = fmi2CallbackLoggerTYPE(self._log)
         self.callbacks = fmi2CallbackFunctions()
         self.callbacks.logger = self._logger
         self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        if format_arguments:  # another tool's FMU may log a format string with arguments
+            addLoggerProxy(byref(self.callbacks))
 
     def _log(self, env, instance, status, category, message):
         self.records.append((status, category.decode(), message.decode()))
@@ -59,11 +66,18 @@ class Instance:
         ident = (md.coSimulation if kind == "CS" else md.modelExchange).modelIdentifier
         self.fmu = cls(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=ident,
                        instanceName=instance_name)
-        self.log = LogCapture()
+        native = md.generationTool.startswith("WormGear")
+        self.log = LogCapture(format_arguments=not native)
         if self.fmi3:
             self.fmu.instantiate(loggingOn=logging_on, logMessage=self.log.log3)
         else:
             self.fmu.instantiate(callbacks=self.log.callbacks, loggingOn=logging_on)
+            if not native:
+                # another tool's FMU may pass its errors to the logger only in categories
+                # switched on (OpenModelica does): switch on those named for errors
+                errors = [c.name for c in md.logCategories
+                          if "error" in c.name.lower() or "fatal" in c.name.lower()]
+                self.fmu.setDebugLogging(True, errors)
         self.kind = kind
         if start_values:
             self.set(start_values)
@@ -134,9 +148,28 @@ class Instance:
         self.free()
 
 
+def is_native(fmu_path: str) -> bool:
+    """True for an FMU of our own build (fmubuild), False for one exported by another tool."""
+    return read_model_description(fmu_path).generationTool.startswith("WormGear")
+
+
+def require_native(fmu_path: str, feature: str) -> None:
+    """Skip a test of what only the native build has, for an FMU of another tool."""
+    if not is_native(fmu_path):
+        tool = read_model_description(fmu_path).generationTool
+        pytest.skip(f"{feature} is a feature of the native build; this FMU comes from {tool}")
+
+
 def co_simulate(fmu_path: str, start_values: dict, inputs, stop_time: float, step: float,
                 outputs: list[str]) -> dict:
-    """CS run with inputs given as a dict of constants or a function t -> dict."""
+    """A run through communication points, inputs a dict of constants or a function t -> dict
+    held over each step. Native FMUs run their Co-Simulation interface (our solver is part of
+    what the physics tests check). An FMU of another tool runs its Model Exchange interface
+    under fmpy's CVode at rtol 1e-10 between the same points: its own Co-Simulation solver
+    is that tool's (OpenModelica 1.17 steps with a fixed-step method) and the physics tests
+    check the model."""
+    if not is_native(fmu_path):
+        return _model_exchange_steps(fmu_path, start_values, inputs, stop_time, step, outputs)
     with Instance(fmu_path, "CS", start_values) as inst:
         get_inputs = inputs if callable(inputs) else (lambda t: inputs)
         inst.set(get_inputs(0.0))
@@ -152,6 +185,29 @@ def co_simulate(fmu_path: str, start_values: dict, inputs, stop_time: float, ste
     res = {"time": a[:, 0]}
     res.update({name: a[:, i + 1] for i, name in enumerate(outputs)})
     return res
+
+
+def _model_exchange_steps(fmu_path, start_values, inputs, stop_time, step, outputs) -> dict:
+    n = int(round(stop_time / step))
+    grid = np.arange(n + 1) * step
+    get_inputs = inputs if callable(inputs) else (lambda t: inputs)
+    values = [get_inputs(t) for t in (grid if callable(inputs) else grid[:1])]
+    names = sorted(values[0])
+    if callable(inputs):  # held over each step: a repeated time point is a jump for fmpy
+        times = np.repeat(grid, 2)[1:-1]
+        held = [values[i // 2] for i in range(len(times))]
+    else:
+        times, held = np.array([0.0, stop_time]), values * 2
+    signals = np.zeros(len(times), dtype=[("time", float)] + [(k, float) for k in names])
+    signals["time"] = times
+    for k in names:
+        signals[k] = [float(v[k]) for v in held]
+    r = simulate_fmu(fmu_path, fmi_type="ModelExchange", start_values=start_values, input=signals,
+                     stop_time=stop_time, output_interval=step, relative_tolerance=1e-10,
+                     output=outputs)
+    # one row per communication point: the last value fmpy reports there
+    rows = [np.flatnonzero(np.isclose(r["time"], t, rtol=0, atol=1e-9 * step))[-1] for t in grid]
+    return {"time": grid, **{name: np.asarray(r[name], dtype=float)[rows] for name in outputs}}
 
 
 def cleanup() -> None:

@@ -39,6 +39,8 @@ from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE,
                        fmi2LastSuccessfulTime, fmi2PendingStatus, fmi2Terminated)
 
 MODELS = ("SunPlanetWormGear", "WormDrive", "TorsenT1")
+# an FMU from another tool (--fmu-dir) may crash on a probe: each test then runs alone
+pytestmark = pytest.mark.isolated_for_foreign_fmus
 OK, WARNING, DISCARD, ERROR = 0, 1, 2, 3
 ME, CS = 0, 1
 
@@ -271,6 +273,16 @@ def models(fmu_dir) -> dict[str, Model]:
 @pytest.fixture(params=MODELS)
 def model(request, models) -> Model:
     return models[request.param]
+
+
+@pytest.fixture
+def with_fmu_state(model) -> Model:
+    """A model whose both interfaces declare FMU state with serialization (ours do)."""
+    caps = (model.md.coSimulation, model.md.modelExchange)
+    if not all(c.canGetAndSetFMUstate and c.canSerializeFMUstate for c in caps):
+        pytest.skip("the FMU declares no (serializable) FMU state: the standard makes those "
+                    "functions optional")
+    return model
 
 
 @pytest.fixture
@@ -824,7 +836,8 @@ def test_unsupported_functions_are_errors(model):
 
 # --------------------------------------------------------------------------- FMU state
 
-def test_fmu_state_round_trips_co_simulation(model):
+def test_fmu_state_round_trips_co_simulation(with_fmu_state):
+    model = with_fmu_state
     start = SCENARIO[model.name]
     with Inst(model) as i:
         i.start(start)
@@ -846,7 +859,8 @@ def test_fmu_state_round_trips_co_simulation(model):
             other.fmu.freeFMUstate(restored)
 
 
-def test_fmu_state_round_trips_model_exchange(model):
+def test_fmu_state_round_trips_model_exchange(with_fmu_state):
+    model = with_fmu_state
     start = SCENARIO[model.name]
     with Inst(model, ME) as m:
         m.start(start)
@@ -866,7 +880,8 @@ def test_fmu_state_round_trips_model_exchange(model):
             other.fmu.freeFMUstate(restored)
 
 
-def test_fmu_state_restores_the_instance_state(model):
+def test_fmu_state_restores_the_instance_state(with_fmu_state):
+    model = with_fmu_state
     start = SCENARIO[model.name]
     with Inst(model) as i, Inst(model) as ref:
         i.set(start)
@@ -888,7 +903,8 @@ def test_fmu_state_restores_the_instance_state(model):
         i.fmu.freeFMUstate(early)
 
 
-def test_fmu_state_of_another_interface_or_fmu_is_rejected(models, model):
+def test_fmu_state_of_another_interface_or_fmu_is_rejected(models, with_fmu_state):
+    model = with_fmu_state
     start = SCENARIO[model.name]
     other_name = next(n for n in MODELS if n != model.name)
     with Inst(model) as cs, Inst(model, ME) as me, Inst(models[other_name]) as foreign:
@@ -966,7 +982,8 @@ def test_bad_serialized_buffers_are_errors(native):
         cs_trajectory(i, 3 * STEP, 3)
 
 
-def test_random_corruption_of_serialized_states_never_crashes(model):
+def test_random_corruption_of_serialized_states_never_crashes(with_fmu_state):
+    model = with_fmu_state
     """Mutated buffers are rejected or accepted; either way the FMU keeps its composure."""
     blob, i = _blob(model)
     rng = random.Random(20261213)

@@ -5,7 +5,7 @@ import math
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from fmu_helpers import Instance
+from fmu_helpers import Instance, is_native
 
 GEOMETRY = {"frictionModel": 2, "frictionParameterization": 1}
 EFFICIENCIES = {"frictionModel": 2, "frictionParameterization": 2}
@@ -59,7 +59,7 @@ CASES += [(fmu, *case) for fmu, cases in MODEL_BAD.items() for case in cases]
 
 @pytest.mark.parametrize("kind", ["CS", "ME"])
 @pytest.mark.parametrize("fmu,case,values,name", CASES, ids=[f"{c[0]}-{c[1]}" for c in CASES])
-def test_bad_parameter_is_an_error_naming_it(fmu_paths, kind, fmu, case, values, name):
+def test_bad_parameter_is_an_error_naming_it(fmu_paths, kind, fmu, case, values, name, capfd):
     with Instance(fmu_paths[fmu], kind, values) as inst:
         inst.fmu.setupExperiment()
         inst.fmu.enterInitializationMode()
@@ -67,6 +67,10 @@ def test_bad_parameter_is_an_error_naming_it(fmu_paths, kind, fmu, case, values,
             inst.fmu.exitInitializationMode()
         assert err.value.status == 3  # fmi2Error
         errors = [m for status, _, m in inst.log.records if status == 3]
+        if not is_native(fmu_paths[fmu]):
+            # OpenModelica 1.17's FMUs print the assert message on standard output and log
+            # only "terminated by an assertion"
+            errors += capfd.readouterr().out.splitlines()
         assert any(name in m for m in errors), inst.log.text
         assert any("range" in m or "must" in m for m in errors), inst.log.text
 

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from fmpy import read_model_description, simulate_fmu
 
-from fmu_helpers import Instance, co_simulate
+from fmu_helpers import Instance, co_simulate, is_native, require_native
 from conftest import fmi_versions_fixture
 from wormgear import oracle
 from wormgear.oracle import GearParameters
@@ -165,6 +165,7 @@ def test_worm_drive_energy_balance(fmu_paths):
 
 
 def test_worm_drive_model_exchange_agrees_with_co_simulation(fmu_paths):
+    require_native(fmu_paths["WormDrive"], "Co-Simulation as accurate as Model Exchange (our CS solver)")
     p = GearParameters(eta_WG=0.8, eta_GW=0.6, p_th=5.0, mu_SC=0.01)
     start = {**p.fmu_start_values(), "tau_worm": 1.5, "tau_sun": -3.0}
     cs = simulate_fmu(fmu_paths["WormDrive"], fmi_type="CoSimulation", start_values=start,
@@ -289,7 +290,8 @@ def test_constant_efficiency_keeps_temperature(fmu_paths):
 def test_model_description_valid_and_both_interfaces_run(fmu_paths, name, fmi_type):
     md = read_model_description(fmu_paths[name], validate=True)
     assert md.modelExchange is not None and md.coSimulation is not None
-    assert md.modelExchange.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
+    if is_native(fmu_paths[name]):  # FMU state: what our FMI layer offers, not every tool's
+        assert md.modelExchange.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
     result = simulate_fmu(fmu_paths[name], fmi_type=fmi_type, stop_time=0.2, output_interval=0.01)
     assert len(result) >= 20
     assert all(np.isfinite(result[n]).all() for n in result.dtype.names)

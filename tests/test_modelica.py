@@ -133,8 +133,9 @@ model {name}
   Real increasing_ok = if Functions.strictlyIncreasing(T_table, 4) then 1 else 0;
   Real increasing_bad = if Functions.strictlyIncreasing({{1, 2, 2}}) then 1 else 0;
   Real increasing_short = if Functions.strictlyIncreasing(T_table, 1) then 1 else 0;
-  Real within_ok = if Functions.allWithin(y_table, 4, 0, 1) then 1 else 0;
-  Real within_bad = if Functions.allWithin(y_table, 5, 0, 1) then 1 else 0;
+  Real within_ok = Functions.firstOutside(y_table, 4, 0, 1);
+  Real within_bad = Functions.firstOutside(y_table, 5, 0, 1);
+  Real within_first = Functions.firstOutside({{2, 0.5, 0}}, 3, 0, 1);
 equation
   (eta_WG2, eta_GW2) = Functions.geometryEfficiencies(0.35, lam, 0.08);
 end {name};
@@ -213,4 +214,4 @@ def test_bias_ratio_function(functions_result):
 def test_check_functions(functions_result):
     r = functions_result
     assert r["increasing_ok"][0] == 1 and r["increasing_bad"][0] == 0 and r["increasing_short"][0] == 0
-    assert r["within_ok"][0] == 1 and r["within_bad"][0] == 0
+    assert r["within_ok"][0] == 0 and r["within_bad"][0] == 5 and r["within_first"][0] == 1

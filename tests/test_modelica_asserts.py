@@ -44,9 +44,9 @@ CASES = [
     ("eta_GW", GEAR, "gear(eta_GW=1.01)", "parameter eta_GW = 1.01 is out of range"),
     ("T_table", THERMAL, "gear(T_table={300, 290, 373.15})", "parameter T_table must be strictly increasing"),
     ("T_table", THERMAL, "gear(T_table={-10, 293.15, 373.15})", "parameter T_table is out of range"),
-    ("eta_WG_table", THERMAL, "gear(eta_WG_table={0.8, 1.2, 0.92})", "parameter eta_WG_table is out of range"),
-    ("eta_WG_table", THERMAL, "gear(eta_WG_table={0, 0.9, 0.92})", "parameter eta_WG_table is out of range"),
-    ("eta_GW_table", THERMAL, "gear(eta_GW_table={0.6, 0.75, -0.1})", "parameter eta_GW_table is out of range"),
+    ("eta_WG_table", THERMAL, "gear(eta_WG_table={0.8, 1.2, 0.92})", "parameter eta_WG_table[2] is out of range"),
+    ("eta_WG_table", THERMAL, "gear(eta_WG_table={0, 0.9, 0.92})", "parameter eta_WG_table[1] is out of range"),
+    ("eta_GW_table", THERMAL, "gear(eta_GW_table={0.6, 0.75, -0.1})", "parameter eta_GW_table[3] is out of range"),
     ("eta_WG_table", THERMAL, "gear(eta_WG_table={0.8, 0.9})", "parameter eta_WG_table has 2 points, T_table has 3"),
     ("eta_GW_table", THERMAL, "gear(eta_GW_table={0.6, 0.7, 0.8, 0.8})", "parameter eta_GW_table has 4 points, T_table has 3"),
     ("nTable", THERMAL, "gear(nTable=1)", "parameter nTable = 1 is out of range"),
@@ -133,6 +133,9 @@ def assert_messages():
     return out
 
 
+ENUMERATIONS = {"threadType", "frictionModel", "frictionParameterization", "caseDrive"}
+
+
 def test_every_assert_has_a_failing_case():
     messages = assert_messages()
     assert len(messages) >= 20
@@ -141,4 +144,6 @@ def test_every_assert_has_a_failing_case():
         found = re.search(r"parameters? ([A-Za-z_]\w*(?:, [A-Za-z_]\w*)*)", m)
         assert found, f"assert message names no parameter: {m!r}"
         named.add(found.group(1))
-    assert named == {c[0] for c in CASES}
+    # An enumeration parameter is always in range in Modelica; its assert guards the Integer
+    # an FMU host may set (test_fmu_parameters sets them on FMUs exported by OpenModelica).
+    assert named == {c[0] for c in CASES} | ENUMERATIONS

@@ -5,6 +5,8 @@ their messages; a heat port at a fixed temperature initialises; the export path 
 FMUs that fmpy accepts. Skipped, with the reason, where omc is not installed."""
 from __future__ import annotations
 
+import re
+import subprocess
 import sys
 from pathlib import Path
 
@@ -107,14 +109,32 @@ def test_a_heat_port_at_a_fixed_temperature_initialises_in_omc(tmp_path):
     assert np.max(r["gear.P_loss"]) > 1.0
 
 
-def test_the_export_path_builds_every_fmu_that_fmpy_runs(tmp_path, fmu_dir):
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    """The three FMUs omc exports from WormGear.FMU.* (`wormgear build --tool openmodelica`)."""
+    out = tmp_path_factory.mktemp("openmodelica_fmus")
+    return out, fmubuild.build_with_openmodelica(out, fmubuild.MODEL_NAMES)
+
+
+def run_suite(args: list[str], fmu_dir: Path, timeout: float) -> subprocess.CompletedProcess:
+    """Our tests in a child pytest against the FMUs in fmu_dir."""
+    cmd = [sys.executable, "-m", "pytest", *args, "--fmu-dir", str(fmu_dir), "-q", "-rfs",
+           "-p", "no:cacheprovider"]
+    return subprocess.run(cmd, cwd=fmubuild.REPO, capture_output=True, text=True, timeout=timeout)
+
+
+def counts(summary: str) -> dict:
+    return {k: int(n) for n, k in re.findall(r"(\d+) (passed|failed|skipped|error)", summary)}
+
+
+def test_the_export_path_builds_every_fmu_that_fmpy_runs(exported, fmu_dir):
     """`wormgear build --tool openmodelica`: three FMUs that fmpy simulates, with the native
     FMUs' results at their common defaults. omc 1.17 writes an incomplete ModelStructure
     (InitialUnknowns empty, Outputs short), the one kind of finding fmpy's validation may
     report on them."""
     import fmpy
     from fmpy.validation import validate_fmu
-    results = fmubuild.build_with_openmodelica(tmp_path, fmubuild.MODEL_NAMES)
+    _, results = exported
     signals = {"WormDrive": ("tau_worm", 2.0), "TorsenT1": ("tau_case", 100.0),
                "SunPlanetWormGear": ("w_P", 50.0)}
     for r in results:
@@ -134,3 +154,49 @@ def test_the_export_path_builds_every_fmu_that_fmpy_runs(tmp_path, fmu_dir):
         for out in outputs:
             scale = max(1.0, float(np.max(np.abs(ours[out]))))
             assert np.max(np.abs(theirs[out] - ours[out])) < 1e-5 * scale, (r.name, out)
+
+
+def test_every_variable_of_the_native_fmus_is_in_the_exported_twins(exported, fmu_dir):
+    """True twins: each parameter, input and output of a native FMU is one of the exported
+    FMU with the same type, causality and start value; parameters stay settable (no
+    structural choice was evaluated away)."""
+    from fmpy import read_model_description
+    out, _ = exported
+    for name in fmubuild.MODEL_NAMES:
+        ours = read_model_description(str(fmu_dir / f"{name}.fmu"))
+        theirs = {v.name: v for v in read_model_description(str(out / f"{name}.fmu")).modelVariables}
+        for v in ours.modelVariables:
+            if v.causality not in ("parameter", "input", "output"):
+                continue
+            assert v.name in theirs, (name, v.name)
+            t = theirs[v.name]
+            assert t.causality == v.causality and t.type == v.type, (name, v.name, t.causality, t.type)
+            if v.causality == "parameter":
+                assert t.variability in ("fixed", "tunable"), (name, v.name, t.variability)
+                assert float(t.start) == float(v.start), (name, v.name, t.start, v.start)
+
+
+def test_the_exported_fmus_pass_the_physics_parameter_and_crosscheck_suites(exported):
+    """The contract tests that are not about our build's own features, run on omc's FMUs."""
+    out, _ = exported
+    r = run_suite(["tests/test_fmu_physics.py", "tests/test_fmu_parameters.py",
+                   "tests/test_crosscheck.py"], out, timeout=900)
+    summary = r.stdout.strip().splitlines()[-1] if r.stdout.strip() else r.stderr[-2000:]
+    assert r.returncode == 0, r.stdout[-4000:]
+    n = counts(summary)
+    assert n.get("passed", 0) >= 200 and not n.get("failed"), summary
+    # the skips are the FMI 3.0 runs (omc exports FMI 2.0) and what only our build offers
+    skips = re.findall(r"SKIPPED \[\d+\] [^:]+:\d+: (.*)", r.stdout)
+    assert skips and all("FMI 3.0" in m or "feature of the native build" in m for m in skips), skips
+
+
+def test_a_crashing_probe_fails_its_test_and_the_suite_goes_on(exported):
+    """omc's FMUs dereference a NULL instance (a misuse probe): each probe of a foreign FMU
+    runs in its own process, so the crash is that test's failure and the session reports
+    every other result."""
+    out, _ = exported
+    r = run_suite(["tests/test_fmi_layer.py", "-k", "null_instance or version_and_types"], out,
+                  timeout=300)
+    n = counts(r.stdout.strip().splitlines()[-1])
+    assert r.returncode == 1 and n == {"passed": 3, "failed": 3}, r.stdout[-3000:]
+    assert r.stdout.count("the test process crashed") == 3

@@ -739,11 +739,11 @@ def openmodelica_script(names, out_dir: Path) -> str:
 
 
 def build_with_openmodelica(out_dir: Path, names=MODEL_NAMES) -> list[BuildResult]:
-    omc = shutil.which("omc")
+    omc = os.environ.get("WORMGEAR_OMC") or shutil.which("omc")
     if omc is None:
-        raise RuntimeError("OpenModelica's compiler 'omc' is not on PATH: install OpenModelica "
-                           "(it is not available from this project's package sources) or use "
-                           "the native build (--tool native).")
+        raise RuntimeError("OpenModelica's compiler 'omc' is not on PATH (nor named by "
+                           "WORMGEAR_OMC): install OpenModelica (it is not available from this "
+                           "project's package sources) or use the native build (--tool native).")
     out_dir.mkdir(parents=True, exist_ok=True)
     script = out_dir / "export_fmus.mos"
     script.write_text(openmodelica_script(names, out_dir))
