@@ -86,6 +86,10 @@ coast; a near-locking one locks below its bias ratio and slips at it above.</li>
 <li>First release: the gear, a Torsen T-1 differential built from two gears, examples,
 FMU interface twins, reference results.</li>
 </ul>
+<p>Since then: the FMU twins (<code>WormGear.FMU</code>) have no structural parameter, so
+an FMU exported from them keeps the friction model, its parameterization and the case
+drive as settable parameters; the components' mechanics moved to
+<code>Interfaces.PartialSunPlanetWormGear</code> and <code>Interfaces.PartialTorsenT1</code>.</p>
 </html>"));
     end ReleaseNotes;
     annotation (Documentation(info="<html>

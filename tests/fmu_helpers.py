@@ -44,6 +44,14 @@ class LogCapture:
         return "\n".join(r[2] for r in self.records)
 
 
+def log_errors(fmu, md) -> None:
+    """Another tool's FMU may pass its errors to the logger only in categories switched on
+    (OpenModelica's do): switch on those named for errors."""
+    errors = [c.name for c in md.logCategories
+              if "error" in c.name.lower() or "fatal" in c.name.lower()]
+    fmu.setDebugLogging(True, errors)
+
+
 class Instance:
     """One instantiated FMU (CS or ME, FMI 2.0 or 3.0), with start values set by name. For
     FMI 3.0 the same names map Real to Float64, Integer to Int32, enumerations to Int64."""
@@ -73,11 +81,7 @@ class Instance:
         else:
             self.fmu.instantiate(callbacks=self.log.callbacks, loggingOn=logging_on)
             if not native:
-                # another tool's FMU may pass its errors to the logger only in categories
-                # switched on (OpenModelica does): switch on those named for errors
-                errors = [c.name for c in md.logCategories
-                          if "error" in c.name.lower() or "fatal" in c.name.lower()]
-                self.fmu.setDebugLogging(True, errors)
+                log_errors(self.fmu, md)
         self.kind = kind
         if start_values:
             self.set(start_values)

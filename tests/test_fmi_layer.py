@@ -33,10 +33,13 @@ import numpy as np
 import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException, calloc, free
+from fmpy.logging import addLoggerProxy
 from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE,
                        fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
                        fmi2CallbackLoggerTYPE, fmi2DoStepStatus, fmi2EventInfo, fmi2FMUstate,
                        fmi2LastSuccessfulTime, fmi2PendingStatus, fmi2Terminated)
+
+from fmu_helpers import log_errors
 
 MODELS = ("SunPlanetWormGear", "WormDrive", "TorsenT1")
 # an FMU from another tool (--fmu-dir) may crash on a probe: each test then runs alone
@@ -130,9 +133,13 @@ class Inst:
                        modelIdentifier=model.md.coSimulation.modelIdentifier
                        if kind == CS else model.md.modelExchange.modelIdentifier,
                        instanceName=name)
-        self.log = Log(with_logger)
+        self.log = Log(with_logger, formatted=with_logger and not model.native)
         self.log.strict = model.native
+        if self.log.formatted:  # another tool's FMU may log format strings with arguments
+            addLoggerProxy(byref(self.log.callbacks))
         self.fmu.instantiate(callbacks=self.log.callbacks, loggingOn=logging)
+        if not model.native and with_logger and self.fmu.component:
+            log_errors(self.fmu, model.md)
         self.c = self.fmu.component
         self._freed = False
 
@@ -754,10 +761,11 @@ def test_lazy_evaluation_follows_inputs(model):
         after = i.real_outputs()
         assert not np.array_equal(before, after)
         # the same as an instance that had these inputs all along, evaluated afresh
-        state = i.fmu.getFMUstate()
-        i.fmu.setFMUstate(state)
-        assert same_bits(i.real_outputs(), after)
-        i.fmu.freeFMUstate(state)
+        if model.md.coSimulation.canGetAndSetFMUstate:
+            state = i.fmu.getFMUstate()
+            i.fmu.setFMUstate(state)
+            assert same_bits(i.real_outputs(), after)
+            i.fmu.freeFMUstate(state)
     with Inst(model, ME) as m:
         m.start(start)
         nx = model.nx

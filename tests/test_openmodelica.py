@@ -173,7 +173,8 @@ def test_every_variable_of_the_native_fmus_is_in_the_exported_twins(exported, fm
             assert t.causality == v.causality and t.type == v.type, (name, v.name, t.causality, t.type)
             if v.causality == "parameter":
                 assert t.variability in ("fixed", "tunable"), (name, v.name, t.variability)
-                assert float(t.start) == float(v.start), (name, v.name, t.start, v.start)
+                # omc writes 16 significant digits
+                assert float(t.start) == pytest.approx(float(v.start), rel=1e-15), (name, v.name)
 
 
 def test_the_exported_fmus_pass_the_physics_parameter_and_crosscheck_suites(exported):
