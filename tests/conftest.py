@@ -16,7 +16,7 @@ from wormgear import fmubuild
 
 
 ISOLATED_CHILD = "WORMGEAR_ISOLATED_CHILD"
-ISOLATED_TIMEOUT = 60  # s; the slowest probe takes about 5 s on our FMUs
+ISOLATED_TIMEOUT = 60  # s: a probe that takes longer counts as hung
 
 
 def pytest_configure(config):

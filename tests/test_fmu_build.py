@@ -13,6 +13,8 @@ from fmpy.build import build_platform_binary
 
 from wormgear import fmubuild
 
+from fmu_helpers import require_native
+
 REPO = Path(__file__).resolve().parents[1]
 
 
@@ -22,6 +24,7 @@ def test_archive_holds_binary_sources_and_description(fmu_paths, name):
         files = set(z.namelist())
     assert "modelDescription.xml" in files
     assert f"binaries/linux64/{name}.so" in files
+    require_native(fmu_paths[name], "Our source layout (sources/all.c and the physics module)")
     for src in ("all.c", "model.c", "model_data.c", "model_data.h", "model.h",
                 "wormgear_physics.c", "wormgear_physics.h", "fmi2Functions.h"):
         assert f"sources/{src}" in files
@@ -30,6 +33,7 @@ def test_archive_holds_binary_sources_and_description(fmu_paths, name):
 @pytest.mark.parametrize("name", fmubuild.MODEL_NAMES)
 def test_c_table_matches_model_description(fmu_paths, tmp_path, name):
     """The generated C enum lists every variable with the XML's value reference."""
+    require_native(fmu_paths[name], "The generated C variable table")
     md = read_model_description(fmu_paths[name], validate=True)
     unzipdir = extract(fmu_paths[name], str(tmp_path))
     header = (Path(unzipdir) / "sources" / "model_data.h").read_text()
@@ -43,6 +47,7 @@ def test_c_table_matches_model_description(fmu_paths, tmp_path, name):
 
 @pytest.mark.parametrize("name", fmubuild.MODEL_NAMES)
 def test_rebuilt_from_its_own_sources_gives_identical_results(fmu_paths, tmp_path, name):
+    require_native(fmu_paths[name], "A rebuild from the FMU's sources with fmpy")
     unzipdir = Path(extract(fmu_paths[name], str(tmp_path / "unzipped")))
     shutil.rmtree(unzipdir / "binaries")
     (tmp_path / "cmake").mkdir()
