@@ -425,14 +425,19 @@ turn. The sun speed, the worm and carrier torques and the loss follow in closed 
 
     model SunPlanetWormGear "Sun-planet worm gear: carrier, worm (planet) and sun, with meshing and viscous losses and an optional thermal model"
       extends WormGear.Interfaces.PartialSunPlanetWormGear;
+      parameter Boolean useHeatPort = temperatureDependent
+        "= true, if the heat port and the thermal mass C_th are enabled (default: with temperature-dependent efficiency)"
+        annotation (Evaluate=true, HideResult=true, choices(checkBox=true), Dialog(tab="Thermal"));
       Interfaces.HeatPort_a heatPort(final T=T, final Q_flow=Q_flow) if useHeatPort
-        "Thermal port at the gear temperature (temperature-dependent efficiency only)"
+        "Thermal port at the gear temperature (useHeatPort = true)"
         annotation (Placement(transformation(extent={{-10,-110},{10,-90}})));
     initial equation
       if useHeatPort and fixedStartTemperature then
         T = T_start;
       end if;
     equation
+      assert(not useHeatPort or C_th > 0, getInstanceName() + ": parameter C_th = " + String(C_th)
+        + " is out of range: the thermal mass must be > 0.");
       // thermal model
       if useHeatPort then
         C_th*der(T) = P_loss + Q_flow;
@@ -496,7 +501,8 @@ A geometry with <code>eta_WG &lt;= 0</code> is rejected (the worm could not driv
 <li><code>TemperatureDependentEfficiency</code>: <code>eta_WG(T)</code> and
 <code>eta_GW(T)</code> interpolated linearly in the tables over <code>T_table</code>
 (strictly increasing, the first <code>nTable</code> points used), held constant beyond the
-ends. This enables the heat port and the thermal mass <code>C_th</code>.</li>
+ends. By default this enables the heat port and the thermal mass <code>C_th</code>
+(<code>useHeatPort</code>).</li>
 </ul>
 <p><img src=\"modelica://WormGear/Resources/Images/efficiency.png\" alt=\"Mesh factor and efficiencies\"/></p>
 
@@ -509,9 +515,15 @@ train. Choose <code>p_th</code> small compared with the powers of interest but n
 that the mesh law becomes stiff.</p>
 
 <h4>Heat port</h4>
-<p>The heat port exists only with <code>TemperatureDependentEfficiency</code>. Its temperature
-is the gear temperature <code>T</code>; <code>Q_flow &gt; 0</code> flows into the gear. An
-unconnected heat port is adiabatic.</p>
+<p>With <code>useHeatPort = true</code> (the default with
+<code>TemperatureDependentEfficiency</code>, settable for every friction model, as in the
+MSL) the gear has the heat port and the thermal mass <code>C_th</code>:
+<code>C_th*der(T) = P_loss + Q_flow</code>. The port's temperature is the gear temperature
+<code>T</code>; <code>Q_flow &gt; 0</code> flows into the gear; an unconnected port is
+adiabatic. Connected to a fixed or prescribed temperature, set
+<code>fixedStartTemperature = false</code>. With <code>useHeatPort = false</code> the
+temperature stays <code>T_start</code> (temperature-dependent efficiencies then act at
+<code>T_start</code>) and the loss leaves the model.</p>
 
 <h4>Literature</h4>
 <ul>
@@ -524,14 +536,19 @@ unconnected heat port is adiabatic.</p>
 
     model TorsenT1 "Torsen T-1 differential: two sun-planet worm gears on one case, worms coupled 1:1 reversing"
       extends WormGear.Interfaces.PartialTorsenT1;
+      parameter Boolean useHeatPort = temperatureDependent
+        "= true, if the heat port and the thermal mass C_th are enabled (default: with temperature-dependent efficiency)"
+        annotation (Evaluate=true, HideResult=true, choices(checkBox=true), Dialog(tab="Thermal"));
       Interfaces.HeatPort_a heatPort(final T=T, final Q_flow=Q_flow) if useHeatPort
-        "Thermal port of the differential (temperature-dependent efficiency only)"
+        "Thermal port of the differential (useHeatPort = true)"
         annotation (Placement(transformation(extent={{-10,-110},{10,-90}})));
     initial equation
       if useHeatPort and fixedStartTemperature then
         T = T_start;
       end if;
     equation
+      assert(not useHeatPort or C_th > 0, getInstanceName() + ": parameter C_th = " + String(C_th)
+        + " is out of range: the thermal mass must be > 0.");
       // thermal model: one capacity for the whole differential
       if useHeatPort then
         C_th*der(T) = P_loss + Q_flow;
@@ -775,7 +792,7 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
       Sources.Torque sunTorque(tau=tau_S) annotation (Placement(transformation(extent={{50,-10},{30,10}})));
     equation
       der(E_loss) = P_loss;
-      der(E_heat) = if useHeatPort then Q_flow else 0;
+      der(E_heat) = if temperatureDependent then Q_flow else 0;
       connect(wormSpeed.flange, gear.worm) annotation (Line(points={{-20,40},{0,40},{0,10}}));
       connect(carrierSpeed.flange, gear.carrier) annotation (Line(points={{-30,0},{-10,0}}));
       connect(sunTorque.flange, gear.sun) annotation (Line(points={{30,0},{10,0}}));
@@ -839,7 +856,7 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
         + String(ratio) + "; least mesh-law slope g_min = " + String(gear.slopeMin) + ") give J_S*g_min + J_P*ratio^2 <= 0: "
         + "it must be > 0, or the mesh torque has several or no solutions (raise J_P or lower J_S).");
       der(E_loss) = P_loss;
-      der(E_heat) = if useHeatPort then Q_flow else 0;
+      der(E_heat) = if temperatureDependent then Q_flow else 0;
       der(W_in) = tau_worm*w_P + tau_sun*w_S;
       connect(fixed.flange, gear.carrier) annotation (Line(points={{-40,-20},{-40,0},{-10,0}}));
       connect(wormTorque.flange, wormInertia.flange_a) annotation (Line(points={{-30,40},{-10,40}}));
@@ -928,7 +945,7 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
       caseInertia.w = Functions.followSpeed(if torqueDrive then w_Ct else w_case, if torqueDrive then a_Ct else a_case, time);
       0 = if torqueDrive then tau_case_drive - tau_case else unitInertia*(a_Ct - a_case);
       der(E_loss) = P_loss;
-      der(E_heat) = if useHeatPort then Q_flow else 0;
+      der(E_heat) = if temperatureDependent then Q_flow else 0;
       der(W_in) = tau_case_drive*w_C + tau_left*w_L + tau_right*w_R;
       connect(caseTorque.flange, caseInertia.flange_a) annotation (Line(points={{-30,40},{-10,40}}));
       connect(caseInertia.flange_b, differential.housing) annotation (Line(points={{10,40},{0,40},{0,10}}));
@@ -950,8 +967,10 @@ the gears.</p></html>"));
       initial equation
         T = T_start;
       equation
-        Q_flow = if useHeatPort then Q_flow_port else 0;
-        der(T) = if useHeatPort then (P_loss + Q_flow)/C_th else 0;
+        assert(not temperatureDependent or C_th > 0, getInstanceName() + ": parameter C_th = " + String(C_th)
+          + " is out of range: the thermal mass must be > 0.");
+        Q_flow = if temperatureDependent then Q_flow_port else 0;
+        der(T) = if temperatureDependent then (P_loss + Q_flow)/C_th else 0;
         annotation (Documentation(info="<html><p>The equations of
 <a href=\"modelica://WormGear.Components.SunPlanetWormGear\">Components.SunPlanetWormGear</a>
 with the heat port replaced by the input <code>Q_flow_port</code> and the temperature a state
@@ -965,8 +984,10 @@ and its parameterization stay settable parameters of an exported FMU.</p></html>
       initial equation
         T = T_start;
       equation
-        Q_flow = if useHeatPort then Q_flow_port else 0;
-        der(T) = if useHeatPort then (P_loss + Q_flow)/C_th else 0;
+        assert(not temperatureDependent or C_th > 0, getInstanceName() + ": parameter C_th = " + String(C_th)
+          + " is out of range: the thermal mass must be > 0.");
+        Q_flow = if temperatureDependent then Q_flow_port else 0;
+        der(T) = if temperatureDependent then (P_loss + Q_flow)/C_th else 0;
         annotation (Documentation(info="<html><p>The equations of
 <a href=\"modelica://WormGear.Components.TorsenT1\">Components.TorsenT1</a> with the heat
 port replaced by the input <code>Q_flow_port</code> and the temperature a state in every
@@ -1079,8 +1100,8 @@ friction model.</p></html>"));
         enable=frictionModel == Types.FrictionModel.TemperatureDependentEfficiency));
       final parameter Real R_WG(final unit="1") = if threadType == Types.ThreadType.RightHand then ratio else -ratio
         "Signed gear ratio: +ratio for a right-hand worm, -ratio for a left-hand one";
-      final parameter Boolean useHeatPort = frictionModel == Types.FrictionModel.TemperatureDependentEfficiency
-        "= true, if the heat port and the thermal model are enabled";
+      final parameter Boolean temperatureDependent = frictionModel == Types.FrictionModel.TemperatureDependentEfficiency
+        "= true, if the efficiencies follow the gear temperature through the tables";
     end PartialGearParameters;
 
     partial model PartialMeshEfficiency "Gear parameters, their checks, and the efficiencies in effect at the gear temperature T"
@@ -1145,28 +1166,26 @@ friction model.</p></html>"));
       assert(not givenEfficiencies or eta_GW >= -1 and eta_GW <= 1, getInstanceName()
         + ": parameter eta_GW = " + String(eta_GW)
         + " is out of range: it must be in [-1, 1] (negative: self-locking).");
-      assert(not useHeatPort or size(eta_WG_table, 1) == size(T_table, 1), getInstanceName()
+      assert(not temperatureDependent or size(eta_WG_table, 1) == size(T_table, 1), getInstanceName()
         + ": parameter eta_WG_table has " + String(size(eta_WG_table, 1)) + " points, T_table has "
         + String(size(T_table, 1)) + ": the table lengths must be equal.");
-      assert(not useHeatPort or size(eta_GW_table, 1) == size(T_table, 1), getInstanceName()
+      assert(not temperatureDependent or size(eta_GW_table, 1) == size(T_table, 1), getInstanceName()
         + ": parameter eta_GW_table has " + String(size(eta_GW_table, 1)) + " points, T_table has "
         + String(size(T_table, 1)) + ": the table lengths must be equal.");
-      assert(not useHeatPort or nTable >= 2 and nTable <= size(T_table, 1), getInstanceName()
+      assert(not temperatureDependent or nTable >= 2 and nTable <= size(T_table, 1), getInstanceName()
         + ": parameter nTable = " + String(nTable) + " is out of range: the temperature tables need 2 to "
         + String(size(T_table, 1)) + " points.");
-      assert(not useHeatPort or Functions.allPositive(T_table, nTable), getInstanceName()
+      assert(not temperatureDependent or Functions.allPositive(T_table, nTable), getInstanceName()
         + ": parameter T_table is out of range: temperatures must be > 0 K.");
-      assert(not useHeatPort or Functions.strictlyIncreasing(T_table, nTable), getInstanceName()
+      assert(not temperatureDependent or Functions.strictlyIncreasing(T_table, nTable), getInstanceName()
         + ": parameter T_table must be strictly increasing.");
-      assert(not useHeatPort or Functions.firstOutside(eta_WG_table, nTable, 0, 1) == 0, getInstanceName()
+      assert(not temperatureDependent or Functions.firstOutside(eta_WG_table, nTable, 0, 1) == 0, getInstanceName()
         + ": parameter eta_WG_table[" + String(Functions.firstOutside(eta_WG_table, nTable, 0, 1))
         + "] is out of range: every value must be in (0, 1].");
-      assert(not useHeatPort or Functions.firstOutside(eta_GW_table, nTable, 0, 1) == 0, getInstanceName()
+      assert(not temperatureDependent or Functions.firstOutside(eta_GW_table, nTable, 0, 1) == 0, getInstanceName()
         + ": parameter eta_GW_table[" + String(Functions.firstOutside(eta_GW_table, nTable, 0, 1))
         + "] is out of range: every value must be in (0, 1].");
-      assert(not useHeatPort or C_th > 0, getInstanceName() + ": parameter C_th = " + String(C_th)
-        + " is out of range: the thermal mass must be > 0.");
-      assert(not useHeatPort or T_start > 0, getInstanceName() + ": parameter T_start = "
+      assert(not temperatureDependent or T_start > 0, getInstanceName() + ": parameter T_start = "
         + String(T_start) + " is out of range: the temperature must be > 0 K.");
 
       // efficiencies by friction model

@@ -446,3 +446,38 @@ def test_a_heat_port_at_a_fixed_temperature_initialises():
     np.testing.assert_allclose(r["gear.T"], 353.15, rtol=0, atol=1e-9)
     np.testing.assert_allclose(r["gear.Q_flow"], -r["gear.P_loss"], rtol=1e-9, atol=1e-9)
     assert np.max(r["gear.P_loss"]) > 1.0
+
+
+HEAT_PORT_CHOICE = """
+model {name} "A worm at 100 rad/s against a sun load: useHeatPort = USE"
+  WormGear.Components.SunPlanetWormGear gear(
+    frictionModel=WormGear.Types.FrictionModel.FRICTION, useHeatPort=USE,
+    T_table={{253.15, 293.15, 373.15}}, eta_WG_table={{0.6, 0.8, 0.9}}, eta_GW_table={{0.5, 0.6, 0.7}},
+    T_start=300, C_th=2);
+  WormGear.Components.Fixed carrier;
+  WormGear.Sources.Speed worm(w_ref=100);
+  WormGear.Sources.ConstantTorque load(tau_constant=-5);
+equation
+  connect(carrier.flange, gear.carrier);
+  connect(worm.flange, gear.worm);
+  connect(load.flange, gear.sun);
+end {name};
+"""
+
+
+def test_the_heat_port_is_a_choice_for_every_friction_model():
+    """MSL style: useHeatPort = true gives a constant-efficiency gear its thermal mass (an
+    unconnected port: adiabatic, C_th*der(T) = P_loss); useHeatPort = false keeps a
+    temperature-dependent gear at T_start with the table values there."""
+    src = HEAT_PORT_CHOICE.replace("USE", "true").replace("FRICTION", "ConstantEfficiency")
+    _, r = wm.run_source(src, dict(StopTime=2.0, Interval=0.01, Tolerance=1e-10))
+    rise = r["gear.T"][-1] - 300.0
+    heat = np.trapezoid(r["gear.P_loss"], r["time"]) / 2.0
+    assert rise > 1.0 and rise == pytest.approx(heat, rel=1e-6)
+    assert np.ptp(r["gear.eta_WG_eff"]) == 0.0           # constant efficiency stays constant
+    src = HEAT_PORT_CHOICE.replace("USE", "false").replace("FRICTION", "TemperatureDependentEfficiency")
+    _, r = wm.run_source(src, dict(StopTime=2.0, Interval=0.01, Tolerance=1e-10))
+    np.testing.assert_array_equal(r["gear.T"], 300.0)
+    want = np.interp(300.0, [253.15, 293.15, 373.15], [0.6, 0.8, 0.9])
+    np.testing.assert_allclose(r["gear.eta_WG_eff"], want, rtol=1e-14)
+    assert np.min(r["gear.P_loss"]) > 1.0

@@ -17,7 +17,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
 import make_reference_results  # noqa: E402
 import omc_helpers as omc  # noqa: E402
-from test_modelica_physics import FIXED_TEMPERATURE_GEAR  # noqa: E402
+from test_modelica_physics import FIXED_TEMPERATURE_GEAR, HEAT_PORT_CHOICE  # noqa: E402
 
 from wormgear import fmubuild, modelica  # noqa: E402
 
@@ -107,6 +107,24 @@ def test_a_heat_port_at_a_fixed_temperature_initialises_in_omc(tmp_path):
     # at constant temperature all the loss leaves through the port
     np.testing.assert_allclose(r["gear.Q_flow"], -r["gear.P_loss"], rtol=1e-9, atol=1e-9)
     assert np.max(r["gear.P_loss"]) > 1.0
+
+
+@pytest.mark.parametrize("use,friction", [("true", "ConstantEfficiency"),
+                                          ("false", "TemperatureDependentEfficiency")])
+def test_the_heat_port_is_a_choice_in_omc(use, friction, tmp_path):
+    """useHeatPort in omc as in rumoca: a constant-efficiency gear warms at P_loss/C_th; a
+    temperature-dependent one without the port stays at T_start."""
+    source = (HEAT_PORT_CHOICE.replace("USE", use).replace("FRICTION", friction)
+              .format(name="HeatPortChoice"))
+    out, result = omc.simulate("HeatPortChoice", tmp_path, source=source, stopTime=2.0,
+                               numberOfIntervals=200, tolerance=1e-10)
+    assert result is not None, out
+    r = omc.read_result(result)
+    if use == "true":
+        heat = np.trapezoid(r["gear.P_loss"], r["time"]) / 2.0
+        assert r["gear.T"][-1] - 300.0 == pytest.approx(heat, rel=1e-5) and heat > 1.0
+    else:
+        np.testing.assert_array_equal(r["gear.T"], 300.0)
 
 
 @pytest.fixture(scope="module")
