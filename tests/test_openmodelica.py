@@ -60,13 +60,14 @@ def test_example_checks_simulates_and_matches_its_reference_in_omc(cls, tmp_path
 
 def test_every_example_passes_checkmodel_with_the_old_frontend(tmp_path):
     """Plain `omc` (the old frontend, as in older OpenModelica releases) flattens the
-    package too: no construct of it needs the new frontend."""
+    package too, the examples and the FMU twins: no construct of it needs the new frontend."""
+    names = [cls.name for cls in EXAMPLES] + [f"WormGear.FMU.{n}" for n in fmubuild.MODEL_NAMES]
     lines = [f'loadFile("{omc.PACKAGE}"); getErrorString();']
-    for cls in EXAMPLES:
-        lines.append(f"checkModel({cls.name}); getErrorString();")
+    for name in names:
+        lines.append(f"checkModel({name}); getErrorString();")
     out = omc.run_script(lines, tmp_path, new_frontend=False)
-    for cls in EXAMPLES:
-        assert f"Check of {cls.name} completed successfully" in out, out
+    for name in names:
+        assert f"Check of {name} completed successfully" in out, out
     assert "Error" not in out, out
 
 
