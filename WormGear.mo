@@ -591,7 +591,7 @@ switch the modes. <code>p_th</code> has no effect in this formulation.</p>
 <p><code>bias_ratio</code> is the slower axle's torque over the faster one's while slipping,
 and the larger over the smaller torque while locked (negative for torques of opposite
 signs, 0 if the divisor is 0).</p>
-<p>With temperature-dependent efficiency the differential has one temperature <code>T</code>
+<p>With <code>useHeatPort = true</code> (as for the gear) the differential has one temperature <code>T</code>
 and one thermal mass <code>C_th</code>.</p>
 </html>"));
     end TorsenT1;
@@ -1286,7 +1286,8 @@ friction model.</p></html>"));
       // event iteration on (the same motion, as the iteration ends with pre = new), and the
       // when-equations that switch it stay outside the algebraic loop of the mesh torques.
       Boolean lockedMode = stickSlip and pre(slipDirection) == 0 "The mode the equations use";
-      Real s "Path variable: the slip acceleration while slipping, the worm torque imbalance the lock takes while locked";
+      Types.Torque s "Path variable: the worm torque imbalance the lock takes while locked, unitInertia*a_d while slipping";
+      constant Types.Inertia unitInertia = 1 "Gives the path variable one unit in both modes";
     initial equation
       // a self-locking differential never slips, so it must start locked (it then stays locked)
       assert(not selfLocking or noEvent(abs(w_d) <= 1e-10*(1 + abs(w_C))), getInstanceName() + ": parameter eta_GW = "
@@ -1327,7 +1328,7 @@ friction model.</p></html>"));
 
       // massless worms, coupled without loss: equal worm torques; or the lock takes the imbalance
       tau_SLm*f_L - tau_SRm*f_R - 2*mu_WC*R_WG^2*w_d = if lockedMode then s else 0;
-      a_d = if lockedMode then 0 else s;
+      a_d = if lockedMode then 0 else s/unitInertia;
       P_loss = p_mesh_L*(f_L - 1) + p_mesh_R*(f_R - 1) + 2*(mu_SC + mu_WC*R_WG^2)*w_d^2;
 
       // stick/slip: unlock when the reserve is used up, lock when the slip reaches zero
