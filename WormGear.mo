@@ -796,7 +796,9 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
       connect(wormSpeed.flange, gear.worm) annotation (Line(points={{-20,40},{0,40},{0,10}}));
       connect(carrierSpeed.flange, gear.carrier) annotation (Line(points={{-30,0},{-10,0}}));
       connect(sunTorque.flange, gear.sun) annotation (Line(points={{30,0},{10,0}}));
-      annotation (Documentation(info="<html><p>Interface twin of the FMU
+      // the native FMU's DefaultExperiment, so that an exported twin declares the same
+      annotation (experiment(StartTime=0, StopTime=1, Interval=0.001, Tolerance=1e-8),
+        Documentation(info="<html><p>Interface twin of the FMU
 <code>SunPlanetWormGear</code>. The temperature tables hold 8 points of which the first
 <code>nTable</code> are used.</p></html>"));
     end SunPlanetWormGear;
@@ -863,7 +865,9 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
       connect(wormInertia.flange_b, gear.worm) annotation (Line(points={{10,40},{0,40},{0,10}}));
       connect(gear.sun, sunInertia.flange_a) annotation (Line(points={{10,0},{30,0}}));
       connect(sunTorque.flange, sunInertia.flange_b) annotation (Line(points={{60,0},{50,0}}));
-      annotation (Documentation(info="<html><p>Interface twin of the FMU <code>WormDrive</code>.</p></html>"));
+      // the native FMU's DefaultExperiment, so that an exported twin declares the same
+      annotation (experiment(StartTime=0, StopTime=1, Interval=0.01, Tolerance=1e-8),
+        Documentation(info="<html><p>Interface twin of the FMU <code>WormDrive</code>.</p></html>"));
     end WormDrive;
 
     model TorsenT1 "Torsen T-1 differential: two gears on one case, worms coupled 1:1 reversing, axle inertias, case driven by torque or speed"
@@ -953,7 +957,9 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
       connect(leftAxle.flange_b, differential.left) annotation (Line(points={{-30,0},{-10,0}}));
       connect(differential.right, rightAxle.flange_a) annotation (Line(points={{10,0},{30,0}}));
       connect(rightLoad.flange, rightAxle.flange_b) annotation (Line(points={{70,0},{50,0}}));
-      annotation (Documentation(info="<html><p>Interface twin of the FMU <code>TorsenT1</code>.
+      // the native FMU's DefaultExperiment, so that an exported twin declares the same
+      annotation (experiment(StartTime=0, StopTime=1, Interval=0.01, Tolerance=1e-8),
+        Documentation(info="<html><p>Interface twin of the FMU <code>TorsenT1</code>.
 In speed drive the case follows <code>w_case</code> and uses <code>a_case</code> as its
 derivative; <code>tau_case_drive</code> is then <code>J_C*a_case</code> plus the reaction of
 the gears.</p></html>"));
@@ -1107,15 +1113,17 @@ friction model.</p></html>"));
     partial model PartialMeshEfficiency "Gear parameters, their checks, and the efficiencies in effect at the gear temperature T"
       extends PartialGearParameters;
     protected
-      final parameter Boolean validGeometry = alpha > 0 and alpha < rightAngle and lambda > 0
-        and lambda < rightAngle and k > 0 "= true, if alpha, lambda and k are in range";
+      final parameter Boolean validGeometry = alpha > 0 and 2*alpha < halfTurn and lambda > 0
+        and 2*lambda < halfTurn and k > 0 "= true, if alpha, lambda and k are in range";
       final parameter Types.Efficiency eta_WG_geometry = if validGeometry then
         Functions.wormToSunEfficiency(alpha, lambda, k) else 1
         "Worm-to-sun efficiency from thread geometry and friction";
       final parameter Types.Efficiency eta_GW_geometry = if validGeometry then
         Functions.sunToWormEfficiency(alpha, lambda, k) else 1
         "Sun-to-worm efficiency from thread geometry and friction";
-      final parameter Types.Angle rightAngle = asin(1.0) "90 deg";
+      // compared with 2*angle: 180 deg prints exactly in 16 digits where a tool folds it into
+      // its code (omc 1.17 wrote 90 deg as 1.570796326794897, above pi/2 in double precision)
+      final parameter Types.Angle halfTurn = 2*asin(1.0) "180 deg";
       final parameter Boolean fromGeometry = frictionModel == Types.FrictionModel.ConstantEfficiency
         and frictionParameterization == Types.FrictionParameterization.FrictionCoefficientAndGeometry;
       final parameter Boolean givenEfficiencies = frictionModel == Types.FrictionModel.ConstantEfficiency
@@ -1152,9 +1160,9 @@ friction model.</p></html>"));
         + " is out of range: the viscous coefficient must be >= 0.");
       assert(frictionModel == Types.FrictionModel.NoMeshingLosses or p_th > 0, getInstanceName()
         + ": parameter p_th = " + String(p_th) + " is out of range: the power threshold must be > 0.");
-      assert(not fromGeometry or alpha > 0 and alpha < rightAngle, getInstanceName()
+      assert(not fromGeometry or alpha > 0 and 2*alpha < halfTurn, getInstanceName()
         + ": parameter alpha = " + String(alpha) + " rad is out of range: the normal pressure angle must be in (0, 90) deg.");
-      assert(not fromGeometry or lambda > 0 and lambda < rightAngle, getInstanceName()
+      assert(not fromGeometry or lambda > 0 and 2*lambda < halfTurn, getInstanceName()
         + ": parameter lambda = " + String(lambda) + " rad is out of range: the lead angle must be in (0, 90) deg.");
       assert(not fromGeometry or k > 0, getInstanceName() + ": parameter k = " + String(k)
         + " is out of range: the friction coefficient must be > 0.");

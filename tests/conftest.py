@@ -77,6 +77,18 @@ def fmu_dir(request, tmp_path_factory) -> Path:
 
 
 @pytest.fixture(scope="session")
+def native_fmu_dir(fmu_dir, tmp_path_factory) -> Path:
+    """Our own FMUs, for the tests of our tools (CLI, docs, reliability drivers): fmu_dir
+    itself, or a native build when --fmu-dir points at FMUs of another tool."""
+    from fmu_helpers import is_native
+    if all(is_native(str(fmu_dir / f"{n}.fmu")) for n in fmubuild.MODEL_NAMES):
+        return fmu_dir
+    out = tmp_path_factory.mktemp("native_fmus")
+    fmubuild.build_all(out)
+    return out
+
+
+@pytest.fixture(scope="session")
 def fmu3_dir(request, fmu_dir):
     """The FMI 3.0 FMUs, or None (FMUs from elsewhere given without an FMI 3.0 set)."""
     given = request.config.getoption("--fmu3-dir")

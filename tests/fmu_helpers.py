@@ -11,7 +11,7 @@ from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.logging import addLoggerProxy
 from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE,
                        fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
-from fmpy.fmi1 import calloc, free
+from fmpy.fmi1 import FMICallException, calloc, free
 from fmpy.fmi3 import FMU3Model, FMU3Slave
 
 
@@ -162,6 +162,22 @@ def require_native(fmu_path: str, feature: str) -> None:
     if not is_native(fmu_path):
         tool = read_model_description(fmu_path).generationTool
         pytest.skip(f"{feature} is a feature of the native build; this FMU comes from {tool}")
+
+
+def initialization_errors(inst: "Instance", capfd=None) -> tuple[int, list[str]] | None:
+    """Set up and initialize: None if that succeeds, else (the status of the failing
+    exitInitializationMode, the error messages). An FMU of another tool may print them on
+    standard output instead (omc 1.17's log only "terminated by an assertion"): with
+    pytest's capfd its error lines there count too."""
+    inst.start_initialization()
+    try:
+        inst.fmu.exitInitializationMode()
+    except FMICallException as err:
+        errors = [m for status, _, m in inst.log.records if status == 3]
+        if capfd is not None and not inst.md.generationTool.startswith("WormGear"):
+            errors += [ln for ln in capfd.readouterr().out.splitlines() if "| error" in ln]
+        return err.status, errors
+    return None
 
 
 def co_simulate(fmu_path: str, start_values: dict, inputs, stop_time: float, step: float,

@@ -19,6 +19,12 @@ from wormgear.sweep import read_table
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.fixture(scope="module")
+def fmu_dir(native_fmu_dir):
+    """This module tests our tools: always on our own FMUs, also under --fmu-dir."""
+    return native_fmu_dir
+
+
 def run(capsys, *argv) -> tuple[int, str, str]:
     code = cli.main([str(a) for a in argv])
     out, err = capsys.readouterr()

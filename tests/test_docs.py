@@ -19,6 +19,12 @@ PAGES = DOCS + [REPO / "README.md"]
 FENCE = re.compile(r"^```([\w-]*)[^\n]*\n(.*?)^```", re.S | re.M)
 
 
+@pytest.fixture(scope="module")
+def fmu_dir(native_fmu_dir):
+    """This module tests our tools: always on our own FMUs, also under --fmu-dir."""
+    return native_fmu_dir
+
+
 def blocks(page: Path, lang: str) -> list[str]:
     return [body for kind, body in FENCE.findall(page.read_text()) if kind == lang]
 

@@ -3,9 +3,8 @@ names the parameter; nothing crashes."""
 import math
 
 import pytest
-from fmpy.fmi1 import FMICallException
 
-from fmu_helpers import Instance, is_native
+from fmu_helpers import Instance, initialization_errors
 
 GEOMETRY = {"frictionModel": 2, "frictionParameterization": 1}
 EFFICIENCIES = {"frictionModel": 2, "frictionParameterization": 2}
@@ -61,16 +60,10 @@ CASES += [(fmu, *case) for fmu, cases in MODEL_BAD.items() for case in cases]
 @pytest.mark.parametrize("fmu,case,values,name", CASES, ids=[f"{c[0]}-{c[1]}" for c in CASES])
 def test_bad_parameter_is_an_error_naming_it(fmu_paths, kind, fmu, case, values, name, capfd):
     with Instance(fmu_paths[fmu], kind, values) as inst:
-        inst.fmu.setupExperiment()
-        inst.fmu.enterInitializationMode()
-        with pytest.raises(FMICallException) as err:
-            inst.fmu.exitInitializationMode()
-        assert err.value.status == 3  # fmi2Error
-        errors = [m for status, _, m in inst.log.records if status == 3]
-        if not is_native(fmu_paths[fmu]):
-            # OpenModelica 1.17's FMUs print the assert message on standard output and log
-            # only "terminated by an assertion"
-            errors += capfd.readouterr().out.splitlines()
+        failed = initialization_errors(inst, capfd)
+        assert failed is not None, f"{fmu} accepts {values}"
+        status, errors = failed
+        assert status == 3  # fmi2Error
         assert any(name in m for m in errors), inst.log.text
         assert any("range" in m or "must" in m for m in errors), inst.log.text
 

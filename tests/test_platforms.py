@@ -24,6 +24,8 @@ import pytest
 
 from wormgear import fmubuild
 
+from fmu_helpers import require_native
+
 REPO = Path(__file__).resolve().parents[1]
 HOST = REPO / "fmu" / "host"
 
@@ -48,6 +50,11 @@ SCENARIOS = {
     ],
 }
 MODES = [("cs", 0.01, 100), ("me", 1e-3, 200)]
+
+@pytest.fixture(autouse=True)
+def our_build_only(fmu_dir):
+    require_native(str(fmu_dir / "TorsenT1.fmu"), "Binaries cross-built for win64 and aarch64-linux")
+
 
 
 def _args(sc):

@@ -17,10 +17,17 @@ import pytest
 
 from wormgear import fmubuild, reliability as rel
 
+from fmu_helpers import require_native
+
 STRICT = os.environ.get("WORMGEAR_RELIABILITY_STRICT") == "1"
 LONGRUN_STEPS = int(float(os.environ.get("WORMGEAR_LONGRUN_STEPS", "1e6")))
 FUZZ_SECONDS = int(os.environ.get("WORMGEAR_FUZZ_SECONDS", "5"))
 NAMES = fmubuild.MODEL_NAMES
+
+@pytest.fixture(autouse=True)
+def our_build_only(fmu_dir):
+    require_native(str(fmu_dir / "TorsenT1.fmu"), "The reliability drivers (compiled with the FMU's own sources)")
+
 
 
 def need(tool: str) -> str:

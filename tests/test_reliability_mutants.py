@@ -11,8 +11,15 @@ import pytest
 
 from wormgear import reliability as rel
 
+from fmu_helpers import require_native
+
 STRICT = os.environ.get("WORMGEAR_RELIABILITY_STRICT") == "1"
 FMU = "TorsenT1"
+
+@pytest.fixture(autouse=True)
+def our_build_only(fmu_dir):
+    require_native(str(fmu_dir / "TorsenT1.fmu"), "Faults planted into our sources")
+
 
 
 def need(tool: str) -> str:

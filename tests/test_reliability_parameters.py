@@ -17,9 +17,8 @@ import re
 import pytest
 import rumoca
 from fmpy import read_model_description
-from fmpy.fmi1 import FMICallException
 
-from fmu_helpers import Instance
+from fmu_helpers import Instance, initialization_errors
 from test_fmu_parameters import EFFICIENCIES, GEAR_BAD, GEOMETRY, MODEL_BAD, THERMAL
 from wormgear import modelica as wm
 
@@ -88,16 +87,11 @@ def modelica_modifiers(md, values: dict) -> str:
     return ", ".join(mods)
 
 
-def fmu_verdict(path: str, values: dict) -> list[str] | None:
+def fmu_verdict(path: str, values: dict, capfd=None) -> list[str] | None:
     """None if the FMU accepts the values, else its error messages."""
     with Instance(path, "CS", values) as inst:
-        inst.fmu.setupExperiment()
-        inst.fmu.enterInitializationMode()
-        try:
-            inst.fmu.exitInitializationMode()
-        except FMICallException:
-            return [m for status, _, m in inst.log.records if status == 3]
-        return None
+        failed = initialization_errors(inst, capfd)
+        return None if failed is None else failed[1]
 
 
 def modelica_verdict(fmu: str, md, values: dict):
@@ -148,9 +142,9 @@ RUMOCA_EVALUATES_FIRST = {"ratio_zero", "C_th_zero", "eta_WG_table_zero"}
 
 @pytest.mark.parametrize("fmu,case,values,name", CASES, ids=[f"{c[0]}-{c[1]}" for c in CASES])
 def test_rejected_by_fmu_and_modelica_twin_alike(fmu_paths, descriptions, fmu, case,
-                                                 values, name):
+                                                 values, name, capfd):
     md = descriptions[fmu]
-    fmu_errors = fmu_verdict(fmu_paths[fmu], values)
+    fmu_errors = fmu_verdict(fmu_paths[fmu], values, capfd)
     assert fmu_errors is not None, f"{fmu} accepts {values}"
     kind, message = modelica_verdict(fmu, md, values)
     assert kind != "accepted", f"WormGear.FMU.{fmu} accepts {values}"

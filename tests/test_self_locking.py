@@ -17,7 +17,7 @@ import pytest
 from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 
-from fmu_helpers import Instance, co_simulate
+from fmu_helpers import Instance, co_simulate, initialization_errors, is_native, require_native
 from conftest import fmi_versions_fixture
 from wormgear import oracle
 
@@ -27,6 +27,8 @@ SPLIT = dict(J_C=0.05, J_L=1.2, J_R=60.0, eta_WG=0.75)
 
 # every test of this module runs on the FMI 2.0 and on the FMI 3.0 FMUs
 fmu_paths = fmi_versions_fixture()
+# an FMU of another tool may hang or crash on the stick/slip regime: each test runs alone
+pytestmark = pytest.mark.isolated_for_foreign_fmus
 
 
 def stepped_inputs(ramp=0.2):
@@ -40,6 +42,8 @@ def stepped_inputs(ramp=0.2):
 
 
 def run(path, kind, start_values, signal, stop=2.0, **kw):
+    if kind == "CoSimulation":
+        require_native(path, "Co-Simulation of the stick/slip Torsen with events (our solver)")
     return fmpy.simulate_fmu(path, fmi_type=kind, stop_time=stop, input=signal,
                              start_values=start_values, output=TORSEN_OUT, **kw)
 
@@ -74,19 +78,20 @@ def test_self_locking_torsen_in_speed_drive_follows_the_case(fmu_paths):
     sig = np.array([(0.0, 0.0, 10.0, -60.0, -50.0), (1.0, 10.0, 10.0, -60.0, -900.0)],
                    dtype=[("time", float), ("w_case", float), ("a_case", float),
                           ("tau_left", float), ("tau_right", float)])
-    r = fmpy.simulate_fmu(fmu_paths["TorsenT1"], stop_time=1.0, input=sig, start_values=sv,
-                          output=TORSEN_OUT)
+    r = run(fmu_paths["TorsenT1"], "CoSimulation", sv, sig, stop=1.0)
     assert np.all(r["locked"])
     np.testing.assert_allclose(r["w_L"], r["w_C"], rtol=0, atol=1e-12)
     np.testing.assert_allclose(r["w_C"], 10.0 * r["time"], rtol=1e-12, atol=1e-12)
 
 
-def test_self_locking_torsen_cannot_start_slipping(fmu_paths):
+def test_self_locking_torsen_cannot_start_slipping(fmu_paths, capfd):
     with Instance(fmu_paths["TorsenT1"], "CS", dict(eta_GW=-0.1, w_d_start=2.0)) as inst:
-        inst.start_initialization()
-        with pytest.raises(Exception):
-            inst.fmu.exitInitializationMode()
-        assert "w_d_start = 2" in inst.log.text and "eta_GW = -0.1 <= 0" in inst.log.text
+        failed = initialization_errors(inst, capfd)
+        assert failed is not None
+        text = "\n".join(failed[1])
+        assert "eta_GW = -0.1" in text and "cannot slip" in text, text
+        if is_native(fmu_paths["TorsenT1"]):  # ours also names the start value
+            assert "w_d_start = 2" in text and "eta_GW = -0.1 <= 0" in text
 
 
 # --------------------------------------------------------------------------- near-locking
