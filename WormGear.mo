@@ -1284,7 +1284,7 @@ friction model.</p></html>"));
       Real bias_ratio(final unit="1") = Functions.biasRatio(if locked then 0 else w_d, tau_axle_L, tau_axle_R)
         "Torque bias ratio: slower over faster axle torque while slipping, larger over smaller without slip";
       Types.HeatFlowRate Q_flow "Heat flowing into the differential through its heat port";
-      Integer slipDirection(start=0, fixed=true)
+      Integer slipDirection(start=0)
         "Stick/slip limit: 0 while locked, +1 or -1 while slipping (w_d > 0 or < 0)";
       Boolean locked = stickSlip and slipDirection == 0 "= true, while the differential is locked";
       Types.Torque lockReserve = if lockedMode then Functions.lockReserve(tau_SL, tau_SR, eta_GW_eff, Functions.drivenFactor(eta_WG_eff)) else 0
@@ -1297,6 +1297,8 @@ friction model.</p></html>"));
       Types.Torque s "Path variable: the worm torque imbalance the lock takes while locked, unitInertia*a_d while slipping";
       constant Types.Inertia unitInertia = 1 "Gives the path variable one unit in both modes";
     initial equation
+      // the mode at the start follows the start motion: slipping where the axles turn apart
+      pre(slipDirection) = if stickSlip and w_d > 0 then 1 elseif stickSlip and w_d < 0 then -1 else 0;
       // a self-locking differential never slips, so it must start locked (it then stays locked)
       assert(not selfLocking or noEvent(abs(w_d) <= 1e-10*(1 + abs(w_C))), getInstanceName() + ": parameter eta_GW = "
         + String(eta_GW_start) + " makes the differential self-locking (eta_GW <= 0): no sun can "

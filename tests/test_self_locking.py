@@ -126,7 +126,9 @@ def test_slip_returns_to_lock_when_traction_recovers(fmu_paths):
     r = co_simulate(fmu_paths["TorsenT1"], sv, dict(tau_case=250.0, tau_left=-100.0, tau_right=-100.0),
                     1.0, 0.01, ["w_d", "locked"])
     assert r["w_d"][0] == 5.0 and r["locked"][0] == 0
-    assert r["locked"][-1] == 1 and r["w_d"][-1] == 0.0
+    # ours sets the slip to 0 at the lock; another tool keeps the event's residue
+    residue = 0.0 if is_native(fmu_paths["TorsenT1"]) else 1e-12
+    assert r["locked"][-1] == 1 and abs(r["w_d"][-1]) <= residue
 
 
 def test_stick_slip_torsen_matches_the_oracle(fmu_paths):
@@ -161,19 +163,21 @@ def test_unlock_direction_agrees_with_the_slip_acceleration(fmu_paths, seed):
 
 # --------------------------------------------------------------------------- WormDrive
 
-def test_three_root_worm_drive_is_rejected_naming_the_parameters(fmu_paths):
+def test_three_root_worm_drive_is_rejected_naming_the_parameters(fmu_paths, capfd):
     """eta_WG 0.45, eta_GW -0.22, J_S 2.5, J_P 0.001, ratio 25: J_S*f_min + J_P*R^2 > 0 but
     the mesh torque has three roots at some states; the condition that excludes that is
     J_S*g_min + J_P*R^2 > 0."""
     p = oracle.GearParameters(eta_WG=0.45, eta_GW=-0.22)
     assert not oracle.worm_drive_well_posed(p, 0.001, 2.5)
     with Instance(fmu_paths["WormDrive"], "ME", dict(eta_WG=0.45, eta_GW=-0.22, J_S=2.5, J_P=0.001)) as inst:
-        inst.start_initialization()
-        with pytest.raises(Exception):
-            inst.fmu.exitInitializationMode()
-        for name in ("J_S = 2.5", "J_P = 0.001", "ratio = 25", "eta_WG = 0.45", "eta_GW = -0.22",
-                     "J_S*g_min + J_P*ratio^2 <= 0"):
-            assert name in inst.log.text, inst.log.text
+        failed = initialization_errors(inst, capfd)
+        assert failed is not None
+        text = "\n".join(failed[1])
+        names = ["J_S = 2.5", "J_P = 0.001", "ratio = 25", "J_S*g_min + J_P*ratio^2 <= 0"]
+        if is_native(fmu_paths["WormDrive"]):  # ours also states the efficiencies
+            names += ["eta_WG = 0.45", "eta_GW = -0.22"]
+        for name in names:
+            assert name in text, text
 
 
 @pytest.mark.parametrize("eta_WG,eta_GW", [(0.45, -0.22), (0.9, -1.0), (0.5, 0.05), (0.3, 0.9)])
@@ -199,6 +203,7 @@ def test_worm_drive_accepts_exactly_the_unique_sets(fmu_paths, eta_WG, eta_GW):
 def test_stiff_creep_is_exact_and_cheap(fmu_paths):
     """Self-locking creep at p_th = 1e-3 W under 50 N.m: creep speed |p*|/tau_0 = 6e-6 rad/s,
     a relaxation time of about 1e-10 s. The implicit method takes it in a few steps."""
+    require_native(fmu_paths["WormDrive"], "The implicit co-simulation method on the stiff creep")
     sv = dict(frictionParameterization=1, alpha=math.radians(20), k=0.06, p_th=1e-3, J_P=0.001,
               J_S=0.5, **{"lambda": math.radians(3)})
     p = oracle.GearParameters(frictionParameterization=1, alpha=math.radians(20),
@@ -266,6 +271,7 @@ def test_derivatives_do_not_depend_on_the_history(fmu_paths, name):
 def test_model_exchange_discards_a_point_without_solution(fmu_paths):
     """An integrator's trial point whose motion overflows: fmi2Discard, the instance stays
     usable at the next sensible point."""
+    require_native(fmu_paths["TorsenT1"], "fmi2Discard for a trial point without solution")
     with me_instance(fmu_paths["TorsenT1"], {}, dict(tau_case=10.0)) as inst:
         nx = 6
         bad = (ctypes.c_double * nx)(1e300, 1e300, 293.15, 0.0, 0.0, 0.0)
@@ -282,6 +288,7 @@ def test_model_exchange_discards_a_point_without_solution(fmu_paths):
 
 
 def test_default_experiment_and_nominals(fmu_paths):
+    require_native(fmu_paths["TorsenT1"], "The declared step size and state nominals")
     for name, path in fmu_paths.items():
         md = read_model_description(path)
         ex = md.defaultExperiment
@@ -308,6 +315,7 @@ def test_model_exchange_at_default_tolerance_matches_co_simulation(fmu_paths, ef
     """Locked cases with input steps: ME (fmpy's CVode at the declared tolerance, input
     events in event mode) against CS (inputs set at each communication point, where the
     steps fall)."""
+    require_native(fmu_paths["TorsenT1"], "Co-Simulation with events as accurate as Model Exchange (our solver)")
     sv = dict(SPLIT, p_th=1e-3, **efficiency)
     sig = stepped_inputs(ramp=0.0)[1:]
     me = run(fmu_paths["TorsenT1"], "ModelExchange", sv, sig, output_interval=0.01)
@@ -322,6 +330,7 @@ def test_model_exchange_at_default_tolerance_matches_co_simulation(fmu_paths, ef
 def test_speed_drive_energy_balance_closes_within_each_step(fmu_paths):
     """The case speed ramps with a_case inside every co-simulation step, so the work of the
     drive and the kinetic energy agree (before: held speed, 3.3e-3 off at h = 0.01)."""
+    require_native(fmu_paths["TorsenT1"], "The case speed ramped within each co-simulation step")
     sv = dict(caseDrive=2, eta_GW=0.5, J_L=1.2, J_R=2.0)
 
     def inputs(t):
