@@ -19,12 +19,6 @@ from wormgear.sweep import read_table
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
-@pytest.fixture(scope="module")
-def fmu_dir(native_fmu_dir):
-    """This module tests our tools: always on our own FMUs, also under --fmu-dir."""
-    return native_fmu_dir
-
-
 def run(capsys, *argv) -> tuple[int, str, str]:
     code = cli.main([str(a) for a in argv])
     out, err = capsys.readouterr()
@@ -100,8 +94,8 @@ def test_list_names_every_scenario_file(capsys):
 
 
 @pytest.mark.parametrize("scenario", sorted(p.stem for p in scenarios.SCENARIO_DIR.glob("*.toml")))
-def test_every_named_scenario_runs(capsys, fmu_dir, tmp_path, scenario):
-    code, out, err = run(capsys, "simulate", scenario, "--fmu-dir", fmu_dir, "--out", tmp_path)
+def test_every_named_scenario_runs(capsys, native_fmu_dir, tmp_path, scenario):
+    code, out, err = run(capsys, "simulate", scenario, "--fmu-dir", native_fmu_dir, "--out", tmp_path)
     assert code == 0, err
     data = read_csv(tmp_path / f"{scenario}.csv")
     s = scenarios.load_scenario(scenario)
@@ -112,7 +106,7 @@ def test_every_named_scenario_runs(capsys, fmu_dir, tmp_path, scenario):
     assert out.startswith(f"{scenario}: {s.fmu}.fmu") and "wrote" in out
 
 
-def test_worm_drive_matches_the_oracle_trajectory(capsys, fmu_dir, tmp_path):
+def test_worm_drive_matches_the_oracle_trajectory(capsys, native_fmu_dir, tmp_path):
     """Constant torques on the WormDrive bench: the CSV follows the oracle's RK4 run."""
     f = write_toml(tmp_path / "drive.toml", """
 name = "drive-check"
@@ -130,7 +124,7 @@ J_S = 0.5
 tau_worm = 2.0
 tau_sun = -5.0
 """)
-    code, out, err = run(capsys, "simulate", f, "--fmu-dir", fmu_dir, "--out", tmp_path, "--no-plot")
+    code, out, err = run(capsys, "simulate", f, "--fmu-dir", native_fmu_dir, "--out", tmp_path, "--no-plot")
     assert code == 0, err
     d = read_csv(tmp_path / "drive-check.csv")
     p = oracle.GearParameters(frictionModel=oracle.CONSTANT_EFFICIENCY,
@@ -148,7 +142,7 @@ tau_sun = -5.0
     assert not (tmp_path / "drive-check.png").exists()
 
 
-def test_time_tables_steps_and_units_reach_the_fmu(capsys, fmu_dir, tmp_path):
+def test_time_tables_steps_and_units_reach_the_fmu(capsys, native_fmu_dir, tmp_path):
     """The massless gear: outputs are closed forms of the inputs; a step in a table, a
     ramp, a display unit and an enumeration by name all arrive as meant."""
     f = write_toml(tmp_path / "gear.toml", """
@@ -168,7 +162,7 @@ w_P = { time = [0.0, 1.0], value = [0.0, 400.0] }
 w_C = 5.0
 tau_S = { time = [0.0, 0.5, 0.5, 1.0], value = [-20.0, -20.0, 30.0, 30.0] }
 """)
-    code, _, err = run(capsys, "simulate", f, "--fmu-dir", fmu_dir, "--out", tmp_path, "--no-plot")
+    code, _, err = run(capsys, "simulate", f, "--fmu-dir", native_fmu_dir, "--out", tmp_path, "--no-plot")
     assert code == 0, err
     d = read_csv(tmp_path / "gear-check.csv")
     t = d["time"]
@@ -187,8 +181,8 @@ tau_S = { time = [0.0, 0.5, 0.5, 1.0], value = [-20.0, -20.0, 30.0, 30.0] }
     assert np.allclose(d["eta_GW_eff"], eta[1], rtol=1e-12)
 
 
-def test_set_overrides_parameters_inputs_and_times(capsys, fmu_dir, tmp_path):
-    code, out, err = run(capsys, "simulate", "gear-thermal-warmup", "--fmu-dir", fmu_dir,
+def test_set_overrides_parameters_inputs_and_times(capsys, native_fmu_dir, tmp_path):
+    code, out, err = run(capsys, "simulate", "gear-thermal-warmup", "--fmu-dir", native_fmu_dir,
                          "--out", tmp_path, "--no-plot", "--stop-time", "20", "--step", "2",
                          "--set", "frictionModel=ConstantEfficiency", "--set", "eta_WG=0.5",
                          "--set", "tau_S=-50", "--set", "w_P=250")
@@ -201,11 +195,11 @@ def test_set_overrides_parameters_inputs_and_times(capsys, fmu_dir, tmp_path):
     assert np.all(d["T"] == d["T"][0])  # constant efficiency: no thermal model
 
 
-def test_json_scenario_and_model_exchange(capsys, fmu_dir, tmp_path):
+def test_json_scenario_and_model_exchange(capsys, native_fmu_dir, tmp_path):
     f = tmp_path / "me.json"
     f.write_text(json.dumps({"name": "me-run", "fmu": "WormDrive", "stop_time": 0.2, "step": 0.01,
                              "fmi_type": "ModelExchange", "inputs": {"tau_worm": 1.0}}))
-    code, out, err = run(capsys, "simulate", f, "--fmu-dir", fmu_dir, "--out", tmp_path, "--no-plot")
+    code, out, err = run(capsys, "simulate", f, "--fmu-dir", native_fmu_dir, "--out", tmp_path, "--no-plot")
     assert code == 0, err
     d = read_csv(tmp_path / "me-run.csv")
     p = oracle.GearParameters()
@@ -214,10 +208,10 @@ def test_json_scenario_and_model_exchange(capsys, fmu_dir, tmp_path):
     assert "(ModelExchange)" in out
 
 
-def test_main_job_writes_summary_csv_and_plot(fmu_dir, tmp_path):
+def test_main_job_writes_summary_csv_and_plot(native_fmu_dir, tmp_path):
     """`make run`'s scenario through scripts/main_job.py, as from a fresh clone."""
     r = subprocess.run([sys.executable, str(fmubuild.REPO / "scripts" / "main_job.py"),
-                        "--fmu-dir", str(fmu_dir), "--out", str(tmp_path)],
+                        "--fmu-dir", str(native_fmu_dir), "--out", str(tmp_path)],
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     assert "bias ratio while slipping" in r.stdout and "temperature" in r.stdout
@@ -256,8 +250,8 @@ ERROR_CASES = [
 
 
 @pytest.mark.parametrize("argv,needles", ERROR_CASES, ids=[" ".join(c[0][:3]) for c in ERROR_CASES])
-def test_bad_input_says_what_to_do(capsys, fmu_dir, argv, needles):
-    extra = ["--fmu-dir", str(fmu_dir)] if argv[0] in ("simulate", "map", "sweep") and len(argv) > 1 else []
+def test_bad_input_says_what_to_do(capsys, native_fmu_dir, argv, needles):
+    extra = ["--fmu-dir", str(native_fmu_dir)] if argv[0] in ("simulate", "map", "sweep") and len(argv) > 1 else []
     code, out, err = run(capsys, *argv, *extra)
     assert code == 2, (out, err)
     assert err.startswith(f"wormgear {argv[0]}: error: ")
@@ -286,16 +280,16 @@ def test_missing_fmu_says_build_first(capsys, tmp_path):
     ("fmu = 'TorsenT1'\nstop_time = 1.0\n[parameters]\nT_table = [280, 300]\neta_WG_table = [0.8, 0.9, 0.9]\n", "equal lengths"),
     ("fmu = 'Torsen'\nstop_time = 1.0\n", "did you mean 'TorsenT1'"),
 ])
-def test_bad_scenario_files_say_what_is_wrong(capsys, fmu_dir, tmp_path, text, needle):
+def test_bad_scenario_files_say_what_is_wrong(capsys, native_fmu_dir, tmp_path, text, needle):
     f = write_toml(tmp_path / "bad.toml", text)
-    code, _, err = run(capsys, "simulate", f, "--fmu-dir", fmu_dir, "--out", tmp_path)
+    code, _, err = run(capsys, "simulate", f, "--fmu-dir", native_fmu_dir, "--out", tmp_path)
     assert code == 2 and needle in err, err
 
 
-def test_fmu_error_message_reaches_the_user(capsys, fmu_dir, tmp_path):
+def test_fmu_error_message_reaches_the_user(capsys, native_fmu_dir, tmp_path):
     """A self-locking WormDrive whose mesh torque would not be unique: the FMU's own
     fmi2Error log line, naming the parameters and the condition, is what the user reads."""
-    code, _, err = run(capsys, "simulate", "worm-drive-self-locking", "--fmu-dir", fmu_dir,
+    code, _, err = run(capsys, "simulate", "worm-drive-self-locking", "--fmu-dir", native_fmu_dir,
                        "--out", tmp_path, "--set", "J_S=5")
     assert code == 2
     assert "WormDrive stopped the scenario 'worm-drive-self-locking'" in err
@@ -308,8 +302,8 @@ LAMBDAS = "2:80:14"   # up to 80 deg, so that some points cannot be driven by th
 KS = "0.02:0.5:9"
 
 
-def test_map_from_the_fmu_equals_the_oracle(capsys, fmu_dir, tmp_path):
-    code, out, err = run(capsys, "map", "all", "--fmu-dir", fmu_dir, "--out", tmp_path,
+def test_map_from_the_fmu_equals_the_oracle(capsys, native_fmu_dir, tmp_path):
+    code, out, err = run(capsys, "map", "all", "--fmu-dir", native_fmu_dir, "--out", tmp_path,
                          "--alpha", "20", "--lambda", LAMBDAS, "--k", KS)
     assert code == 0, err
     rows = list(csv.DictReader(open(tmp_path / "map_alpha20.csv")))
@@ -338,8 +332,8 @@ def test_map_from_the_fmu_equals_the_oracle(capsys, fmu_dir, tmp_path):
     assert f"k {math.cos(math.radians(20)) * math.tan(math.radians(2)):.4f}" in out
 
 
-def test_map_oracle_engine_agrees_with_the_fmu(capsys, fmu_dir, tmp_path):
-    run(capsys, "map", "efficiency", "--fmu-dir", fmu_dir, "--out", tmp_path / "fmu",
+def test_map_oracle_engine_agrees_with_the_fmu(capsys, native_fmu_dir, tmp_path):
+    run(capsys, "map", "efficiency", "--fmu-dir", native_fmu_dir, "--out", tmp_path / "fmu",
         "--alpha", "14.5", "--lambda", LAMBDAS, "--k", KS)
     code, out, _ = run(capsys, "map", "bias", "--engine", "oracle", "--out", tmp_path / "ora",
                        "--alpha", "14.5", "--lambda", LAMBDAS, "--k", KS)
@@ -358,8 +352,8 @@ def test_map_oracle_engine_agrees_with_the_fmu(capsys, fmu_dir, tmp_path):
 
 # --------------------------------------------------------------------------- sweep
 
-def test_grid_sweep_rows_equal_direct_runs(capsys, fmu_dir, tmp_path):
-    code, out, err = run(capsys, "sweep", "torsen-bias-study", "--fmu-dir", fmu_dir, "--out", tmp_path,
+def test_grid_sweep_rows_equal_direct_runs(capsys, native_fmu_dir, tmp_path):
+    code, out, err = run(capsys, "sweep", "torsen-bias-study", "--fmu-dir", native_fmu_dir, "--out", tmp_path,
                          "--grid", "eta_WG=0.7,0.9", "--grid", "eta_GW=0.3:0.6:2", "--jobs", "2",
                          "--no-progress")
     assert code == 0, err
@@ -369,7 +363,7 @@ def test_grid_sweep_rows_equal_direct_runs(capsys, fmu_dir, tmp_path):
     for r in rows:
         # no viscous losses: the bias while slipping is exactly 1/(eta_WG*eta_GW)
         assert r["bias_ratio_mean"] == pytest.approx(1 / (r["eta_WG"] * r["eta_GW"]), rel=1e-6)
-    model = scenarios.FmuModel.open(fmu_dir / "TorsenT1.fmu")
+    model = scenarios.FmuModel.open(native_fmu_dir / "TorsenT1.fmu")
     s = scenarios.load_scenario("torsen-bias-study")
     for r in rows[::3]:
         direct = scenarios.metrics(scenarios.simulate(model, s, {"eta_WG": r["eta_WG"], "eta_GW": r["eta_GW"]}))
@@ -380,8 +374,8 @@ def test_grid_sweep_rows_equal_direct_runs(capsys, fmu_dir, tmp_path):
     assert f"min {min(r['bias_ratio_mean'] for r in rows):.5g}" in out
 
 
-def test_random_sweep_is_reproducible_and_in_range(capsys, fmu_dir, tmp_path):
-    args = ["sweep", "worm-drive-startup", "--fmu-dir", fmu_dir, "--random", "k=0.02:0.1",
+def test_random_sweep_is_reproducible_and_in_range(capsys, native_fmu_dir, tmp_path):
+    args = ["sweep", "worm-drive-startup", "--fmu-dir", native_fmu_dir, "--random", "k=0.02:0.1",
             "--random", "lambda=5:20 deg", "--samples", "5", "--seed", "7", "--stop-time", "0.5",
             "--jobs", "1", "--no-progress", "--no-plot"]
     run(capsys, *args, "--table", tmp_path / "a.csv")
@@ -396,8 +390,8 @@ def test_random_sweep_is_reproducible_and_in_range(capsys, fmu_dir, tmp_path):
         assert ra["eta_WG_eff_end"] == pytest.approx(eta[0], rel=1e-12)
 
 
-def test_sweep_goes_on_past_runs_the_fmu_refuses(capsys, fmu_dir, tmp_path):
-    code, out, _ = run(capsys, "sweep", "torsen-bias-study", "--fmu-dir", fmu_dir, "--out", tmp_path,
+def test_sweep_goes_on_past_runs_the_fmu_refuses(capsys, native_fmu_dir, tmp_path):
+    code, out, _ = run(capsys, "sweep", "torsen-bias-study", "--fmu-dir", native_fmu_dir, "--out", tmp_path,
                        "--grid", "eta_GW=0.5,1.5", "--jobs", "1", "--no-progress")
     assert code == 0
     rows = read_table(tmp_path / "torsen-bias-study_sweep.csv")
@@ -407,10 +401,10 @@ def test_sweep_goes_on_past_runs_the_fmu_refuses(capsys, fmu_dir, tmp_path):
     assert "1 ok, 1 failed" in out and "run 1: error" in out
 
 
-def test_sweep_on_a_dask_local_cluster(capsys, fmu_dir, tmp_path):
+def test_sweep_on_a_dask_local_cluster(capsys, native_fmu_dir, tmp_path):
     """--scheduler ADDRESS against a LocalCluster gives the table of the local pool."""
     from distributed import LocalCluster
-    args = ["sweep", "worm-drive-startup", "--fmu-dir", fmu_dir, "--grid", "k=0.03:0.09:3",
+    args = ["sweep", "worm-drive-startup", "--fmu-dir", native_fmu_dir, "--grid", "k=0.03:0.09:3",
             "--stop-time", "0.5", "--no-progress", "--no-plot"]
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
         code, out, err = run(capsys, *args, "--scheduler", cluster.scheduler_address,
@@ -427,8 +421,8 @@ def test_sweep_on_a_dask_local_cluster(capsys, fmu_dir, tmp_path):
                 assert rd[key] == rl[key], key
 
 
-def test_sweep_scheduler_local_starts_its_own_cluster(capsys, fmu_dir, tmp_path):
-    code, out, err = run(capsys, "sweep", "worm-drive-startup", "--fmu-dir", fmu_dir,
+def test_sweep_scheduler_local_starts_its_own_cluster(capsys, native_fmu_dir, tmp_path):
+    code, out, err = run(capsys, "sweep", "worm-drive-startup", "--fmu-dir", native_fmu_dir,
                          "--grid", "k=0.05,0.08", "--stop-time", "0.2", "--scheduler", "local",
                          "--jobs", "1", "--no-progress", "--no-plot", "--table", tmp_path / "t.csv")
     assert code == 0, err
@@ -438,10 +432,10 @@ def test_sweep_scheduler_local_starts_its_own_cluster(capsys, fmu_dir, tmp_path)
 # --------------------------------------------------------------------------- info
 
 @pytest.mark.parametrize("model", fmubuild.MODEL_NAMES)
-def test_info_from_declaration_and_from_the_built_fmu_agree(capsys, fmu_dir, model):
+def test_info_from_declaration_and_from_the_built_fmu_agree(capsys, native_fmu_dir, model):
     code, decl, _ = run(capsys, "info", model, "--markdown")
     assert code == 0
-    code, built, _ = run(capsys, "info", fmu_dir / f"{model}.fmu", "--markdown")
+    code, built, _ = run(capsys, "info", native_fmu_dir / f"{model}.fmu", "--markdown")
     assert code == 0
     assert decl == built
     d = fmubuild.load_declaration(model)
@@ -450,13 +444,13 @@ def test_info_from_declaration_and_from_the_built_fmu_agree(capsys, fmu_dir, mod
             assert f"| `{s.name}` | {s.causality} |" in decl
 
 
-def test_bias_map_is_what_the_torsen_fmu_does(capsys, fmu_dir, tmp_path):
+def test_bias_map_is_what_the_torsen_fmu_does(capsys, native_fmu_dir, tmp_path):
     """Two points of the bias map against TorsenT1 runs with the same geometry: the map's
     1/(eta_WG*eta_GW) from the single gear is the bias the differential shows slipping."""
-    run(capsys, "map", "bias", "--fmu-dir", fmu_dir, "--out", tmp_path, "--alpha", "20",
+    run(capsys, "map", "bias", "--fmu-dir", native_fmu_dir, "--out", tmp_path, "--alpha", "20",
         "--lambda", "8,15", "--k", "0.05,0.06")
     rows = [r for r in csv.DictReader(open(tmp_path / "map_alpha20.csv")) if r["k"] == "0.06"]
-    code, _, err = run(capsys, "sweep", "torsen-bias-study", "--fmu-dir", fmu_dir, "--out", tmp_path,
+    code, _, err = run(capsys, "sweep", "torsen-bias-study", "--fmu-dir", native_fmu_dir, "--out", tmp_path,
                        "--set", "frictionParameterization=FrictionCoefficientAndGeometry",
                        "--set", "k=0.06", "--set", "alpha=20 deg", "--grid", "lambda=8,15 deg",
                        "--jobs", "1", "--no-progress", "--no-plot")
@@ -468,8 +462,8 @@ def test_bias_map_is_what_the_torsen_fmu_does(capsys, fmu_dir, tmp_path):
         assert s["bias_ratio_mean"] == pytest.approx(float(m["bias_ratio"]), rel=1e-6)
 
 
-def test_parquet_table_or_a_clear_message(capsys, fmu_dir, tmp_path):
-    code, _, err = run(capsys, "sweep", "worm-drive-startup", "--fmu-dir", fmu_dir, "--grid", "k=0.05,0.08",
+def test_parquet_table_or_a_clear_message(capsys, native_fmu_dir, tmp_path):
+    code, _, err = run(capsys, "sweep", "worm-drive-startup", "--fmu-dir", native_fmu_dir, "--grid", "k=0.05,0.08",
                        "--stop-time", "0.2", "--jobs", "1", "--no-progress", "--no-plot",
                        "--table", tmp_path / "t.parquet")
     try:

@@ -19,12 +19,6 @@ PAGES = DOCS + [REPO / "README.md"]
 FENCE = re.compile(r"^```([\w-]*)[^\n]*\n(.*?)^```", re.S | re.M)
 
 
-@pytest.fixture(scope="module")
-def fmu_dir(native_fmu_dir):
-    """This module tests our tools: always on our own FMUs, also under --fmu-dir."""
-    return native_fmu_dir
-
-
 def blocks(page: Path, lang: str) -> list[str]:
     return [body for kind, body in FENCE.findall(page.read_text()) if kind == lang]
 
@@ -33,11 +27,11 @@ PY_PAGES = [p for p in PAGES if blocks(p, "python")]
 
 
 @pytest.mark.parametrize("page", PY_PAGES, ids=[p.name for p in PY_PAGES])
-def test_python_blocks_run(page, fmu_dir, tmp_path, monkeypatch, capfd):
+def test_python_blocks_run(page, native_fmu_dir, tmp_path, monkeypatch, capfd):
     """The blocks of a page run in order in one namespace, from a folder laid out like the
     repository (fmu/build/fmus holds the FMUs under test), and print no warning."""
     (tmp_path / "fmu" / "build").mkdir(parents=True)
-    (tmp_path / "fmu" / "build" / "fmus").symlink_to(fmu_dir, target_is_directory=True)
+    (tmp_path / "fmu" / "build" / "fmus").symlink_to(native_fmu_dir, target_is_directory=True)
     for name in ("scenarios", "WormGear.mo", "Resources"):
         if (REPO / name).exists():
             (tmp_path / name).symlink_to(REPO / name)
@@ -142,7 +136,7 @@ def test_every_documented_command_parses(where, line):
 
 
 @pytest.mark.parametrize("where,line", COMMANDS, ids=[f"{w}: {l[:60]}" for w, l in COMMANDS])
-def test_every_parameter_a_documented_command_sets_is_in_effect(where, line, fmu_dir):
+def test_every_parameter_a_documented_command_sets_is_in_effect(where, line, native_fmu_dir):
     """An example that sets a parameter the run ignores teaches the wrong thing."""
     args = cli.build_parser().parse_args(shlex.split(line)[1:])
     if args.command not in ("simulate", "sweep") or not getattr(args, "scenario", None) \
@@ -154,7 +148,7 @@ def test_every_parameter_a_documented_command_sets_is_in_effect(where, line, fmu
         named += [a.split("=")[0] for a in (args.grid or []) + (args.random or [])]
         if not (args.grid or args.random) and s.sweep:
             named += [n for table in s.sweep.values() if isinstance(table, dict) for n in table]
-    model = scenarios.FmuModel.open(scenarios.resolve_fmu(s.fmu, fmu_dir))
+    model = scenarios.FmuModel.open(scenarios.resolve_fmu(s.fmu, native_fmu_dir))
     params = {**s.parameters, **scenarios.split_overrides(
         model, cli._overrides([p for p in (args.set or [])]))[0]}
     idle = scenarios.parameters_not_in_effect(model, model.start_values(params))
@@ -175,7 +169,7 @@ def test_links_and_images_resolve():
             assert (page.parent / target).exists(), f"{page.name}: {target}"
 
 
-def test_shipped_images_are_what_the_script_draws_today(fmu_dir, tmp_path):
+def test_shipped_images_are_what_the_script_draws_today(native_fmu_dir, tmp_path):
     """scripts/make_doc_images.py redraws every image of the docs and of WormGear.mo from
     today's code and FMUs; the shipped PNGs must match it pixel for pixel (matplotlib is
     pinned, so a difference means a stale image: run the script)."""
@@ -187,7 +181,7 @@ def test_shipped_images_are_what_the_script_draws_today(fmu_dir, tmp_path):
     spec.loader.exec_module(script)
     drawings, runs = tmp_path / "drawings", tmp_path / "runs"
     assert script.main(["--out", str(drawings), "--docs-out", str(runs),
-                        "--fmu-dir", str(fmu_dir)]) == 0
+                        "--fmu-dir", str(native_fmu_dir)]) == 0
     pairs = [(drawings / p.name, p) for p in (REPO / "Resources" / "Images").glob("*.png")]
     pairs += [(runs / p.name, p) for p in (REPO / "docs" / "img").glob("*.png")]
     assert len(pairs) >= 7

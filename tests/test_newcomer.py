@@ -16,12 +16,6 @@ from wormgear import cli, fmubuild, operating_point, oracle, plotting, scenarios
 REPO = fmubuild.REPO
 
 
-@pytest.fixture(scope="module")
-def fmu_dir(native_fmu_dir):
-    """This module tests our tools: always on our own FMUs, also under --fmu-dir."""
-    return native_fmu_dir
-
-
 def run(capsys, *argv) -> tuple[int, str, str]:
     code = cli.main([str(a) for a in argv])
     out, err = capsys.readouterr()
@@ -39,30 +33,30 @@ def one_line_error(code, err, *needles):
 # --------------------------------------------------------------- 1. parameters not in effect
 
 def test_a_parameter_the_friction_model_ignores_is_named_with_the_setting_that_uses_it(
-        capsys, fmu_dir, tmp_path):
+        capsys, native_fmu_dir, tmp_path):
     code, out, err = run(capsys, "simulate", "worm-drive-startup", "--set", "eta_WG=0.6",
-                         "--fmu-dir", fmu_dir, "--out", tmp_path, "--no-plot", "--stop-time", "0.1")
+                         "--fmu-dir", native_fmu_dir, "--out", tmp_path, "--no-plot", "--stop-time", "0.1")
     assert code == 0
     assert "warning: eta_WG is not in effect" in err
     assert "frictionParameterization = Efficiencies" in err
 
 
-def test_a_sweep_over_an_ignored_parameter_warns_before_it_runs(capsys, fmu_dir, tmp_path):
+def test_a_sweep_over_an_ignored_parameter_warns_before_it_runs(capsys, native_fmu_dir, tmp_path):
     code, out, err = run(capsys, "sweep", "torsen-bias-study", "--grid", "k=0.04:0.12:2",
-                         "--fmu-dir", fmu_dir, "--out", tmp_path, "--no-plot", "--no-progress",
+                         "--fmu-dir", native_fmu_dir, "--out", tmp_path, "--no-plot", "--no-progress",
                          "--jobs", "1")
     assert code == 0 and "warning: k is not in effect" in err
     assert "FrictionCoefficientAndGeometry" in err
 
 
-def test_no_warning_when_every_given_parameter_acts(capsys, fmu_dir, tmp_path):
+def test_no_warning_when_every_given_parameter_acts(capsys, native_fmu_dir, tmp_path):
     code, _, err = run(capsys, "simulate", "torsen-bias-study", "--set", "eta_GW=0.4",
-                       "--fmu-dir", fmu_dir, "--out", tmp_path, "--no-plot")
+                       "--fmu-dir", native_fmu_dir, "--out", tmp_path, "--no-plot")
     assert code == 0 and "warning" not in err
 
 
-def test_p_th_of_a_stick_slip_torsen_is_reported_idle(fmu_dir):
-    model = scenarios.FmuModel.open(fmu_dir / "TorsenT1.fmu")
+def test_p_th_of_a_stick_slip_torsen_is_reported_idle(native_fmu_dir):
+    model = scenarios.FmuModel.open(native_fmu_dir / "TorsenT1.fmu")
     s = scenarios.load_scenario("torsen-bias-study")
     idle = scenarios.parameters_not_in_effect(
         model, model.start_values({**s.parameters, "eta_GW": -0.1}))
@@ -81,11 +75,11 @@ def test_p_th_of_a_stick_slip_torsen_is_reported_idle(fmu_dir):
     ["map", "efficiency", "--lambda", "5:10:3", "--k", "0.05:0.1:3"],
     ["build", "--model", "WormDrive"],
 ])
-def test_an_output_folder_that_is_a_file_is_refused_before_any_work(capsys, fmu_dir, tmp_path,
+def test_an_output_folder_that_is_a_file_is_refused_before_any_work(capsys, native_fmu_dir, tmp_path,
                                                                     command):
     blocker = tmp_path / "not-a-folder"
     blocker.write_text("x")
-    extra = [] if command[0] in ("map", "build") else ["--fmu-dir", fmu_dir]
+    extra = [] if command[0] in ("map", "build") else ["--fmu-dir", native_fmu_dir]
     code, out, err = run(capsys, *command, *extra, "--out", blocker)
     one_line_error(code, err, "--out", "not a folder")
     assert out == ""                                   # nothing ran
@@ -93,9 +87,9 @@ def test_an_output_folder_that_is_a_file_is_refused_before_any_work(capsys, fmu_
     one_line_error(code, err, "--out", "cannot write there")
 
 
-def test_missing_parent_folders_are_created(capsys, fmu_dir, tmp_path):
+def test_missing_parent_folders_are_created(capsys, native_fmu_dir, tmp_path):
     out_dir = tmp_path / "a" / "b" / "c"
-    code, _, err = run(capsys, "simulate", "torsen-bias-study", "--fmu-dir", fmu_dir,
+    code, _, err = run(capsys, "simulate", "torsen-bias-study", "--fmu-dir", native_fmu_dir,
                        "--out", out_dir, "--no-plot")
     assert code == 0, err
     assert (out_dir / "torsen-bias-study.csv").is_file()
@@ -116,17 +110,17 @@ def test_ci_waits_for_the_dpkg_lock():
 # --------------------------------------------------------------- 5. scenarios start at rest
 
 @pytest.mark.parametrize("name", ["torsen-bias-study", "torsen-split-traction"])
-def test_a_standing_car_does_not_roll_backwards(fmu_dir, name):
+def test_a_standing_car_does_not_roll_backwards(native_fmu_dir, name):
     s = scenarios.load_scenario(name)
-    model = scenarios.FmuModel.open(fmu_dir / "TorsenT1.fmu")
+    model = scenarios.FmuModel.open(native_fmu_dir / "TorsenT1.fmu")
     d = scenarios.simulate(model, s).data
     assert np.min(d["w_L"]) >= -1e-9 and np.min(d["w_R"]) >= -1e-9
 
 
 # --------------------------------------------------------------- 6. the summary
 
-def test_the_summary_compares_the_bias_like_with_like(capsys, fmu_dir, tmp_path):
-    code, out, _ = run(capsys, "simulate", "torsen-split-traction", "--fmu-dir", fmu_dir,
+def test_the_summary_compares_the_bias_like_with_like(capsys, native_fmu_dir, tmp_path):
+    code, out, _ = run(capsys, "simulate", "torsen-split-traction", "--fmu-dir", native_fmu_dir,
                        "--out", tmp_path, "--no-plot")
     assert code == 0
     assert "up to 1/(eta_WG*eta_GW)" not in out
@@ -140,17 +134,17 @@ def test_the_summary_compares_the_bias_like_with_like(capsys, fmu_dir, tmp_path)
     assert alone and float(alone.group(2)) < float(m.group(2))   # the viscous share is > 0
 
 
-def test_bias_prediction_reproduces_the_fmu_instant_by_instant(fmu_dir):
-    model = scenarios.FmuModel.open(fmu_dir / "TorsenT1.fmu")
+def test_bias_prediction_reproduces_the_fmu_instant_by_instant(native_fmu_dir):
+    model = scenarios.FmuModel.open(native_fmu_dir / "TorsenT1.fmu")
     for overrides in ({}, {"mu_SC": 0.05, "mu_WC": 0.01, "ratio": 3.0}):
         r = scenarios.simulate(model, scenarios.load_scenario("torsen-split-traction"), overrides)
         b = scenarios.bias_prediction(r)
         assert b["predicted"].size > 100 and b["deviation"] < 1e-9 * np.max(b["bias"])
 
 
-def test_overrides_are_stated_after_the_description(capsys, fmu_dir, tmp_path):
+def test_overrides_are_stated_after_the_description(capsys, native_fmu_dir, tmp_path):
     code, out, _ = run(capsys, "simulate", "torsen-bias-study", "--set", "eta_GW=0.3",
-                       "--fmu-dir", fmu_dir, "--out", tmp_path, "--no-plot")
+                       "--fmu-dir", native_fmu_dir, "--out", tmp_path, "--no-plot")
     assert code == 0 and "changed from the scenario as described: eta_GW=0.3" in out
 
 
@@ -198,9 +192,9 @@ def test_the_bias_ratio_description_covers_locked_and_opposite_signs():
 
 # --------------------------------------------------------------- 8. plots
 
-def _result(fmu_dir, name, overrides=None, **changes):
+def _result(native_fmu_dir, name, overrides=None, **changes):
     s = scenarios.load_scenario(name).replace(**changes)
-    model = scenarios.FmuModel.open(fmu_dir / f"{s.fmu}.fmu")
+    model = scenarios.FmuModel.open(native_fmu_dir / f"{s.fmu}.fmu")
     return scenarios.simulate(model, s, overrides)
 
 
@@ -208,8 +202,8 @@ def _line_labels(ax):
     return [ln.get_label() for ln in ax.get_lines()]
 
 
-def test_legends_sit_on_the_upper_axes_of_a_twin_panel(fmu_dir):
-    fig = plotting.result_figure(_result(fmu_dir, "gear-thermal-warmup"))
+def test_legends_sit_on_the_upper_axes_of_a_twin_panel(native_fmu_dir):
+    fig = plotting.result_figure(_result(native_fmu_dir, "gear-thermal-warmup"))
     axes = fig.get_axes()
     twins = [ax for ax in axes if ax.get_shared_x_axes().joined(ax, axes[0])
              and ax.get_label() == "" and ax.yaxis.get_label_position() == "right"]
@@ -220,8 +214,8 @@ def test_legends_sit_on_the_upper_axes_of_a_twin_panel(fmu_dir):
         assert twin.zorder >= base.zorder
 
 
-def test_torques_of_different_size_are_not_drawn_on_twin_axes(fmu_dir):
-    fig = plotting.result_figure(_result(fmu_dir, "worm-drive-startup"))
+def test_torques_of_different_size_are_not_drawn_on_twin_axes(native_fmu_dir):
+    fig = plotting.result_figure(_result(native_fmu_dir, "worm-drive-startup"))
     for ax in fig.get_axes():
         labels = " ".join(_line_labels(ax))
         assert not ("tau_P" in labels and "tau_S" in labels), labels
@@ -229,16 +223,16 @@ def test_torques_of_different_size_are_not_drawn_on_twin_axes(fmu_dir):
             assert ax.yaxis.get_label_position() == "left"
 
 
-def test_a_constant_temperature_run_does_not_promise_a_temperature(fmu_dir):
-    fig = plotting.result_figure(_result(fmu_dir, "worm-drive-startup"))
+def test_a_constant_temperature_run_does_not_promise_a_temperature(native_fmu_dir):
+    fig = plotting.result_figure(_result(native_fmu_dir, "worm-drive-startup"))
     titles = [ax.get_title(loc="left") for ax in fig.get_axes()]
     assert "Efficiency (constant temperature)" in titles
     assert not any(t.endswith("and temperature") for t in titles)
-    fig = plotting.result_figure(_result(fmu_dir, "gear-thermal-warmup"))
+    fig = plotting.result_figure(_result(native_fmu_dir, "gear-thermal-warmup"))
     assert "Efficiency and temperature" in [ax.get_title(loc="left") for ax in fig.get_axes()]
 
 
-def test_sweep_plots_label_units_and_draw_the_theory(capsys, fmu_dir, tmp_path, monkeypatch):
+def test_sweep_plots_label_units_and_draw_the_theory(capsys, native_fmu_dir, tmp_path, monkeypatch):
     captured = {}
     original = plotting.plot_sweep
 
@@ -247,10 +241,10 @@ def test_sweep_plots_label_units_and_draw_the_theory(capsys, fmu_dir, tmp_path, 
         return original(rows, parameters, metric, path, title, kind, units, theory)
     monkeypatch.setattr(plotting, "plot_sweep", spy)
     code, _, err = run(capsys, "sweep", "torsen-bias-study", "--grid", "eta_GW=0.4,0.6",
-                       "--fmu-dir", fmu_dir, "--out", tmp_path, "--no-progress", "--jobs", "1")
+                       "--fmu-dir", native_fmu_dir, "--out", tmp_path, "--no-progress", "--jobs", "1")
     assert code == 0, err
     assert captured["units"]["bias_ratio_mean"] == "-" and captured["theory"][0] == "bias_ratio_theory_end"
-    model = scenarios.FmuModel.open(fmu_dir / "WormDrive.fmu")
+    model = scenarios.FmuModel.open(native_fmu_dir / "WormDrive.fmu")
     assert scenarios.column_unit(model, "w_S_end") == "rad/s"
     assert scenarios.column_unit(model, "P_loss_mean") == "W"
 
@@ -276,9 +270,9 @@ def test_the_sign_convention_drawing_shows_crossed_axes():
     (["simulate", "torsen-bias-study", "--rtol", "2"], ["--rtol 2", "(0, 1)"]),
     (["plot", "{tmp}/none.csv", "--var", "w_L"], ["no such file"]),
 ])
-def test_small_cli_issues_answer_in_one_line(capsys, fmu_dir, tmp_path, argv, needles):
+def test_small_cli_issues_answer_in_one_line(capsys, native_fmu_dir, tmp_path, argv, needles):
     argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
-    extra = ["--fmu-dir", fmu_dir, "--out", tmp_path] if argv[0] in ("sweep", "simulate") else []
+    extra = ["--fmu-dir", native_fmu_dir, "--out", tmp_path] if argv[0] in ("sweep", "simulate") else []
     code, out, err = run(capsys, *argv, *extra)
     one_line_error(code, err, *needles)
     if argv[0] == "info":
@@ -294,9 +288,9 @@ def test_fmu_errors_leave_out_the_fmi_bookkeeping():
         "The worm coupling equation has no solution at w_d = 0.00638743 rad/s, t = 0.03"]
 
 
-def test_a_refused_run_says_what_and_where_in_few_lines(capsys, fmu_dir, tmp_path):
+def test_a_refused_run_says_what_and_where_in_few_lines(capsys, native_fmu_dir, tmp_path):
     code, _, err = run(capsys, "simulate", "torsen-bias-study", "--set", "eta_GW=-1.5",
-                       "--fmu-dir", fmu_dir, "--out", tmp_path)
+                       "--fmu-dir", native_fmu_dir, "--out", tmp_path)
     assert code == 2 and "eta_GW = -1.5" in err and "[-1, 1]" in err
     assert len(err.strip().splitlines()) <= 3 and "error state" not in err
 
@@ -306,15 +300,15 @@ def test_a_refused_run_says_what_and_where_in_few_lines(capsys, fmu_dir, tmp_pat
     ("0.02 kg.m^2", "J_S", 0.02), ("10 °", "lambda", math.radians(10)),
     ("20 C", "T_start", 293.15), ("20 °C", "T_start", 293.15), ("0.01 Nms/rad", "mu_WC", 0.01),
 ])
-def test_units_as_engineers_write_them(fmu_dir, text, name, si):
-    model = scenarios.FmuModel.open(fmu_dir / "WormDrive.fmu")
+def test_units_as_engineers_write_them(native_fmu_dir, text, name, si):
+    model = scenarios.FmuModel.open(native_fmu_dir / "WormDrive.fmu")
     assert model.convert(name, text) == pytest.approx(si, rel=1e-12)
 
 
-def test_units_inside_set_arrays(capsys, fmu_dir, tmp_path):
+def test_units_inside_set_arrays(capsys, native_fmu_dir, tmp_path):
     code, _, err = run(capsys, "simulate", "gear-thermal-warmup", "--set",
                        "T_table=[0 degC, 50 degC, 100 degC]", "--set", "nTable=3",
-                       "--fmu-dir", fmu_dir, "--out", tmp_path, "--no-plot")
+                       "--fmu-dir", native_fmu_dir, "--out", tmp_path, "--no-plot")
     assert code == 0, err
     meta = scenarios.read_csv(tmp_path / "gear-thermal-warmup.csv")["metadata"]
     start = json.loads(meta["start_values"])
@@ -323,8 +317,8 @@ def test_units_inside_set_arrays(capsys, fmu_dir, tmp_path):
 
 # --------------------------------------------------------------- 10. what a run records
 
-def test_the_csv_records_what_ran_with_units_and_a_rerun_says_it_replaced(capsys, fmu_dir, tmp_path):
-    argv = ["simulate", "torsen-bias-study", "--set", "eta_GW=0.4", "--fmu-dir", fmu_dir,
+def test_the_csv_records_what_ran_with_units_and_a_rerun_says_it_replaced(capsys, native_fmu_dir, tmp_path):
+    argv = ["simulate", "torsen-bias-study", "--set", "eta_GW=0.4", "--fmu-dir", native_fmu_dir,
             "--out", tmp_path, "--no-plot"]
     code, out, _ = run(capsys, *argv)
     assert code == 0 and "replaced" not in out
@@ -340,8 +334,8 @@ def test_the_csv_records_what_ran_with_units_and_a_rerun_says_it_replaced(capsys
 
 # --------------------------------------------------------------- features
 
-def test_plot_selects_variables_one_panel_each(fmu_dir):
-    r = _result(fmu_dir, "torsen-bias-study")
+def test_plot_selects_variables_one_panel_each(native_fmu_dir):
+    r = _result(native_fmu_dir, "torsen-bias-study")
     fig = plotting.result_figure(r, variables=["w_L", "bias_ratio"])
     visible = [ax for ax in fig.get_axes() if ax.get_visible()]
     assert [ax.get_title(loc="left") for ax in visible] == ["w_L", "bias_ratio"]
@@ -351,9 +345,9 @@ def test_plot_selects_variables_one_panel_each(fmu_dir):
         plotting.result_figure(r, variables=["w_X"])
 
 
-def test_overlay_of_two_runs(capsys, fmu_dir, tmp_path):
+def test_overlay_of_two_runs(capsys, native_fmu_dir, tmp_path):
     for sub, sets in (("a", []), ("b", ["--set", "eta_GW=0.3"])):
-        code, _, err = run(capsys, "simulate", "torsen-bias-study", *sets, "--fmu-dir", fmu_dir,
+        code, _, err = run(capsys, "simulate", "torsen-bias-study", *sets, "--fmu-dir", native_fmu_dir,
                            "--out", tmp_path / sub, "--no-plot")
         assert code == 0, err
     png = tmp_path / "overlay.png"
@@ -367,33 +361,33 @@ def test_overlay_of_two_runs(capsys, fmu_dir, tmp_path):
     one_line_error(code, err, "no column w_Q")
 
 
-def test_inputs_from_a_csv_file_equal_the_same_table_in_the_scenario(capsys, fmu_dir, tmp_path):
+def test_inputs_from_a_csv_file_equal_the_same_table_in_the_scenario(capsys, native_fmu_dir, tmp_path):
     csv = tmp_path / "road.csv"
     csv.write_text("time,tau_case,tau_left,tau_right,unused_column\n"
                    "0,0,0,0,7\n0.2,500,-60,-50,7\n1,500,-60,-50,7\n")
     code, _, err = run(capsys, "simulate", "torsen-bias-study", "--inputs", csv, "--fmu-dir",
-                       fmu_dir, "--out", tmp_path / "csv", "--no-plot")
+                       native_fmu_dir, "--out", tmp_path / "csv", "--no-plot")
     assert code == 0, err
     from_csv = scenarios.read_csv(tmp_path / "csv" / "torsen-bias-study.csv")
-    direct = _result(fmu_dir, "torsen-bias-study").data          # the same ramps, in TOML
+    direct = _result(native_fmu_dir, "torsen-bias-study").data          # the same ramps, in TOML
     for name in ("w_L", "w_R", "bias_ratio"):
         np.testing.assert_allclose(from_csv[name], direct[name], rtol=0, atol=1e-12)
     scenario = tmp_path / "from-file.toml"
     scenario.write_text('fmu = "TorsenT1"\nstop_time = 1.0\nstep = 0.01\ninputs_file = "road.csv"\n'
                         '[parameters]\nJ_L = 1.2\nJ_R = 60.0\n')
-    code, _, err = run(capsys, "simulate", scenario, "--fmu-dir", fmu_dir, "--out", tmp_path,
+    code, _, err = run(capsys, "simulate", scenario, "--fmu-dir", native_fmu_dir, "--out", tmp_path,
                        "--no-plot")
     assert code == 0, err
     bad = tmp_path / "bad.csv"
     bad.write_text("time,speed\n0,1\n")
     code, _, err = run(capsys, "simulate", "torsen-bias-study", "--inputs", bad,
-                       "--fmu-dir", fmu_dir, "--out", tmp_path, "--no-plot")
+                       "--fmu-dir", native_fmu_dir, "--out", tmp_path, "--no-plot")
     one_line_error(code, err, "no column names an input", "tau_case")
 
 
-def test_mat_result_reads_back_in_scipy_as_the_dymola_trajectory_layout(capsys, fmu_dir, tmp_path):
+def test_mat_result_reads_back_in_scipy_as_the_dymola_trajectory_layout(capsys, native_fmu_dir, tmp_path):
     from scipy.io import loadmat
-    code, _, err = run(capsys, "simulate", "torsen-bias-study", "--mat", "--fmu-dir", fmu_dir,
+    code, _, err = run(capsys, "simulate", "torsen-bias-study", "--mat", "--fmu-dir", native_fmu_dir,
                        "--out", tmp_path, "--no-plot")
     assert code == 0, err
     mat = loadmat(tmp_path / "torsen-bias-study.mat", chars_as_strings=False)
@@ -414,13 +408,13 @@ def test_mat_result_reads_back_in_scipy_as_the_dymola_trajectory_layout(capsys, 
     assert descriptions[names.index("w_L")] == "w_L [rad/s]"
 
 
-def test_rtol_reaches_model_exchange(capsys, fmu_dir, tmp_path):
+def test_rtol_reaches_model_exchange(capsys, native_fmu_dir, tmp_path):
     """Tighter tolerances converge; a loose one is visibly off (CVode interpolates the input
     ramp, so the reference is ME itself: CoSimulation holds inputs over each step)."""
     ends = {}
     for rtol in ("1e-3", "1e-6", "1e-8"):
         code, _, err = run(capsys, "simulate", "worm-drive-startup", "--fmi-type", "ModelExchange",
-                           "--rtol", rtol, "--fmu-dir", fmu_dir, "--out", tmp_path / rtol,
+                           "--rtol", rtol, "--fmu-dir", native_fmu_dir, "--out", tmp_path / rtol,
                            "--no-plot")
         assert code == 0, err
         ends[rtol] = scenarios.read_csv(tmp_path / rtol / "worm-drive-startup.csv")["w_S"][-1]
@@ -428,11 +422,11 @@ def test_rtol_reaches_model_exchange(capsys, fmu_dir, tmp_path):
     assert abs(ends["1e-3"] - ends["1e-8"]) > 10 * abs(ends["1e-6"] - ends["1e-8"])
 
 
-def test_an_integrator_failure_is_a_clear_error_not_an_internal_one(capsys, fmu_dir, tmp_path):
+def test_an_integrator_failure_is_a_clear_error_not_an_internal_one(capsys, native_fmu_dir, tmp_path):
     """fmpy's CVode gives up on this start-up at rtol 1e-10 (a solver limit, not the FMU's:
     CoSimulation runs it): the user learns what to change."""
     code, _, err = run(capsys, "simulate", "worm-drive-startup", "--fmi-type", "ModelExchange",
-                       "--rtol", "1e-10", "--fmu-dir", fmu_dir, "--out", tmp_path, "--no-plot")
+                       "--rtol", "1e-10", "--fmu-dir", native_fmu_dir, "--out", tmp_path, "--no-plot")
     assert code == 2 and "internal error" not in err and "Traceback" not in err
     assert "gave up at t = " in err and "--rtol" in err and "CoSimulation" in err
 
@@ -452,10 +446,10 @@ def test_operating_point_of_a_worm_drive_matches_the_gear_state():
         assert float(up["p_mesh"]) > 0 > float(down["p_mesh"])
 
 
-def test_operating_point_worm_drive_cli_on_a_self_locking_gear(capsys, fmu_dir):
+def test_operating_point_worm_drive_cli_on_a_self_locking_gear(capsys, native_fmu_dir):
     code, out, err = run(capsys, "operating-point", "worm-drive", "--load", "-50", "--set",
                          "frictionParameterization=Efficiencies", "--set", "eta_WG=0.45",
-                         "--set", "eta_GW=-0.2", "--fmu-dir", fmu_dir)
+                         "--set", "eta_GW=-0.2", "--fmu-dir", native_fmu_dir)
     assert code == 0, err
     R = 25.0   # the WormDrive's default ratio
     lift = float(re.search(r"tau_worm = ([-\d.e]+) N.m", out).group(1))
@@ -463,11 +457,11 @@ def test_operating_point_worm_drive_cli_on_a_self_locking_gear(capsys, fmu_dir):
     assert "self-locking" in out and f"{-0.2 * 50 / R:.6g}" in out
 
 
-def test_operating_point_lift_threshold_is_where_the_fmu_starts_to_move(fmu_dir):
+def test_operating_point_lift_threshold_is_where_the_fmu_starts_to_move(native_fmu_dir):
     """worm-drive-self-locking ramps the worm torque: the sun leaves rest when the torque
     passes the calculator's lift value."""
-    r = _result(fmu_dir, "worm-drive-self-locking")
-    model = scenarios.FmuModel.open(fmu_dir / "WormDrive.fmu")
+    r = _result(native_fmu_dir, "worm-drive-self-locking")
+    model = scenarios.FmuModel.open(native_fmu_dir / "WormDrive.fmu")
     p = scenarios.gear_parameters(model, r.start_values)
     d = r.data
     load = float(d["tau_sun"][-1])
@@ -477,15 +471,15 @@ def test_operating_point_lift_threshold_is_where_the_fmu_starts_to_move(fmu_dir)
     assert d["tau_worm"][moving[0]] == pytest.approx(lift, rel=0.03)
 
 
-def test_operating_point_torsen_agrees_with_the_fmu(capsys, fmu_dir):
-    model = scenarios.FmuModel.open(fmu_dir / "TorsenT1.fmu")
+def test_operating_point_torsen_agrees_with_the_fmu(capsys, native_fmu_dir):
+    model = scenarios.FmuModel.open(native_fmu_dir / "TorsenT1.fmu")
     base = scenarios.load_scenario("torsen-bias-study")
     for left, right in ((-5.0, -400.0), (-400.0, -5.0), (-60.0, -50.0)):
         code, out, err = run(capsys, "operating-point", "torsen", "--case-torque", "500",
                              "--left", left, "--right", right, "--set", "eta_GW=0.1",
                              "--set", "J_L=1.2", "--set", "J_R=60", "--set",
                              "frictionParameterization=Efficiencies", "--set", "eta_WG=0.75",
-                             "--fmu-dir", fmu_dir)
+                             "--fmu-dir", native_fmu_dir)
         assert code == 0, err
         s = base.replace(inputs={"tau_case": 500.0, "tau_left": left, "tau_right": right},
                          parameters={**base.parameters, "eta_GW": 0.1}, stop_time=0.1)
@@ -497,12 +491,12 @@ def test_operating_point_torsen_agrees_with_the_fmu(capsys, fmu_dir):
             assert f"the {faster} axle spins up" in out
 
 
-def test_notebook_example_executes(fmu_dir, tmp_path, monkeypatch):
+def test_notebook_example_executes(native_fmu_dir, tmp_path, monkeypatch):
     nbformat = pytest.importorskip("nbformat", reason="pip install -r requirements.txt")
     nbclient = pytest.importorskip("nbclient", reason="pip install -r requirements.txt")
     notebook = REPO / "examples" / "torsen-study.ipynb"
     nb = nbformat.read(notebook, as_version=4)
-    monkeypatch.setenv("WORMGEAR_FMU_DIR", str(fmu_dir))
+    monkeypatch.setenv("WORMGEAR_FMU_DIR", str(native_fmu_dir))
     monkeypatch.setenv("MPLBACKEND", "Agg")
     nbclient.NotebookClient(nb, timeout=300, kernel_name="python3",
                             resources={"metadata": {"path": str(tmp_path)}}).execute()
