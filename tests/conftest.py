@@ -21,15 +21,29 @@ ISOLATED_TIMEOUT = 60  # s: a probe that takes longer counts as hung
 
 def pytest_configure(config):
     config.addinivalue_line(
-        "markers", "isolated_for_foreign_fmus: with --fmu-dir, run the test in its own pytest "
-        "process, so that an FMU crashing on a misuse probe fails that test, not the session")
+        "markers", "isolated_for_foreign_fmus: with --fmu-dir holding another tool's FMUs, run "
+        "the test in its own pytest process, so that an FMU crashing on a misuse probe fails "
+        "that test, not the session")
+
+
+def foreign_fmus(config) -> bool:
+    """True if --fmu-dir holds FMUs that another tool built (ours: generationTool WormGear)."""
+    given = config.getoption("--fmu-dir")
+    if not given:
+        return False
+    if not hasattr(config, "_wormgear_foreign"):
+        from fmpy import read_model_description
+        tools = [read_model_description(str(Path(given) / f"{n}.fmu")).generationTool or ""
+                 for n in fmubuild.MODEL_NAMES]
+        config._wormgear_foreign = not all(t.startswith("WormGear") for t in tools)
+    return config._wormgear_foreign
 
 
 def pytest_pyfunc_call(pyfuncitem):
-    """With FMUs from elsewhere, a marked test runs in a child pytest (one per test)."""
+    """With FMUs of another tool, a marked test runs in a child pytest (one per test)."""
     config = pyfuncitem.config
     if (pyfuncitem.get_closest_marker("isolated_for_foreign_fmus") is None
-            or not config.getoption("--fmu-dir") or os.environ.get(ISOLATED_CHILD)):
+            or os.environ.get(ISOLATED_CHILD) or not foreign_fmus(config)):
         return None
     root = Path(__file__).resolve().parent.parent
     cmd = [sys.executable, "-m", "pytest", pyfuncitem.nodeid, "-q", "-rs", "-p", "no:cacheprovider",
