@@ -51,7 +51,7 @@ SCENARIOS = {
 }
 MODES = [("cs", 0.01, 100), ("me", 1e-3, 200)]
 
-@pytest.fixture(autouse=True)
+@pytest.fixture(scope="module", autouse=True)
 def our_build_only(fmu_dir):
     require_native(str(fmu_dir / "TorsenT1.fmu"), "Binaries cross-built for win64 and aarch64-linux")
 

@@ -24,7 +24,7 @@ LONGRUN_STEPS = int(float(os.environ.get("WORMGEAR_LONGRUN_STEPS", "1e6")))
 FUZZ_SECONDS = int(os.environ.get("WORMGEAR_FUZZ_SECONDS", "5"))
 NAMES = fmubuild.MODEL_NAMES
 
-@pytest.fixture(autouse=True)
+@pytest.fixture(scope="module", autouse=True)
 def our_build_only(fmu_dir):
     require_native(str(fmu_dir / "TorsenT1.fmu"), "The reliability drivers (compiled with the FMU's own sources)")
 

@@ -16,7 +16,7 @@ from fmu_helpers import require_native
 STRICT = os.environ.get("WORMGEAR_RELIABILITY_STRICT") == "1"
 FMU = "TorsenT1"
 
-@pytest.fixture(autouse=True)
+@pytest.fixture(scope="module", autouse=True)
 def our_build_only(fmu_dir):
     require_native(str(fmu_dir / "TorsenT1.fmu"), "Faults planted into our sources")
 
