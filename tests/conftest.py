@@ -27,16 +27,12 @@ def pytest_configure(config):
 
 
 def foreign_fmus(config) -> bool:
-    """True if --fmu-dir holds FMUs that another tool built (ours: generationTool WormGear)."""
+    """True if --fmu-dir holds FMUs that another tool built."""
     given = config.getoption("--fmu-dir")
     if not given:
         return False
-    if not hasattr(config, "_wormgear_foreign"):
-        from fmpy import read_model_description
-        tools = [read_model_description(str(Path(given) / f"{n}.fmu")).generationTool or ""
-                 for n in fmubuild.MODEL_NAMES]
-        config._wormgear_foreign = not all(t.startswith("WormGear") for t in tools)
-    return config._wormgear_foreign
+    from fmu_helpers import is_native
+    return not all(is_native(str(Path(given) / f"{n}.fmu")) for n in fmubuild.MODEL_NAMES)
 
 
 def pytest_pyfunc_call(pyfuncitem):

@@ -1,6 +1,7 @@
 """Driving the FMUs step by step through fmpy, with the FMU's log captured."""
 from __future__ import annotations
 
+import functools
 import shutil
 import tempfile
 from ctypes import byref
@@ -74,7 +75,7 @@ class Instance:
         ident = (md.coSimulation if kind == "CS" else md.modelExchange).modelIdentifier
         self.fmu = cls(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=ident,
                        instanceName=instance_name)
-        native = md.generationTool.startswith("WormGear")
+        native = built_by_us(md)
         self.log = LogCapture(format_arguments=not native)
         if self.fmi3:
             self.fmu.instantiate(loggingOn=logging_on, logMessage=self.log.log3)
@@ -152,16 +153,33 @@ class Instance:
         self.free()
 
 
+def built_by_us(md) -> bool:
+    """True for the model description of our own build (fmubuild), False for another tool's."""
+    return (md.generationTool or "").startswith("WormGear")
+
+
+@functools.lru_cache(maxsize=None)
+def generation_tool(fmu_path: str) -> str:
+    return read_model_description(fmu_path).generationTool or ""
+
+
 def is_native(fmu_path: str) -> bool:
     """True for an FMU of our own build (fmubuild), False for one exported by another tool."""
-    return read_model_description(fmu_path).generationTool.startswith("WormGear")
+    return generation_tool(str(fmu_path)).startswith("WormGear")
 
 
 def require_native(fmu_path: str, feature: str) -> None:
     """Skip a test of what only the native build has, for an FMU of another tool."""
     if not is_native(fmu_path):
-        tool = read_model_description(fmu_path).generationTool
-        pytest.skip(f"{feature} is a feature of the native build; this FMU comes from {tool}")
+        pytest.skip(f"{feature} is a feature of the native build; this FMU comes from "
+                    f"{generation_tool(str(fmu_path))}")
+
+
+def output_rows(times, grid) -> list[int]:
+    """Simulators add a row at each event; one row per output point: the last one there
+    (after the event)."""
+    times = np.asarray(times)
+    return [int(np.flatnonzero(np.isclose(times, t, rtol=0, atol=1e-9))[-1]) for t in grid]
 
 
 def initialization_errors(inst: "Instance", capfd=None) -> tuple[int, list[str]] | None:
@@ -174,7 +192,7 @@ def initialization_errors(inst: "Instance", capfd=None) -> tuple[int, list[str]]
         inst.fmu.exitInitializationMode()
     except FMICallException as err:
         errors = [m for status, _, m in inst.log.records if status == 3]
-        if capfd is not None and not inst.md.generationTool.startswith("WormGear"):
+        if capfd is not None and not built_by_us(inst.md):
             errors += [ln for ln in capfd.readouterr().out.splitlines() if "| error" in ln]
         return err.status, errors
     return None
@@ -225,8 +243,7 @@ def _model_exchange_steps(fmu_path, start_values, inputs, stop_time, step, outpu
     r = simulate_fmu(fmu_path, fmi_type="ModelExchange", start_values=start_values, input=signals,
                      stop_time=stop_time, output_interval=step, relative_tolerance=1e-10,
                      output=outputs)
-    # one row per communication point: the last value fmpy reports there
-    rows = [np.flatnonzero(np.isclose(r["time"], t, rtol=0, atol=1e-9 * step))[-1] for t in grid]
+    rows = output_rows(r["time"], grid)
     return {"time": grid, **{name: np.asarray(r[name], dtype=float)[rows] for name in outputs}}
 
 

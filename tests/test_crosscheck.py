@@ -19,7 +19,7 @@ from fmpy import simulate_fmu
 
 from wormgear import modelica as wm
 
-from fmu_helpers import Instance, is_native, require_native
+from fmu_helpers import Instance, is_native, output_rows, require_native
 
 MODELS_DIR = wm.ROOT / "fmu" / "models"
 
@@ -163,12 +163,6 @@ def run_me(path: str, s: Scenario, names: list[str]) -> dict:
     rows = output_rows(r["time"], t)
     return {"time": t, **{name: np.asarray(r[name], dtype=float)[rows] for name in names}}
 
-
-def output_rows(times, grid) -> list[int]:
-    """Simulators add a row at each event; one row per output point: the last one there
-    (after the event)."""
-    times = np.asarray(times)
-    return [int(np.flatnonzero(np.isclose(times, ti, rtol=0, atol=1e-9))[-1]) for ti in grid]
 
 
 def deviations(a: dict, b: dict, names: list[str]) -> dict:

@@ -39,7 +39,7 @@ from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE,
                        fmi2CallbackLoggerTYPE, fmi2DoStepStatus, fmi2EventInfo, fmi2FMUstate,
                        fmi2LastSuccessfulTime, fmi2PendingStatus, fmi2Terminated)
 
-from fmu_helpers import log_errors
+from fmu_helpers import built_by_us, log_errors
 
 MODELS = ("SunPlanetWormGear", "WormDrive", "TorsenT1")
 # an FMU from another tool (--fmu-dir) may crash on a probe: each test then runs alone
@@ -271,8 +271,7 @@ def models(fmu_dir) -> dict[str, Model]:
     for name in MODELS:
         path = Path(fmu_dir) / f"{name}.fmu"
         md = read_model_description(str(path))
-        out[name] = Model(name, extract(str(path), str(root / name)), md,
-                          (md.generationTool or "").startswith("WormGear"))
+        out[name] = Model(name, extract(str(path), str(root / name)), md, built_by_us(md))
     yield out
     shutil.rmtree(root, ignore_errors=True)
 

@@ -265,6 +265,23 @@ def unit_definitions_xml(d) -> list[str]:
     return out
 
 
+def _value_attributes(s, derivative) -> list[str]:
+    """unit, displayUnit, nominal, derivative and start of one scalar, as XML attributes
+    (the same in FMI 2.0 and 3.0 but for what `derivative` refers to)."""
+    out = []
+    if s.unit:
+        out.append(f'unit="{s.unit}"')
+    if s.display_unit:
+        out.append(f'displayUnit="{s.display_unit}"')
+    if s.nominal is not None:
+        out.append(f'nominal="{s.nominal!r}"')
+    if derivative is not None:
+        out.append(f'derivative="{derivative}"')
+    if s.start is not None:
+        out.append(f'start="{_fmt(float(s.start) if s.base_type == "Real" else s.start)}"')
+    return out
+
+
 def model_description_xml(d: Declaration) -> str:
     now = datetime.datetime.now(datetime.timezone.utc).replace(microsecond=0)
     out = ['<?xml version="1.0" encoding="UTF-8"?>']
@@ -309,16 +326,8 @@ def model_description_xml(d: Declaration) -> str:
         inner = []
         if s.declared_type:
             inner.append(f'declaredType="{s.declared_type}"')
-        if s.unit:
-            inner.append(f'unit="{s.unit}"')
-        if s.display_unit:
-            inner.append(f'displayUnit="{s.display_unit}"')
-        if s.nominal is not None:
-            inner.append(f'nominal="{s.nominal!r}"')
-        if s.derivative_of is not None:
-            inner.append(f'derivative="{s.derivative_of}"')
-        if s.start is not None:
-            inner.append(f'start="{_fmt(float(s.start) if s.base_type == "Real" else s.start)}"')
+        # FMI 2.0: derivative is the 1-based index of the state variable
+        inner += _value_attributes(s, s.derivative_of)
         out.append(f"      <{s.base_type} {' '.join(inner)}/>")
         out.append("    </ScalarVariable>")
     out.append("  </ModelVariables>")
@@ -394,16 +403,9 @@ def model_description_xml3(d: Declaration) -> str:
         if s.initial:
             attrs.append(f'initial="{s.initial}"')
         attrs.append(f"description={quoteattr(s.description)}")
-        if s.unit:
-            attrs.append(f'unit="{s.unit}"')
-        if s.display_unit:
-            attrs.append(f'displayUnit="{s.display_unit}"')
-        if s.nominal is not None:
-            attrs.append(f'nominal="{s.nominal!r}"')
-        if s.derivative_of is not None:
-            attrs.append(f'derivative="{vr_of[id(d.scalars[s.derivative_of - 1])]}"')
-        if s.start is not None:
-            attrs.append(f'start="{_fmt(float(s.start) if s.base_type == "Real" else s.start)}"')
+        # FMI 3.0: derivative is the value reference of the state variable
+        attrs += _value_attributes(s, None if s.derivative_of is None
+                                   else vr_of[id(d.scalars[s.derivative_of - 1])])
         out.append(f"    <{FMI3_TYPE[s.base_type]} {' '.join(attrs)}/>")
     out.append("  </ModelVariables>")
     out.append("  <ModelStructure>")
