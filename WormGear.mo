@@ -394,6 +394,55 @@ consistent mesh torque after these steps, so this set uses the stick/slip limit 
 </html>"));
     end LockedTorsen;
 
+    model TorsenSlipAndRelock "A high-bias Torsen T-1 (stick/slip) starts locked, slips while one wheel is on ice, and locks again when the wheel regains grip"
+      extends WormGear.Icons.Example;
+      Components.TorsenT1 differential(ratio=4, eta_WG=0.75, eta_GW=0.15)
+        annotation (Placement(transformation(extent={{-10,-10},{10,10}})));
+      Components.Inertia caseInertia(J=0.05, phi(start=0, fixed=true), w(start=0, fixed=true))
+        annotation (Placement(transformation(extent={{-10,30},{10,50}})));
+      Components.Inertia leftAxle(J=1.2, phi(start=0, fixed=true), w(start=0, fixed=true))
+        "Wheel that crosses an ice patch" annotation (Placement(transformation(extent={{-50,-10},{-30,10}})));
+      Components.Inertia rightAxle(J=60) "Wheel on asphalt, carrying the vehicle"
+        annotation (Placement(transformation(extent={{30,-10},{50,10}})));
+      Sources.ConstantTorque caseTorque(tau_constant=400) "Engine torque on the case"
+        annotation (Placement(transformation(extent={{-50,30},{-30,50}})));
+      Sources.Torque leftLoad(tau=if time < 0.5 then -180 elseif time < 1.2 then -10 else -250)
+        "Grip, ice from 0.5 s to 1.2 s, then a grippy patch" annotation (Placement(transformation(extent={{-90,-10},{-70,10}})));
+      Sources.ConstantTorque rightLoad(tau_constant=-180) "Road load"
+        annotation (Placement(transformation(extent={{90,-10},{70,10}})));
+      Types.AngularVelocity w_d = differential.w_d "Half speed difference (w_L - w_R)/2";
+      Real bias_ratio = differential.bias_ratio "Slower over faster axle torque while slipping, larger over smaller while locked";
+      final parameter Real bias_ratio_slip = 1/(differential.eta_WG*differential.eta_GW)
+        "Bias ratio while slipping";
+      Boolean locked = differential.locked "= true, while locked";
+      Types.Energy E_kin = 0.5*(caseInertia.J*caseInertia.w^2 + leftAxle.J*leftAxle.w^2 + rightAxle.J*rightAxle.w^2)
+        "Kinetic energy";
+      Types.Energy W_in(start=0, fixed=true) "Work of the external torques";
+      Types.Energy E_loss(start=0, fixed=true) "Dissipated energy";
+      Types.Energy energyError = W_in - E_kin - E_loss "Energy balance residual (zero)";
+    equation
+      der(W_in) = caseTorque.tau_constant*caseInertia.w + leftLoad.tau*leftAxle.w + rightLoad.tau_constant*rightAxle.w;
+      der(E_loss) = differential.P_loss;
+      connect(caseTorque.flange, caseInertia.flange_a) annotation (Line(points={{-30,40},{-10,40}}));
+      connect(caseInertia.flange_b, differential.housing) annotation (Line(points={{10,40},{20,40},{20,20},{0,20},{0,10}}));
+      connect(leftLoad.flange, leftAxle.flange_a) annotation (Line(points={{-70,0},{-50,0}}));
+      connect(leftAxle.flange_b, differential.left) annotation (Line(points={{-30,0},{-10,0}}));
+      connect(differential.right, rightAxle.flange_a) annotation (Line(points={{10,0},{30,0}}));
+      connect(rightLoad.flange, rightAxle.flange_b) annotation (Line(points={{70,0},{50,0}}));
+      annotation (experiment(StopTime=2, Interval=0.004, Tolerance=1e-8), Documentation(info="<html>
+<p>A Torsen T-1 with a high bias ratio (<code>eta_GW = 0.15</code>: <code>T_slow/T_fast =
+1/(eta_WG*eta_GW) = 8.9</code>), where the smooth mesh law has no unique mesh torques and the
+differential uses its stick/slip limit. The engine drives the case with 400 N.m and both
+wheels grip: the differential is locked and the axles turn as one. From 0.5 s the left wheel
+is on ice (10 N.m): the right wheel, carrying the vehicle, would need more than 8.9 times the
+left torque, so the lock breaks and the left wheel spins up, with the axle torques at the bias
+ratio. At 1.2 s the left wheel meets a grippy patch (250 N.m): its slip falls to zero and the
+differential locks again, now with the larger torque on the left axle.</p>
+<p>An event switches each mode (the lock reserve reaching zero, the slip reaching zero);
+<code>energyError</code> checks the energy balance through all of them.</p>
+</html>"));
+    end TorsenSlipAndRelock;
+
     model PowerFlowRegimes "Prescribed worm and carrier motion and sun torque sweep the gear through every power-flow regime"
       extends WormGear.Icons.Example;
       Components.SunPlanetWormGear gear(ratio=25, eta_WG=0.9, eta_GW=0.7, p_th=1,

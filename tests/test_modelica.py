@@ -69,9 +69,13 @@ def test_example_simulates_over_its_experiment(cls):
     t = r["time"]
     assert t[0] == pytest.approx(exp.get("StartTime", 0.0))
     assert t[-1] == pytest.approx(exp["StopTime"], rel=1e-12)
-    # events (LockedTorsen's torque steps) add rows at their instants, on the grid here
-    steps = np.unique(np.round((t - exp.get("StartTime", 0.0)) / exp["Interval"], 6))
-    assert len(steps) == round((exp["StopTime"] - exp.get("StartTime", 0.0)) / exp["Interval"]) + 1
+    # every point of the output grid; events add rows at their instants (LockedTorsen's torque
+    # steps on the grid, TorsenSlipAndRelock's relock between two points)
+    k = (t - exp.get("StartTime", 0.0)) / exp["Interval"]
+    on_grid = np.abs(k - np.round(k)) < 1e-6
+    n = round((exp["StopTime"] - exp.get("StartTime", 0.0)) / exp["Interval"])
+    assert set(np.round(k[on_grid]).astype(int)) == set(range(n + 1))
+    assert np.count_nonzero(~on_grid) <= 4
     bad = [n for n, v in r.items() if not np.all(np.isfinite(v))]
     assert bad == []
 

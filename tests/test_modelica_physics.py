@@ -408,6 +408,33 @@ def test_near_locking_torsen_locks_then_slips_at_its_bias():
     assert float(np.max(np.abs(r["energyError"]))) < 1e-8 * float(np.max(r["E_kin"]))
 
 
+def test_torsen_slips_on_ice_and_relocks_as_the_stick_slip_oracle():
+    """TorsenSlipAndRelock: locked, slipping from 0.5 s (the lock breaks at once), locked
+    again after 1.2 s; the speeds follow the oracle run phase by phase."""
+    model, r = wm.example_run("TorsenSlipAndRelock")
+    p = wm.gear_parameters(EX + "TorsenSlipAndRelock", "differential")
+    assert oracle.torsen_stick_slip(p) and p.eta_GW > 0
+    t, locked = r["time"], r["locked"].astype(bool)
+    assert np.all(locked[t < 0.5]) and np.all(locked[t > 1.4])
+    slipping = ~locked
+    assert slipping[(t > 0.5) & (t < 1.2)].all()
+    # while slipping the axle torques are at the bias ratio
+    assert rel_dev(r["bias_ratio"][slipping], 1 / (p.eta_WG * p.eta_GW)) < 1e-9
+    J = dict(J_C=0.05, J_L=1.2, J_R=60.0)
+    phases = [(0.0, 0.5, -180.0), (0.5, 1.2, -10.0), (1.2, 2.0, -250.0)]
+    w_C, w_d = 0.0, 0.0
+    for start, stop, tau_left in phases:
+        inputs = dict(tau_case=400.0, tau_left=tau_left, tau_right=-180.0)
+        o = oracle.simulate_torsen(p, inputs, stop - start, 1e-3, w_C_start=w_C, w_d_start=w_d, **J)
+        w_C, w_d = float(o["w_C"][-1]), float(o["w_d"][-1])
+        i = int(np.argmin(np.abs(t - stop)))
+        assert abs(r["caseInertia.w"][i] - w_C) < 1e-6 * (1 + abs(w_C)), (stop, r["caseInertia.w"][i], w_C)
+        assert abs(r["w_d"][i] - w_d) < 1e-6 * (1 + abs(w_C)), (stop, r["w_d"][i], w_d)
+        # the mode of the phase's last output row before its end (at 0.5 s the load steps)
+        assert o["locked"][-1] == locked[np.searchsorted(t, stop - 1e-9) - 1], stop
+    assert float(np.max(np.abs(r["energyError"]))) < 1e-8 * float(np.max(r["E_kin"]))
+
+
 def test_torsen_thermal_mass_is_that_of_the_whole_differential():
     base = EX + "TorsenBiasRatio"
     mods = "differential(frictionModel=WormGear.Types.FrictionModel.TemperatureDependentEfficiency, C_th=200)"

@@ -219,4 +219,7 @@ def test_a_crashing_probe_fails_its_test_and_the_suite_goes_on(exported):
                   timeout=300)
     n = counts(r.stdout.strip().splitlines()[-1])
     assert r.returncode == 1 and n == {"passed": 3, "failed": 3}, r.stdout[-3000:]
-    assert r.stdout.count("the test process crashed") == 3
+    # one crash report per failed probe (the short summary below may repeat it, depending
+    # on the terminal's width)
+    failures = r.stdout.split("short test summary info")[0]
+    assert failures.count("the test process crashed") == 3, failures[-3000:]
