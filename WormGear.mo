@@ -1390,10 +1390,13 @@ friction model.</p></html>"));
       a_d = if lockedMode then 0 else s/unitInertia;
       P_loss = p_mesh_L*(f_L - 1) + p_mesh_R*(f_R - 1) + 2*(mu_SC + mu_WC*R_WG^2)*w_d^2;
 
-      // stick/slip: unlock when the reserve is used up, lock when the slip reaches zero
+      // stick/slip: unlock when the reserve is used up, lock when the slip reaches zero while
+      // slowing down (a_d against the slip: an unlock leaves the integrator's residue of w_d,
+      // of either sign, in a slip that speeds up; without this test a residue against the
+      // new direction relocks at once, and the lock and unlock alternate in one event)
       when lockReserve < 0 then
         slipDirection = Functions.unlockDirection(tau_SL, tau_SR, eta_GW_eff, Functions.drivenFactor(eta_WG_eff));
-      elsewhen pre(slipDirection) <> 0 and w_d*pre(slipDirection) < 0 then
+      elsewhen pre(slipDirection) <> 0 and w_d*pre(slipDirection) < 0 and a_d*pre(slipDirection) < 0 then
         slipDirection = 0;
       end when;
     end PartialTorsenT1;

@@ -210,6 +210,29 @@ def test_the_exported_fmus_pass_the_physics_parameter_and_crosscheck_suites(expo
     assert skips and all("FMI 3.0" in m or "feature of the native build" in m for m in skips), skips
 
 
+# omc 1.17's FMUs return stale values from fmi2GetReal after fmi2SetContinuousStates
+# (outputs the derivatives do not need, such as E_kin): their finding, which the energy
+# check of the near-locking run sees too
+OMC_STALE_OUTPUTS = {
+    "test_near_locking_torsen_locks_below_and_slips_at_its_bias[fmi2-ModelExchange]",
+    "test_outputs_follow_the_states_after_the_derivatives[fmi2-WormDrive]",
+    "test_outputs_follow_the_states_after_the_derivatives[fmi2-TorsenT1]",
+}
+
+
+def test_the_exported_fmus_go_through_the_stick_slip_regime(exported):
+    """The self-locking suite on omc's FMUs: no test hangs or crashes (the unlock of a
+    near-locking Torsen once cycled lock and unlock in one event there), and the only
+    failures are omc's stale outputs."""
+    out, _ = exported
+    r = run_suite(["tests/test_self_locking.py"], out, timeout=900)
+    assert "the test process hung" not in r.stdout and "the test process crashed" not in r.stdout, \
+        r.stdout[-3000:]
+    failed = set(re.findall(r"^FAILED tests/test_self_locking.py::(\S+)", r.stdout, re.M))
+    assert failed == OMC_STALE_OUTPUTS, r.stdout[-3000:]
+    assert counts(r.stdout.strip().splitlines()[-1]).get("passed", 0) >= 15
+
+
 def test_a_crashing_probe_fails_its_test_and_the_suite_goes_on(exported):
     """omc's FMUs dereference a NULL instance (a misuse probe): each probe of a foreign FMU
     runs in its own process, so the crash is that test's failure and the session reports

@@ -244,28 +244,85 @@ def derivatives(inst, t, x, u):
     return bytes(dx)
 
 
+# a state point and two input sets per FMU; the states by the native FMU's names
 CASES = {
-    "SunPlanetWormGear": (dict(frictionModel=3), [300.0, 1.0, 2.0],
+    "SunPlanetWormGear": (dict(frictionModel=3), dict(T=300.0, E_loss=1.0, E_heat=2.0),
                           [dict(w_P=50.0, w_C=1.0, tau_S=-20.0, Q_flow=1.0),
                            dict(w_P=-3.0, w_C=0.0, tau_S=5.0, Q_flow=0.0)]),
-    "WormDrive": (dict(eta_WG=0.45, eta_GW=-0.22, J_S=0.5), [0.1, 1.0, 293.15, 0.0, 0.0, 0.0],
+    "WormDrive": (dict(eta_WG=0.45, eta_GW=-0.22, J_S=0.5),
+                  dict(phi_S=0.1, w_S=1.0, T=293.15, E_loss=0.0, E_heat=0.0, W_in=0.0),
                   [dict(tau_worm=0.0, tau_sun=0.23362), dict(tau_worm=5.0, tau_sun=-40.0)]),
-    "TorsenT1": (dict(eta_GW=0.3, p_th=0.01), [5.0, 1e-4, 293.15, 0.0, 0.0, 0.0],
+    "TorsenT1": (dict(eta_GW=0.3, p_th=0.01),
+                 dict(w_C=5.0, w_d=1e-4, T=293.15, E_loss=0.0, E_heat=0.0, W_in=0.0),
                  [dict(tau_case=2000.0, tau_left=-900.0, tau_right=-1000.0),
                   dict(tau_case=-50.0, tau_left=300.0, tau_right=-250.0)]),
 }
+# another tool names its states after its own components (OpenModelica: gear.T,
+# differential.w_d, _D_outputAlias_E_loss; the Torsen twin's torque-drive case speed w_Ct)
+FOREIGN_STATE_NAMES = {"w_Ct": "w_C"}
+
+
+def state_vector(inst, path, named: dict) -> list[float]:
+    """The FMU's continuous states at the point `named` gives by the native names; states
+    of another tool that have no native counterpart keep their values after initialization."""
+    md = read_model_description(path)
+    names = [d.variable.derivative.name for d in md.derivatives]
+    if is_native(path):
+        assert names == list(named), names
+        return list(named.values())
+    nx = len(names)
+    x = (ctypes.c_double * nx)()
+    inst.fmu.getContinuousStates(x, nx)
+    out = list(x)
+    for i, name in enumerate(names):
+        short = name.removeprefix("_D_outputAlias_").rsplit(".", 1)[-1]
+        short = FOREIGN_STATE_NAMES.get(short, short)
+        if short in named:
+            out[i] = named[short]
+    return out
 
 
 @pytest.mark.parametrize("name", list(CASES))
 def test_derivatives_do_not_depend_on_the_history(fmu_paths, name):
-    start, x, (u, other) = CASES[name]
+    start, point, (u, other) = CASES[name]
     with me_instance(fmu_paths[name], start, u) as inst:
+        x = state_vector(inst, fmu_paths[name], point)
         first = derivatives(inst, 0.0, x, u)
         for k in range(20):   # wander elsewhere: other states and inputs
             derivatives(inst, 0.1 * k, [v * (1 + 0.3 * k) + k for v in x], other)
-        assert derivatives(inst, 0.0, x, u) == first
+        again = derivatives(inst, 0.0, x, u)
     with me_instance(fmu_paths[name], start, other) as fresh:
-        assert derivatives(fresh, 0.0, x, u) == first
+        elsewhere = derivatives(fresh, 0.0, x, u)
+    if is_native(fmu_paths[name]):   # ours solves the mesh in closed form: bit for bit
+        assert again == first and elsewhere == first
+    else:                            # another tool may iterate from its last solution
+        for d in (again, elsewhere):
+            np.testing.assert_allclose(np.frombuffer(d), np.frombuffer(first), rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["WormDrive", "TorsenT1"])
+def test_outputs_follow_the_states_after_the_derivatives(fmu_paths, name):
+    """FMI 2.0/3.0: after fmi2SetContinuousStates, fmi2GetReal returns the values of the new
+    state, whether or not the host asked for the derivatives first (an integrator always
+    does). E_kin is a function of the speed states only."""
+    start, point, (u, _) = CASES[name]
+    moved = {k: (2.0 * v + 3.0 if k.startswith("w") else v) for k, v in point.items()}
+
+    def at_new_instance(named):   # E_kin of a state, read before any derivatives
+        with me_instance(fmu_paths[name], start, u) as fresh:
+            x = state_vector(fresh, fmu_paths[name], named)
+            fresh.fmu.setTime(0.0)
+            fresh.fmu.setContinuousStates((ctypes.c_double * len(x))(*x), len(x))
+            return fresh.get("E_kin")
+
+    expected = [at_new_instance(point), at_new_instance(moved)]
+    assert expected[0] != expected[1]
+    with me_instance(fmu_paths[name], start, u) as inst:
+        after = []
+        for named in (point, moved):
+            derivatives(inst, 0.0, state_vector(inst, fmu_paths[name], named), u)
+            after.append(inst.get("E_kin"))
+    assert after == expected, f"E_kin after the derivatives {after}, of the states {expected}"
 
 
 def test_model_exchange_discards_a_point_without_solution(fmu_paths):
