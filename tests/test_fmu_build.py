@@ -1,4 +1,5 @@
 """The FMU archives: contents, the declaration-generated interface, rebuilding from sources."""
+import os
 import re
 import shutil
 import subprocess
@@ -80,3 +81,19 @@ def test_openmodelica_build_fails_clearly_without_omc(tmp_path, monkeypatch):
                         "--out", str(tmp_path)], capture_output=True, text=True)
     assert r.returncode != 0
     assert "omc" in r.stderr and "not on PATH" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_a_cross_compiler_without_its_c_library_is_left_out_or_named(tmp_path, monkeypatch):
+    """gcc-aarch64-linux-gnu without libc6-dev-arm64-cross (a recommends): the default build
+    leaves the platform out; asked for by name, it is an error that names the package."""
+    fake = tmp_path / "aarch64-linux-gnu-gcc"
+    fake.write_text("#!/bin/sh\necho 'fatal error: bits/libc-header-start.h: No such file or directory' >&2\nexit 1\n")
+    fake.chmod(0o755)
+    monkeypatch.setenv("PATH", f"{tmp_path}:{os.environ['PATH']}")
+    fmubuild._compiler_works.cache_clear()
+    try:
+        assert "aarch64-linux" not in {p.folder for p in fmubuild.platforms()}
+        with pytest.raises(fmubuild.DeclarationError, match="libc6-dev-arm64-cross"):
+            fmubuild.platforms(["aarch64-linux"])
+    finally:
+        fmubuild._compiler_works.cache_clear()

@@ -106,6 +106,10 @@ def drivers(tmp_path_factory):
         if missing:
             built[folder] = f"{', '.join(missing)} not installed"
             continue
+        cross = {q.folder: q for q in fmubuild.CROSS_PLATFORMS}.get(folder)
+        if cross is not None and not cross.available():
+            built[folder] = f"{p['cc']} cannot build with its C library headers"
+            continue
         exe = work / p["exe"]
         cmd = [p["cc"], "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror",
                f'-DFMU_HOST_PLATFORM="{folder}"', "-I", str(HOST),
@@ -144,8 +148,8 @@ def test_binary_matches_linux64(unzipped, drivers, folder, name, index, mode):
     kind, h, n = mode
     binaries = unzipped[name] / "binaries"
     if not (binaries / folder).is_dir():
-        pytest.skip(f"the FMU has no {folder} binaries (its cross compiler was not installed "
-                    "when it was built)")
+        pytest.skip(f"the FMU has no {folder} binaries (its cross compiler, or the compiler's "
+                    "C library headers, were not installed when it was built)")
     ref = run(drivers, "linux64", unzipped[name], name, kind, h, n, sc)
     got = run(drivers, folder, unzipped[name], name, kind, h, n, sc)
     assert got.shape == ref.shape

@@ -12,11 +12,13 @@ from __future__ import annotations
 
 import concurrent.futures
 import dataclasses
+import functools
 import datetime
 import os
 import shutil
 import subprocess
 import sys
+import tempfile
 import time
 import tomllib
 import zipfile
@@ -565,8 +567,26 @@ class Platform:
     def cc(self) -> str:
         return self.compiler or os.environ.get("CC", "cc")
 
-    def available(self) -> bool:
+    def installed(self) -> bool:
         return shutil.which(self.cc()) is not None
+
+    def available(self) -> bool:
+        """The compiler is installed and builds a shared library with the C library headers
+        (a cross compiler may lack them: Debian's recommends libc6-dev-arm64-cross)."""
+        return self.installed() and _compiler_works(self.cc(), self.suffix, self.flags)
+
+
+@functools.lru_cache(maxsize=None)
+def _compiler_works(cc: str, suffix: str, flags: tuple) -> bool:
+    with tempfile.TemporaryDirectory(prefix="wormgear-cc-") as tmp:
+        src = Path(tmp) / "probe.c"
+        src.write_text("#include <math.h>\n#include <stdlib.h>\n#include <string.h>\n"
+                       "double probe(double x) { return sqrt(x) + (double)strlen(\"x\"); }\n")
+        cmd = [cc, "-std=c99", "-shared", *flags, str(src), "-o", str(Path(tmp) / f"probe{suffix}"), "-lm"]
+        try:
+            return subprocess.run(cmd, capture_output=True, timeout=120).returncode == 0
+        except (OSError, subprocess.TimeoutExpired):
+            return False
 
 
 # linux64 and win64 are FMI 2.0 platform names; for 64-bit ARM Linux, which FMI 2.0 does
@@ -596,9 +616,13 @@ def platforms(names=None) -> list:
     for n in names:
         if n not in known:
             raise DeclarationError(f"unknown platform {n!r}: choose from {', '.join(known)}")
-        if not known[n].available():
+        if not known[n].installed():
             raise DeclarationError(f"platform {n}: the compiler {known[n].cc()} is not installed "
                                    f"(e.g. apt-get install {'gcc-mingw-w64-x86-64' if n == 'win64' else 'gcc-aarch64-linux-gnu'})")
+        if not known[n].available():
+            raise DeclarationError(f"platform {n}: the compiler {known[n].cc()} cannot build a shared "
+                                   f"library with the C library headers (e.g. apt-get install "
+                                   f"{'mingw-w64-x86-64-dev' if n == 'win64' else 'libc6-dev-arm64-cross'})")
         out.append(known[n])
     return out
 
