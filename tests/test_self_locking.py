@@ -316,7 +316,7 @@ def test_outputs_follow_the_states_after_the_derivatives(fmu_paths, name):
             return fresh.get("E_kin")
 
     expected = [at_new_instance(point), at_new_instance(moved)]
-    assert expected[0] != expected[1]
+    assert expected[0] != expected[1], f"E_kin {expected} does not follow the speed states"
     with me_instance(fmu_paths[name], start, u) as inst:
         after = []
         for named in (point, moved):

@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import concurrent.futures
 import dataclasses
-import functools
 import datetime
+import functools
 import os
 import shutil
 import subprocess
