@@ -9,6 +9,7 @@ with Co-Simulation; a trial point without a solution is discarded, not an error.
 from __future__ import annotations
 
 import ctypes
+import functools
 import math
 
 import fmpy
@@ -262,11 +263,15 @@ CASES = {
 FOREIGN_STATE_NAMES = {"w_Ct": "w_C"}
 
 
+@functools.lru_cache(maxsize=None)
+def state_names(path) -> tuple:
+    return tuple(d.variable.derivative.name for d in read_model_description(path).derivatives)
+
+
 def state_vector(inst, path, named: dict) -> list[float]:
     """The FMU's continuous states at the point `named` gives by the native names; states
     of another tool that have no native counterpart keep their values after initialization."""
-    md = read_model_description(path)
-    names = [d.variable.derivative.name for d in md.derivatives]
+    names = list(state_names(path))
     if is_native(path):
         assert names == list(named), names
         return list(named.values())
