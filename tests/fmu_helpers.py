@@ -4,7 +4,7 @@ from __future__ import annotations
 import functools
 import shutil
 import tempfile
-from ctypes import byref
+from ctypes import byref, c_double
 
 import numpy as np
 import pytest
@@ -251,3 +251,79 @@ def cleanup() -> None:
     for unzipdir, _ in Instance._unzipped.values():
         shutil.rmtree(unzipdir, ignore_errors=True)
     Instance._unzipped.clear()
+
+
+def model_exchange_continuous(fmu_path: str, start_values: dict, inputs, stop_time: float,
+                              grid_step: float, outputs: list[str], rtol: float = 1e-8,
+                              input_events: tuple = ()) -> dict:
+    """Model Exchange as a careful host runs it, unlike fmpy: the inputs (a function
+    t -> dict, right-continuous) set at every derivative evaluation, scipy's Radau between
+    events, fmi2CompletedIntegratorStep after every accepted step, the event iteration and
+    an integrator restart wherever the FMU asks, and at the input_events (times where the
+    inputs jump: the host integrates up to them and sets the new values in event mode).
+    Outputs interpolated onto the grid; "events" lists the times of the FMU's step events."""
+    from scipy.integrate import Radau
+
+    with Instance(fmu_path, "ME", start_values) as inst:
+        f, nx = inst.fmu, inst.md.numberOfContinuousStates
+        x_buf, dx_buf = (c_double * nx)(), (c_double * nx)()
+        get_dx = f.getContinuousStateDerivatives if inst.fmi3 else f.getDerivatives
+        nominal = (c_double * nx)()
+        inst.set(inputs(0.0))
+        inst.initialize()
+        f.getNominalsOfContinuousStates(nominal, nx)
+
+        def at(t, x):
+            f.setTime(t)
+            inst.set(inputs(min(t, left_of)))   # the values before a jump, up to it
+            x_buf[:] = list(x)
+            f.setContinuousStates(x_buf, nx)
+
+        def rhs(t, x):
+            at(t, x)
+            get_dx(dx_buf, nx)
+            return np.array(dx_buf[:])
+
+        def event_iteration(new_inputs=None):
+            f.enterEventMode()
+            if new_inputs is not None:
+                inst.set(new_inputs)
+            while (f.updateDiscreteStates() if inst.fmi3 else f.newDiscreteStates())[0]:
+                pass
+            f.enterContinuousTimeMode()
+            f.getContinuousStates(x_buf, nx)
+            return np.array(x_buf[:])
+
+        t = 0.0
+        f.getContinuousStates(x_buf, nx)
+        x = np.array(x_buf[:])
+        rows = [(t, *np.atleast_1d(inst.get(*outputs)))]
+        events = []
+        jumps = sorted(te for te in input_events if 0.0 < te < stop_time)
+        while t < stop_time:
+            t_end = next((te for te in jumps if te > t), stop_time)
+            left_of = np.nextafter(t_end, 0.0) if t_end < stop_time else stop_time
+            solver = Radau(rhs, t, x, t_end, rtol=rtol, atol=rtol * np.array(nominal[:]), max_step=grid_step)
+            while solver.status == "running":
+                solver.step()
+                t, x = solver.t, solver.y
+                at(t, x)
+                enter_event_mode = f.completedIntegratorStep()[0]
+                if enter_event_mode:
+                    x = event_iteration()
+                    events.append(t)
+                rows.append((t, *np.atleast_1d(inst.get(*outputs))))
+                if enter_event_mode:
+                    break
+            if solver.status == "failed":
+                raise RuntimeError(f"Radau failed at t = {t}: {solver.message}")
+            if solver.status == "finished" and t_end < stop_time:
+                x = event_iteration(inputs(t_end))        # an input event at t_end
+                rows.append((t, *np.atleast_1d(inst.get(*outputs))))
+    a = np.array(rows)
+    keep = np.r_[np.diff(a[:, 0]) > 0, True]   # the last row of each time (after an event)
+    a = a[keep]
+    grid = np.arange(int(round(stop_time / grid_step)) + 1) * grid_step
+    res = {"time": grid, "events": events}
+    res.update({name: np.interp(grid, a[:, 0], a[:, i + 1]) for i, name in enumerate(outputs)})
+    return res

@@ -145,16 +145,14 @@ def test_model_exchange_events_and_counts(fmu3_paths):
         inst.initialize()
         n = c_size_t()
         assert inst.fmu.dll.fmi3GetNumberOfEventIndicators(inst.fmu.component, byref(n)) == OK
-        assert n.value == 1
+        assert n.value == 0       # the modes switch by step events (test_model_exchange.py)
         assert inst.fmu.dll.fmi3GetNumberOfContinuousStates(inst.fmu.component, byref(n)) == OK
         assert n.value == 6
-        z = (ctypes.c_double * 1)()
-        inst.fmu.getEventIndicators(z, 1)
-        assert z[0] > 0 and inst.get("locked") == 1          # locked, with friction in reserve
-        # the grip fades: the reserve goes negative, the event switches to slipping
+        assert inst.get("mode_indicator") > 0 and inst.get("locked") == 1   # friction in reserve
+        # the grip fades: the reserve goes negative, a step event switches to slipping
         inst.set(dict(tau_left=-2.0))
-        inst.fmu.getEventIndicators(z, 1)
-        assert z[0] < 0
+        assert inst.get("mode_indicator") < 0
+        assert inst.fmu.completedIntegratorStep()[0]
         inst.fmu.enterEventMode()
         inst.fmu.updateDiscreteStates()
         inst.fmu.enterContinuousTimeMode()

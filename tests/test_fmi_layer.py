@@ -1084,6 +1084,8 @@ PROBE_DATA_H = r"""
 #define INSTANTIATION_TOKEN "%GUID%"
 #define NX 4
 #define NZ 0
+#define NZ_DECLARED 0
+#define N_REAL_INPUTS 1
 #define N_VARIABLES 18
 typedef struct {
     double u; double k; int mode; double limit; int flag; int count; double c2;
@@ -1116,6 +1118,7 @@ const VariableInfo MODEL_VARIABLES[N_VARIABLES] = {
     {"pi", 16, VT_REAL, CA_OUTPUT, VA_CONSTANT, AT(pi), 0, 0},
     {"n_eval", 17, VT_INTEGER, CA_OUTPUT, VA_DISCRETE, AT(n_eval), 0, 0},
 };
+const size_t MODEL_REAL_INPUTS[N_REAL_INPUTS] = { AT(u) };
 void model_set_start_values(ModelData *m)
 {
     memset(m, 0, sizeof(*m));

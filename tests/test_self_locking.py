@@ -53,6 +53,12 @@ def energy_residual(r):
     return np.abs(r["W_in"] - r["E_loss"] - (r["E_kin"] - r["E_kin"][0])).max()
 
 
+# The energy bookkeeping states (W_in, E_loss: nominal 1000 J) get CVode's absolute
+# tolerance rtol*1000 J per step; fmpy's ME restarts CVode at every output point of a ramp
+# (a step event for the changed inputs), so closing the balance to 1e-6 takes rtol 1e-10.
+ENERGY_RTOL = dict(relative_tolerance=1e-10)
+
+
 # --------------------------------------------------------------------------- locked Torsen
 
 @pytest.mark.parametrize("kind", ["CoSimulation", "ModelExchange"])
@@ -63,7 +69,7 @@ def energy_residual(r):
 ], ids=["eta_GW=-0.1", "eta_GW=-1", "geometry-3deg"])
 def test_self_locking_torsen_is_a_solid_axle_in_drive_and_coast(fmu_paths, kind, efficiency):
     sv = dict(SPLIT, p_th=1.0, **efficiency)
-    r = run(fmu_paths["TorsenT1"], kind, sv, stepped_inputs())
+    r = run(fmu_paths["TorsenT1"], kind, sv, stepped_inputs(), **ENERGY_RTOL)
     assert np.all(r["locked"])
     assert np.abs(r["w_L"] - r["w_R"]).max() == 0.0
     # the axles move: drive accelerates them, the brake in coast slows them
@@ -108,7 +114,7 @@ def test_near_locking_torsen_locks_below_and_slips_at_its_bias(fmu_paths, kind):
                     (0.5, 500.0, -5.0, -200.0), (1.0, 500.0, -5.0, -200.0)],
                    dtype=[("time", float), ("tau_case", float), ("tau_left", float),
                           ("tau_right", float)])
-    r = run(fmu_paths["TorsenT1"], kind, sv, sig, stop=1.0)
+    r = run(fmu_paths["TorsenT1"], kind, sv, sig, stop=1.0, **ENERGY_RTOL)
     t = r["time"]
     locked_phase = (t > 0.02) & (t < 0.5)
     assert np.all(r["locked"][locked_phase]) and np.all(r["w_d"][locked_phase] == 0.0)
@@ -359,7 +365,8 @@ def test_default_experiment_and_nominals(fmu_paths):
         states = [d.variable.derivative for d in md.derivatives]
         assert states and all(s.nominal is not None for s in states), name
     md = read_model_description(fmu_paths["TorsenT1"])
-    assert md.numberOfEventIndicators == 1
+    # the stick/slip modes switch by step events, not by declared indicators
+    assert md.numberOfEventIndicators == 0 and md.modelExchange.needsCompletedIntegratorStep
 
 
 def right_limits(signal):

@@ -47,6 +47,9 @@ void model_error(ModelEnv *env, const char *format, ...)
 extern const VariableInfo MODEL_VARIABLES[];
 void model_set_start_values(ModelData *m);
 
+/* Generated: the byte offsets inside ModelData of the N_REAL_INPUTS Real inputs. */
+extern const size_t MODEL_REAL_INPUTS[];
+
 /* Generated: the NX continuous states in declaration order. */
 void model_get_states(const ModelData *m, double x[]);
 void model_set_states(ModelData *m, const double x[]);
@@ -71,9 +74,12 @@ int model_evaluate_trial(ModelEnv *env, ModelData *m);
 int model_derivatives_state_free(const ModelData *m);
 
 /*
- * Hybrid models (NZ > 0 event indicators, declared in model.toml). Between events the
+ * Hybrid models (NZ > 0 mode indicators, declared in model.toml). Between events the
  * discrete fields of ModelData (modes) are frozen; the indicators are continuous there
- * and an event is due where one of them changes sign.
+ * and an event is due where one of them changes sign. Every indicator is >= 0 while the
+ * current mode is valid, so z < 0 means the mode has become inconsistent with the states
+ * and inputs (Model Exchange requests a step event then, whether or not the indicators are
+ * declared to the host: NZ_DECLARED is NZ or 0).
  *   model_event_indicators: the NZ indicators (valid after model_evaluate);
  *   model_event_update: at an event (and after initialization) make the discrete fields
  *     consistent with the states and inputs; may reset states. Returns 1 if it changed a

@@ -110,7 +110,7 @@ static const char *const wgl_category_names[WGL_N_CATEGORIES] = {
 
 #define WGL_INSTANCE_MAGIC 0x57474931u   /* "WGI1" */
 #define WGL_STATE_MAGIC    0x57475331u   /* "WGS1" */
-#define WGL_SERIAL_VERSION 2u
+#define WGL_SERIAL_VERSION 3u
 
 /* The value part of an instance: everything that determines its future, and nothing else.
  * An FMU state is a copy of exactly this. */
@@ -125,6 +125,12 @@ typedef struct {
     double last_successful_time;  /* Co-Simulation: end of the last completed step */
     double h_hint;                /* Co-Simulation: the integrator's next step proposal */
     ModelData data;
+    /* Model Exchange: the Real inputs when the current integrator step began, and whether
+     * the integrator's evaluations within it saw them change (a host that sets inputs
+     * continuously) or not (a host that holds them and changes them between steps) */
+    double step_inputs[N_REAL_INPUTS > 0 ? N_REAL_INPUTS : 1];
+    int inputs_varied;
+    int restart_due;              /* a step event for an input jump awaits its event update */
 } WglValues;
 
 struct ModelEnv {
@@ -343,6 +349,27 @@ static fmi2Status wgl_model_discarded(ModelEnv *inst, const char *fn)
 
 /* Bring every output, local and derivative up to date (lazy evaluation). The model is
  * never evaluated with parameters that have not passed model_validate. */
+/* 1 if a Real input differs from its value when the current integrator step began. */
+static int wgl_inputs_moved(const WglValues *v)
+{
+    int i;
+    for (i = 0; i < N_REAL_INPUTS; i++) {
+        const double u = *(const double *)((const char *)&v->data + MODEL_REAL_INPUTS[i]);
+        if (u != v->step_inputs[i]) return 1;
+    }
+    return 0;
+}
+
+/* A new integrator step begins (after an event, or a completed step) with these inputs. */
+static void wgl_begin_integrator_step(WglValues *v)
+{
+    int i;
+    for (i = 0; i < N_REAL_INPUTS; i++) {
+        v->step_inputs[i] = *(const double *)((const char *)&v->data + MODEL_REAL_INPUTS[i]);
+    }
+    v->inputs_varied = 0;
+}
+
 static fmi2Status wgl_update(ModelEnv *inst, const char *fn)
 {
     if (!inst->v.params_valid) {
@@ -357,6 +384,9 @@ static fmi2Status wgl_update(ModelEnv *inst, const char *fn)
         if (model_initialize(inst, &inst->v.data) != 0) {
             return wgl_model_failed(inst, fn, "the model could not be initialized");
         }
+    }
+    if ((inst->v.mode & WGL_CONTINUOUS_TIME) && !inst->v.inputs_varied) {
+        inst->v.inputs_varied = wgl_inputs_moved(&inst->v);
     }
     if (model_evaluate(inst, &inst->v.data) != 0) {
         if (inst->v.mode & (WGL_EVENT_MODE | WGL_CONTINUOUS_TIME)) {
@@ -1123,14 +1153,20 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo)
     {
         /* the modes follow from the states and inputs at once: one update settles them */
         double before[NX > 0 ? NX : 1], after[NX > 0 ? NX : 1];
-        int changed, i;
+        int changed, mode_changed, i;
         model_get_states(&inst->v.data, before);
-        if (model_event_update(inst, &inst->v.data) < 0) {
+        mode_changed = model_event_update(inst, &inst->v.data);
+        if (mode_changed < 0) {
             return wgl_model_failed(inst, "fmi2NewDiscreteStates", "the modes could not be updated");
         }
         model_get_states(&inst->v.data, after);
         changed = 0;
         for (i = 0; i < NX; i++) changed |= (before[i] != after[i]);
+        /* The right-hand side jumped (a new mode, inputs that changed since the integrator
+         * step began): say so as changed state values, the signal on which every host
+         * reinitializes its integrator (some restart on nothing else). */
+        if (mode_changed || inst->v.restart_due || wgl_inputs_moved(&inst->v)) changed = 1;
+        inst->v.restart_due = 0;
         inst->v.dirty = 1;
         eventInfo->newDiscreteStatesNeeded = fmi2False;
         eventInfo->terminateSimulation = fmi2False;
@@ -1139,8 +1175,8 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo)
         eventInfo->nextEventTimeDefined = fmi2False;
         eventInfo->nextEventTime = 0.0;
         if (changed) {
-            wgl_log(inst, fmi2OK, WGL_LOG_EVENTS, "fmi2NewDiscreteStates: the continuous states "
-                    "changed at t = %.17g.", inst->v.time);
+            wgl_log(inst, fmi2OK, WGL_LOG_EVENTS, "fmi2NewDiscreteStates: the states, the mode "
+                    "or the inputs changed at t = %.17g: restart the integrator.", inst->v.time);
         }
     }
     return fmi2OK;
@@ -1150,11 +1186,25 @@ fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c)
 {
     WGL_BEGIN("fmi2EnterContinuousTimeMode", WGL_EVENT_MODE, WGL_FOR_ME);
     inst->v.mode = WGL_CONTINUOUS_TIME;
+    wgl_begin_integrator_step(&inst->v);
     wgl_log(inst, fmi2OK, WGL_LOG_EVENTS, "Entered continuous-time mode at t = %.17g.",
             inst->v.time);
     return fmi2OK;
 }
 
+/*
+ * Step events: the FMU asks for event mode (hosts restart their integrator there) when
+ *  - the inputs jumped: the integrator's evaluations within the step all saw the inputs
+ *    the step began with, and now they differ (a host that holds its inputs between
+ *    communication points, as fmpy and fmusim do: without a restart, an implicit multistep
+ *    integrator carries the old inputs' history across the jump); a host that sets its
+ *    inputs at every evaluation never triggers this;
+ *  - the current mode is no longer consistent (a mode indicator < 0): a lock whose friction
+ *    reserve is used up, a slip past zero. This is how the modes switch in Model Exchange
+ *    when the indicators are not declared, and it also catches a mode that leaves its
+ *    indicator's boundary at once (a lock reserve that starts at exactly 0 and falls),
+ *    which no host could detect as a sign change.
+ */
 fmi2Status fmi2CompletedIntegratorStep(fmi2Component c,
                                        fmi2Boolean noSetFMUStatePriorToCurrentPoint,
                                        fmi2Boolean *enterEventMode,
@@ -1162,13 +1212,33 @@ fmi2Status fmi2CompletedIntegratorStep(fmi2Component c,
 {
     (void)noSetFMUStatePriorToCurrentPoint;
     {
-        WGL_BEGIN("fmi2CompletedIntegratorStep", WGL_CONTINUOUS_TIME, WGL_FOR_ME);
+        static const char fn[] = "fmi2CompletedIntegratorStep";
+        int jumped, inconsistent = 0;
+        fmi2Status status;
+        WGL_BEGIN(fn, WGL_CONTINUOUS_TIME, WGL_FOR_ME);
         if (enterEventMode == NULL || terminateSimulation == NULL) {
             return wgl_error(inst, "fmi2CompletedIntegratorStep: enterEventMode and "
                              "terminateSimulation must not be NULL.");
         }
         *enterEventMode = fmi2False;
         *terminateSimulation = fmi2False;
+        jumped = !inst->v.inputs_varied && wgl_inputs_moved(&inst->v);
+        status = wgl_update(inst, fn);
+        if (status != fmi2OK) return status;
+        if (NZ > 0) {
+            double z[NZ > 0 ? NZ : 1];
+            int i;
+            model_event_indicators(&inst->v.data, z);
+            for (i = 0; i < NZ; i++) inconsistent |= (z[i] < 0.0);
+        }
+        wgl_begin_integrator_step(&inst->v);
+        if (jumped || inconsistent) {
+            *enterEventMode = fmi2True;
+            inst->v.restart_due = 1;
+            wgl_log(inst, fmi2OK, WGL_LOG_EVENTS, "%s: step event at t = %.17g (%s).", fn,
+                    inst->v.time, inconsistent ? "the mode no longer holds"
+                                               : "the inputs changed since the step began");
+        }
         return fmi2OK;
     }
 }
@@ -1225,11 +1295,11 @@ fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], s
 {
     fmi2Status status;
     WGL_BEGIN("fmi2GetEventIndicators", WGL_MASK_ME_EVAL, WGL_FOR_ME);
-    if (ni != (size_t)NZ) {
+    if (ni != (size_t)NZ_DECLARED) {
         return wgl_error(inst, "fmi2GetEventIndicators: ni = %lu, but the model has %d event "
-                         "indicators.", (unsigned long)ni, (int)NZ);
+                         "indicators.", (unsigned long)ni, (int)NZ_DECLARED);
     }
-    if (NZ == 0) return fmi2OK;
+    if (NZ_DECLARED == 0) return fmi2OK;
     if (eventIndicators == NULL) {
         return wgl_error(inst, "fmi2GetEventIndicators: the array argument must not be NULL.");
     }

@@ -715,7 +715,7 @@ fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *nEventI
 {
     WG3_BEGIN("fmi3GetNumberOfEventIndicators");
     if (nEventIndicators == NULL) return wg3_error(w, "fmi3GetNumberOfEventIndicators: NULL argument.");
-    *nEventIndicators = NZ;
+    *nEventIndicators = NZ_DECLARED;
     return fmi3OK;
 }
 

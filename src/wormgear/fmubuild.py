@@ -134,12 +134,28 @@ class Declaration:
     stop_time: float
     step_size: float
     tolerance: float
-    nz: int               # number of event indicators (variables with event_indicator = true)
+    nz: int               # mode indicators (variables with event_indicator = true): the
+                          # co-simulation solver locates their sign changes
     enumerations: dict
     scalars: list
     fields: list          # (c_type, field declarator, comment) of the ModelData struct
     states: list          # Scalar of each continuous state, in order
     derivatives: list     # matching der() Scalars
+    # whether Model Exchange hosts get the mode indicators as event indicators; without them
+    # the FMU switches modes by step events (fmi2CompletedIntegratorStep), see fmi2_layer.c
+    declare_event_indicators: bool = True
+
+    @property
+    def nz_declared(self) -> int:
+        return self.nz if self.declare_event_indicators else 0
+
+    @property
+    def real_inputs(self) -> list:
+        return [s for s in self.scalars if s.causality == "input" and s.base_type == "Real"]
+    enumerations: dict
+    scalars: list
+    fields: list          # (c_type, field declarator, comment) of the ModelData struct
+    states: list          # Scalar of each continuous state, in order
 
     @property
     def nx(self) -> int:
@@ -238,7 +254,8 @@ def load_declaration(name: str, models_dir: Path = MODELS_DIR) -> Declaration:
                        float(model.get("stop_time", 1.0)), float(model.get("step_size", 1e-3)),
                        float(model.get("tolerance", 1e-8)),
                        sum(1 for s in scalars if s.event_indicator),
-                       enums, scalars, fields, states, derivatives)
+                       enums, scalars, fields, states, derivatives,
+                       bool(model.get("declare_event_indicators", True)))
 
 
 # --------------------------------------------------------------------------- XML
@@ -292,7 +309,7 @@ def model_description_xml(d: Declaration) -> str:
         f' description={quoteattr(d.description)} version="{VERSION}"'
         f' generationTool="WormGear fmubuild" generationDateAndTime="{now.isoformat().replace("+00:00", "Z")}"'
         ' variableNamingConvention="structured"'
-        f' numberOfEventIndicators="{d.nz}">')
+        f' numberOfEventIndicators="{d.nz_declared}">')
     common = ('canGetAndSetFMUstate="true" canSerializeFMUstate="true"'
               ' providesDirectionalDerivative="false"')
     sources = '<SourceFiles><File name="all.c"/></SourceFiles>'
@@ -377,7 +394,7 @@ def model_description_xml3(d: Declaration) -> str:
         ' variableNamingConvention="structured">')
     common = 'canGetAndSetFMUState="true" canSerializeFMUState="true"'
     out.append(f'  <ModelExchange modelIdentifier="{d.name}" {common}'
-               ' needsCompletedIntegratorStep="false"/>')
+               ' needsCompletedIntegratorStep="true"/>')
     out.append(f'  <CoSimulation modelIdentifier="{d.name}" {common}'
                ' canHandleVariableCommunicationStepSize="true" hasEventMode="false"/>')
     out += unit_definitions_xml(d)
@@ -421,7 +438,7 @@ def model_description_xml3(d: Declaration) -> str:
                 or s.causality == "calculatedParameter" or s.derivative_of is not None):
             out.append(f'    <InitialUnknown valueReference="{vr_of[id(s)]}"/>')
     for s in d.scalars:
-        if s.event_indicator:
+        if s.event_indicator and d.declare_event_indicators:
             out.append(f'    <EventIndicator valueReference="{vr_of[id(s)]}"/>')
     out.append("  </ModelStructure>")
     out.append("</fmiModelDescription>")
@@ -457,6 +474,8 @@ def model_data_h(d: Declaration) -> str:
            f'#define INSTANTIATION_TOKEN "{d.guid}"',
            f"#define NX {d.nx}",
            f"#define NZ {d.nz}",
+           f"#define NZ_DECLARED {d.nz_declared}",
+           f"#define N_REAL_INPUTS {len(d.real_inputs)}",
            f"#define N_VARIABLES {len(d.scalars)}", ""]
     for e in d.enumerations.values():
         lits = ", ".join(f"{e.short}_{lit} = {i}" for i, (lit, _) in enumerate(e.items, start=1))
@@ -484,6 +503,8 @@ def model_data_c(d: Declaration) -> str:
         out.append(f'    {{"{s.name}", {vr}, {VT[s.base_type]}, {CAUSALITY[s.causality]}, '
                    f"{VARIABILITY[s.variability]}, {offset}, {int(s.is_state)}, "
                    f"{int(s.derivative_of is not None)}}},")
+    out += ["};", "", "const size_t MODEL_REAL_INPUTS[N_REAL_INPUTS > 0 ? N_REAL_INPUTS : 1] = {"]
+    out += [f"    offsetof(ModelData, {s.field})," for s in d.real_inputs] or ["    0"]
     out += ["};", "", "void model_set_start_values(ModelData *m)", "{",
             "    memset(m, 0, sizeof(*m));"]
     for s in d.scalars:
