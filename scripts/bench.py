@@ -577,8 +577,37 @@ def stiff(exe: dict, models: dict, sizes: Sizes, work: Path) -> dict:
                                           res[k]) for k in case.compare}, ref, case.compare)
             rows.append(dict(peer=label, wall_s=timing["wall"], cpu_s=timing["cpu"],
                              deviation=dev, note=note))
+        rows += ramped_model_exchange(case, m, h, tol, runs)
         out[case.key] = dict(title=case.title, fmu=case.fmu, rows=rows)
     return out
+
+
+RAMP_S = 0.2    # the ramped variants: every input rises from 0 to its value in 0.2 s
+
+
+def ramped_model_exchange(case, m, h: float, tol: float, runs: int) -> list:
+    """The same case with its inputs ramped from 0 as a table (how scenarios give them),
+    through fmpy's ME at the declared tolerance, against fmpy's CS with the same table
+    (both hold the inputs over each output interval)."""
+    from fmpy import simulate_fmu
+    names = list(case.inputs)
+    table = np.array([(0.0, *[0.0] * len(names)), (RAMP_S, *case.inputs.values()),
+                      (1.0, *case.inputs.values())],
+                     dtype=[("time", float)] + [(n, float) for n in names])
+
+    def run(fmi_type):
+        r = simulate_fmu(str(m.dir), fmi_type=fmi_type, start_values=case.params, input=table,
+                         stop_time=1.0, output_interval=h, output=case.compare)
+        return r[np.r_[np.diff(r["time"]) > 0, True]]   # the row after an event
+    log(f"stiff {case.key}: fmpy ME, inputs ramped")
+    reference = run("CoSimulation")
+    run("ModelExchange")
+    timing, res = timed(lambda: run("ModelExchange"), runs)
+    dev = deviation({k: res[k] for k in case.compare}, {k: reference[k] for k in case.compare},
+                    case.compare)
+    return [dict(peer=f"fmpy simulate_fmu ME, inputs ramped from 0 in {RAMP_S:g} s",
+                 wall_s=timing["wall"], cpu_s=timing["cpu"], deviation=dev,
+                 note=f"CVode at {tol:g}; deviation to fmpy CS with the same input table")]
 
 
 def sweep(exe: dict, models: dict, sizes: Sizes) -> dict:

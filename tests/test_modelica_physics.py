@@ -508,3 +508,46 @@ def test_the_heat_port_is_a_choice_for_every_friction_model():
     want = np.interp(300.0, [253.15, 293.15, 373.15], [0.6, 0.8, 0.9])
     np.testing.assert_allclose(r["gear.eta_WG_eff"], want, rtol=1e-14)
     assert np.min(r["gear.P_loss"]) > 1.0
+
+
+# A near-locking Torsen (bias 1/(0.5*0.15) = 13.3) from rest, all torques ramping from 0 in
+# 0.5 s to a split the lock cannot hold (19.6): the lock reserve starts at exactly zero and
+# falls at once. The FMU's Model Exchange must slip like this (tests/test_model_exchange.py).
+RAMPED_NEAR_LOCKING_TORSEN = """
+model {name} "A lock that must fail from a zero reserve"
+  WormGear.Components.TorsenT1 differential(ratio=4, eta_WG=0.5, eta_GW=0.15, mu_WC=0.002,
+    mu_SC=0.01);
+  WormGear.Components.Inertia caseInertia(J=0.05, phi(start=0, fixed=true), w(start=0, fixed=true));
+  WormGear.Components.Inertia leftAxle(J=1.2, phi(start=0, fixed=true), w(start=0, fixed=true));
+  WormGear.Components.Inertia rightAxle(J=60);
+  WormGear.Sources.Torque caseTorque(tau=2000*min(time/0.5, 1));
+  WormGear.Sources.Torque leftLoad(tau=-60*min(time/0.5, 1));
+  WormGear.Sources.Torque rightLoad(tau=-50*min(time/0.5, 1));
+equation
+  connect(caseTorque.flange, caseInertia.flange_a);
+  connect(caseInertia.flange_b, differential.housing);
+  connect(leftLoad.flange, leftAxle.flange_a);
+  connect(leftAxle.flange_b, differential.left);
+  connect(differential.right, rightAxle.flange_a);
+  connect(rightLoad.flange, rightAxle.flange_b);
+end {name};
+"""
+
+
+def ramped_near_locking_w_L(fmu_path: str) -> float:
+    """The left axle speed at 2 s of the same set-up through the TorsenT1 FMU in
+    Co-Simulation at a 1 ms step (inputs held over each step: 3e-4 from the ramps)."""
+    from fmu_helpers import co_simulate
+
+    def ramps(t):
+        r = min(t / 0.5, 1.0)
+        return dict(tau_case=2000.0 * r, tau_left=-60.0 * r, tau_right=-50.0 * r)
+    sv = dict(ratio=4.0, eta_WG=0.5, eta_GW=0.15, J_C=0.05, J_L=1.2, J_R=60.0, mu_WC=0.002,
+              mu_SC=0.01)
+    return float(co_simulate(fmu_path, sv, ramps, 2.0, 1e-3, ["w_L"])["w_L"][-1])
+
+
+def test_a_lock_that_must_fail_from_a_zero_reserve_slips(fmu_paths):
+    _, r = wm.run_source(RAMPED_NEAR_LOCKING_TORSEN, dict(StopTime=2.0, Interval=0.01, Tolerance=1e-8))
+    assert np.abs(r["differential.w_d"]).max() > 30.0
+    assert r["leftAxle.w"][-1] == pytest.approx(ramped_near_locking_w_L(fmu_paths["TorsenT1"]), rel=1e-3)

@@ -17,7 +17,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
 import make_reference_results  # noqa: E402
 import omc_helpers as omc  # noqa: E402
-from test_modelica_physics import FIXED_TEMPERATURE_GEAR, HEAT_PORT_CHOICE  # noqa: E402
+from test_modelica_physics import (FIXED_TEMPERATURE_GEAR, HEAT_PORT_CHOICE,  # noqa: E402
+                                   RAMPED_NEAR_LOCKING_TORSEN, ramped_near_locking_w_L)
 
 from wormgear import fmubuild, modelica  # noqa: E402
 
@@ -108,6 +109,17 @@ def test_a_heat_port_at_a_fixed_temperature_initialises_in_omc(tmp_path):
     # at constant temperature all the loss leaves through the port
     np.testing.assert_allclose(r["gear.Q_flow"], -r["gear.P_loss"], rtol=1e-9, atol=1e-9)
     assert np.max(r["gear.P_loss"]) > 1.0
+
+
+def test_a_lock_that_must_fail_from_a_zero_reserve_slips_in_omc(tmp_path, native_fmu_dir):
+    source = RAMPED_NEAR_LOCKING_TORSEN.format(name="RampedNearLocking")
+    out, result = omc.simulate("RampedNearLocking", tmp_path, source=source, stopTime=2.0,
+                               numberOfIntervals=200, tolerance=1e-8)
+    assert result is not None, out
+    r = omc.read_result(result)
+    assert np.abs(r["differential.w_d"]).max() > 30.0
+    reference = ramped_near_locking_w_L(str(native_fmu_dir / "TorsenT1.fmu"))
+    assert r["leftAxle.w"][-1] == pytest.approx(reference, rel=1e-3)
 
 
 @pytest.mark.parametrize("use,friction", [("true", "ConstantEfficiency"),

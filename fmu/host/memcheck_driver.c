@@ -134,7 +134,13 @@ static unsigned long long me_run(Fmu *f, fmi2Component c, double *t, double h, i
         EXPECT_OK(f->api.SetTime(c, *t));
         EXPECT_OK(f->api.SetContinuousStates(c, x, f->nx));
         EXPECT_OK(f->api.CompletedIntegratorStep(c, fmi2True, &enter_event, &terminate));
-        CHECK(!enter_event && !terminate, "%s: CompletedIntegratorStep asks for an event", f->id);
+        CHECK(!terminate, "%s: CompletedIntegratorStep asks to terminate", f->id);
+        if (enter_event) {  /* a step event: a mode no longer holds, or the inputs jumped */
+            fmi2EventInfo info;
+            EXPECT_OK(f->api.EnterEventMode(c));
+            EXPECT_OK(f->api.NewDiscreteStates(c, &info));
+            EXPECT_OK(f->api.EnterContinuousTimeMode(c));
+        }
         m = read_all(f, c, values);
         hash = du_hash(hash, values, m * sizeof(double));
         hash = du_hash(hash, x, f->nx * sizeof(double));
