@@ -201,3 +201,14 @@ def test_step_event_exactly_when_the_inputs_jumped_since_the_step_began(
             pass
         inst.fmu.enterContinuousTimeMode()
         assert not held_host_step(inst, 0.04)
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_the_scenario_api_prepares_an_fmi3_fmu_as_its_fmi2_twin(fmu2_paths, fmu3_paths, name):
+    """FMI 3.0 types (Float64, Int32) read like FMI 2.0's Real and Integer."""
+    s = sc.load_scenario(name)
+    sv2, sig2, out2 = sc.prepare(sc.FmuModel.open(fmu2_paths[s.fmu]), s)
+    sv3, sig3, out3 = sc.prepare(sc.FmuModel.open(fmu3_paths[s.fmu]), s)
+    assert sv3 == sv2 and out3 == out2
+    assert all(type(sv3[k]) is type(sv2[k]) for k in sv2)
+    np.testing.assert_array_equal(sig3, sig2)

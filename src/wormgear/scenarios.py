@@ -231,7 +231,7 @@ class FmuModel:
 
     def default(self, name: str):
         v = self.variables[name]
-        if v.type == "Real":
+        if v.type in ("Real", "Float64"):     # FMI 2.0, FMI 3.0
             return float(v.start)
         if v.type == "Boolean":
             return v.start in (True, "true", "1", 1)
@@ -272,7 +272,7 @@ class FmuModel:
             if isinstance(raw, str) and raw.lower() in ("true", "false"):
                 return raw.lower() == "true"
             raise UserError(f"{what} = {raw!r}: expected true or false")
-        if v.type == "Integer":
+        if v.type in ("Integer", "Int32"):
             if isinstance(raw, str) and re.fullmatch(r"\s*[+-]?\d+\s*", raw):
                 return int(raw)
             if isinstance(raw, (int, float)) and not isinstance(raw, bool) and float(raw).is_integer():
