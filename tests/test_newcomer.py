@@ -423,10 +423,10 @@ def test_rtol_reaches_model_exchange(capsys, native_fmu_dir, tmp_path):
 
 
 def test_an_integrator_failure_is_a_clear_error_not_an_internal_one(capsys, native_fmu_dir, tmp_path):
-    """fmpy's CVode gives up on this start-up at rtol 1e-10 (a solver limit, not the FMU's:
+    """fmpy's CVode gives up on this creep at rtol 1e-14 (a solver limit, not the FMU's:
     CoSimulation runs it): the user learns what to change."""
-    code, _, err = run(capsys, "simulate", "worm-drive-startup", "--fmi-type", "ModelExchange",
-                       "--rtol", "1e-10", "--fmu-dir", native_fmu_dir, "--out", tmp_path, "--no-plot")
+    code, _, err = run(capsys, "simulate", "worm-drive-self-locking", "--fmi-type", "ModelExchange",
+                       "--rtol", "1e-14", "--fmu-dir", native_fmu_dir, "--out", tmp_path, "--no-plot")
     assert code == 2 and "internal error" not in err and "Traceback" not in err
     assert "gave up at t = " in err and "--rtol" in err and "CoSimulation" in err
 
