@@ -1027,6 +1027,12 @@ static const char *wgl_values_problem(const ModelEnv *inst, const WglValues *v)
         return "its time is not finite";
     }
     if (v->stiff != 0 && v->stiff != 1) return "its integrator method is invalid";
+    if ((v->inputs_varied != 0 && v->inputs_varied != 1) || (v->restart_due != 0 && v->restart_due != 1)) {
+        return "its step-event flags are invalid";
+    }
+    for (i = 0; i < N_REAL_INPUTS; i++) {
+        if (!isfinite(v->step_inputs[i])) return "it holds a non-finite input value";
+    }
     for (i = 0; i < (int)N_VARIABLES; i++) {
         const VariableInfo *var = &MODEL_VARIABLES[i];
         double x;
