@@ -100,8 +100,9 @@ def test_build_and_sweep_rows(bench):
 
 def test_targets_rows(bench):
     text, res, _ = bench
-    # 8 scenario, build and size targets, 3 of the step cost against the floor, 3 per stiff case
-    assert len(res["targets"]) == 8 + 3 + 3 * len(res["stiff"])
+    # 8 scenario, build and size targets, 3 of the step cost against the floor, 4 per stiff
+    # case (CS from C, fmpy CS, fmpy ME, fmpy ME with ramped inputs)
+    assert len(res["targets"]) == 8 + 3 + 4 * len(res["stiff"])
     for t in res["targets"]:
         assert isinstance(t["met"], bool)
         assert f"| {t['target']} |" in text
