@@ -347,8 +347,6 @@ static fmi2Status wgl_model_discarded(ModelEnv *inst, const char *fn)
     return fmi2Discard;
 }
 
-/* Bring every output, local and derivative up to date (lazy evaluation). The model is
- * never evaluated with parameters that have not passed model_validate. */
 /* 1 if a Real input differs from its value when the current integrator step began. */
 static int wgl_inputs_moved(const WglValues *v)
 {
@@ -370,6 +368,8 @@ static void wgl_begin_integrator_step(WglValues *v)
     v->inputs_varied = 0;
 }
 
+/* Bring every output, local and derivative up to date (lazy evaluation). The model is
+ * never evaluated with parameters that have not passed model_validate. */
 static fmi2Status wgl_update(ModelEnv *inst, const char *fn)
 {
     if (!inst->v.params_valid) {
@@ -1027,7 +1027,8 @@ static const char *wgl_values_problem(const ModelEnv *inst, const WglValues *v)
         return "its time is not finite";
     }
     if (v->stiff != 0 && v->stiff != 1) return "its integrator method is invalid";
-    if ((v->inputs_varied != 0 && v->inputs_varied != 1) || (v->restart_due != 0 && v->restart_due != 1)) {
+    if ((v->inputs_varied != 0 && v->inputs_varied != 1)
+        || (v->restart_due != 0 && v->restart_due != 1)) {
         return "its step-event flags are invalid";
     }
     for (i = 0; i < N_REAL_INPUTS; i++) {
