@@ -169,6 +169,23 @@ def test_links_and_images_resolve():
             assert (page.parent / target).exists(), f"{page.name}: {target}"
 
 
+SOURCE_GLOBS = ("*.md", "*.mo", "*.toml", "Makefile", "src/**/*.py", "scripts/*", "tests/*.py",
+                "fmu/**/*.[ch]", "fmu/**/*.toml", "docs/*.md", "scenarios/*", ".ci/*", "examples/*")
+DOCS_PATH = re.compile(r"(?<![\w/.])docs/([\w.-]+(?:/[\w.-]+)*)")
+
+
+def test_every_docs_path_named_in_sources_and_docs_exists():
+    """A comment, docstring or page that sends the reader to docs/... names a file there."""
+    files = {f for pattern in SOURCE_GLOBS for f in REPO.glob(pattern) if f.is_file()}
+    named = 0
+    for f in sorted(files):
+        for target in DOCS_PATH.findall(f.read_text(errors="replace")):
+            target = target.rstrip(".")
+            named += 1
+            assert (REPO / "docs" / target).exists(), f"{f.relative_to(REPO)}: docs/{target}"
+    assert named > 20, "the scan found almost no docs/ path: is the pattern broken?"
+
+
 def test_shipped_images_are_what_the_script_draws_today(native_fmu_dir, tmp_path):
     """scripts/make_doc_images.py redraws every image of the docs and of WormGear.mo from
     today's code and FMUs; the shipped PNGs must match it pixel for pixel (matplotlib is

@@ -1,4 +1,5 @@
-"""Self-locking everywhere: every accepted parameter set has one motion (docs/well-posedness.md).
+"""Self-locking everywhere: every accepted parameter set has one motion (docs/physics.md,
+"Well-posedness").
 
 A self-locking Torsen is a solid axle in drive and coast; a near-locking one locks below
 its bias ratio and slips at it above; the WormDrive rejects the parameter sets whose mesh

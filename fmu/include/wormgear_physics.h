@@ -62,9 +62,9 @@ double wg_mesh_factor(const WgMesh *mesh, double p, double *df_dp);
 /*
  * Smallest slope d(p*f)/dp of the smooth law over all p: the least rate at which the
  * torque the mesh passes on grows with the torque it carries. Where it is positive the
- * mesh torques of the benches are unique (docs/well-posedness.md); it does not depend on
- * p_th. wg_reachable_slope_min takes it over every efficiency pair the friction model can
- * reach (each point and segment of the temperature tables).
+ * mesh torques of the benches are unique (docs/physics.md, "Well-posedness"); it does
+ * not depend on p_th. wg_reachable_slope_min takes it over every efficiency pair the
+ * friction model can reach (each point and segment of the temperature tables).
  */
 double wg_mesh_slope_min(double eta_WG, double eta_GW);
 double wg_reachable_slope_min(const WgParameters *g);

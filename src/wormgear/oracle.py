@@ -98,7 +98,7 @@ def _mesh_factor_scalar(p_mesh: float, eta_WG: float, eta_GW: float, p_th: float
 def mesh_slope_min(eta_WG, eta_GW):
     """min over p of d(p*f)/dp, the least slope of the torque a mesh passes on; the mesh
     torques of benches with inertias are unique where it is large enough
-    (docs/well-posedness.md). Independent of p_th: evaluated on a dense grid of
+    (docs/physics.md, "Well-posedness"). Independent of p_th: evaluated on a dense grid of
     u = 4*p/p_th, refined around its minimum, with the tails' limits eta_GW and 1/eta_WG."""
     A, B = 1.0 / eta_WG - 1.0, 1.0 - eta_GW
 

@@ -8,7 +8,7 @@
  * the worm coupling gives the other:
  *   tau_SLm*f_L - tau_SRm*f_R - 2*mu_WC*R^2*w_d = 0.
  *
- * Two formulations, chosen once from the parameters (docs/well-posedness.md):
+ * Two formulations, chosen once from the parameters (docs/physics.md, "Well-posedness"):
  *  - smooth: f = f(p) of the smooth law. The coupling equation rises along the inertia
  *    line with slope >= (1 + aL/aR)*g_min, g_min = min d(p*f)/dp, so its root is unique in
  *    every state when g_min > 0; it starts from the lossless solution (no warm start).

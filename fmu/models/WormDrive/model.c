@@ -5,8 +5,8 @@
  * with p(x) = -x*w_S, obtained by eliminating the acceleration from both inertias.
  * Its left side rises with slope J_S*g(p) + J_P*R^2, g = d(p*f)/dp, so the root is unique
  * for every state and input exactly when J_S*g_min + J_P*R^2 > 0: model_validate demands
- * that (docs/well-posedness.md), and the solve starts from the lossless solution, so the
- * result is a function of the state and the inputs alone.
+ * that (docs/physics.md, "Well-posedness"), and the solve starts from the lossless
+ * solution, so the result is a function of the state and the inputs alone.
  */
 #include <math.h>
 #include "wormgear_physics.h"
