@@ -4,12 +4,12 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: run test fmus bench clean
+.PHONY: run test fmus bench dist clean
 
 $(STAMP): requirements.txt pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet -r requirements.txt
-	$(PY) -m pip install --quiet --no-deps -e .
+	$(PY) -m pip install --quiet --no-deps --no-build-isolation -e .
 	touch $(STAMP)
 
 fmus: $(STAMP)
@@ -25,5 +25,10 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(PY) scripts/bench.py $(BENCH_ARGS)
 
+# The release artefacts in dist/: wheel (FMUs prebuilt), sdist, the six FMUs, the Modelica
+# library zip, the FMI Cross-Check tree and SHA256SUMS (scripts/make_dist.py).
+dist: $(STAMP)
+	$(PY) scripts/make_dist.py --out dist
+
 clean:
-	rm -rf fmu/build out .pytest_cache
+	rm -rf fmu/build out dist .pytest_cache

@@ -81,17 +81,47 @@ coast; a near-locking one locks below its bias ratio and slips at it above.</li>
     class ReleaseNotes "Release notes"
       extends WormGear.Icons.Information;
       annotation (Documentation(info="<html>
-<h4>Version 0.1.0</h4>
+<h4>Version 1.0.0 (2026-12-18)</h4>
 <ul>
-<li>First release: the gear, a Torsen T-1 differential built from two gears, examples,
-FMU interface twins, reference results.</li>
+<li>First release: the sun-planet worm gear with direction-dependent meshing efficiency,
+self-locking, viscous bearing losses and an optional thermal model; a Torsen T-1
+differential built from two gears, with a stick/slip law for self-locking and high-bias
+sets; examples with reference results; FMU interface twins whose structural choices
+(friction model, its parameterization, the case drive) stay settable parameters.</li>
+<li>Released under the BSD 3-Clause license (<a href=\"modelica://WormGear.UsersGuide.License\">License</a>),
+with FMI 2.0 and 3.0 FMUs of the same version. The full history is in CHANGELOG.md of
+the project.</li>
 </ul>
-<p>Since then: the FMU twins (<code>WormGear.FMU</code>) have no structural parameter, so
-an FMU exported from them keeps the friction model, its parameterization and the case
-drive as settable parameters; the components' mechanics moved to
-<code>Interfaces.PartialSunPlanetWormGear</code> and <code>Interfaces.PartialTorsenT1</code>.</p>
 </html>"));
     end ReleaseNotes;
+
+    class License "BSD 3-Clause License"
+      extends WormGear.Icons.Information;
+      annotation (Documentation(info="<html>
+<p>Copyright &copy; 2026, The WormGear developers<br>All rights reserved.</p>
+<p>Redistribution and use in source and binary forms, with or without modification, are
+permitted provided that the following conditions are met:</p>
+<ol>
+<li>Redistributions of source code must retain the above copyright notice, this list of
+conditions and the following disclaimer.</li>
+<li>Redistributions in binary form must reproduce the above copyright notice, this list of
+conditions and the following disclaimer in the documentation and/or other materials
+provided with the distribution.</li>
+<li>Neither the name of the copyright holder nor the names of its contributors may be used
+to endorse or promote products derived from this software without specific prior written
+permission.</li>
+</ol>
+<p>THIS SOFTWARE IS PROVIDED BY THE COPYRIGHT HOLDERS AND CONTRIBUTORS &quot;AS IS&quot; AND ANY
+EXPRESS OR IMPLIED WARRANTIES, INCLUDING, BUT NOT LIMITED TO, THE IMPLIED WARRANTIES OF
+MERCHANTABILITY AND FITNESS FOR A PARTICULAR PURPOSE ARE DISCLAIMED. IN NO EVENT SHALL THE
+COPYRIGHT HOLDER OR CONTRIBUTORS BE LIABLE FOR ANY DIRECT, INDIRECT, INCIDENTAL, SPECIAL,
+EXEMPLARY, OR CONSEQUENTIAL DAMAGES (INCLUDING, BUT NOT LIMITED TO, PROCUREMENT OF
+SUBSTITUTE GOODS OR SERVICES; LOSS OF USE, DATA, OR PROFITS; OR BUSINESS INTERRUPTION)
+HOWEVER CAUSED AND ON ANY THEORY OF LIABILITY, WHETHER IN CONTRACT, STRICT LIABILITY, OR
+TORT (INCLUDING NEGLIGENCE OR OTHERWISE) ARISING IN ANY WAY OUT OF THE USE OF THIS
+SOFTWARE, EVEN IF ADVISED OF THE POSSIBILITY OF SUCH DAMAGE.</p>
+</html>"));
+    end License;
     annotation (Documentation(info="<html>
 <p>This package is self-contained: it needs no other library. Its flanges and heat ports are
 plug-compatible with those of the Modelica Standard Library, so inertias, sources, sensors
@@ -102,6 +132,8 @@ and thermal components of <code>Modelica.Mechanics.Rotational</code> and
 <li><a href=\"modelica://WormGear.UsersGuide.SeedCorrections\">Corrections to the seed description</a></li>
 <li><a href=\"modelica://WormGear.UsersGuide.WellPosedness\">Self-locking and unique mesh torques</a></li>
 <li><a href=\"modelica://WormGear.Components.SunPlanetWormGear\">The gear: equations and parameters</a></li>
+<li><a href=\"modelica://WormGear.UsersGuide.ReleaseNotes\">Release notes</a></li>
+<li><a href=\"modelica://WormGear.UsersGuide.License\">License</a></li>
 </ul>
 </html>"));
   end UsersGuide;
@@ -1842,7 +1874,7 @@ torque <code>tau_0</code> is <code>|p*|/|tau_0|</code>.</p></html>"));
     end Function;
   end Icons;
 
-  annotation (version="0.1.0",
+  annotation (version="1.0.0", versionDate="2026-12-18",
     Documentation(info="<html>
 <p><b>WormGear</b> models the sun-planet worm gear: a planetary set of carrier, worm
 (the planet) and sun in which sun and worm mesh as a worm drive, the building block of the
@@ -1865,5 +1897,12 @@ package itself depends on no other library. See the
 <a href=\"modelica://WormGear.UsersGuide\">User's Guide</a> for the sign conventions and the
 corrections made to the seed description.</p>
 <p><img src=\"modelica://WormGear/Resources/Images/efficiency.png\" alt=\"Mesh factor and efficiencies\"/></p>
+<h4>Copyright and license</h4>
+<p>Copyright &copy; 2026, The WormGear developers.</p>
+<p><i>This Modelica package is free software and the use is completely at your own risk;
+it can be redistributed and/or modified under the terms of the BSD 3-Clause license
+(SPDX: BSD-3-Clause). For the license text, see
+<a href=\"modelica://WormGear.UsersGuide.License\">WormGear.UsersGuide.License</a> or the
+file LICENSE shipped with the package.</i></p>
 </html>"));
 end WormGear;

@@ -1,11 +1,17 @@
-"""Packaging hook: the wheel carries the files the tool works from as package data.
+"""Packaging hook: the wheel carries the files the tool works from as package data, and
+the FMUs prebuilt.
 
 The FMU declarations and C sources, the named scenarios and the Modelica package live at
 the top of the repository (one copy, where developers edit them); building the package
 copies them into wormgear/data so that an installed `wormgear` lists and runs scenarios,
-builds FMUs and answers `info` from any directory.
+builds FMUs and answers `info` from any directory. A wheel build also compiles the six
+FMUs (FMI 2.0 and 3.0; this machine's binaries and those of every cross compiler
+installed) into wormgear/data/fmus and fmus3, so that the installed tool simulates with no
+C compiler. The FMUs are data: the wheel stays pure Python in its tag.
 """
 import shutil
+import sys
+import tempfile
 from pathlib import Path
 
 from setuptools import setup
@@ -13,13 +19,33 @@ from setuptools.command.build_py import build_py
 
 HERE = Path(__file__).resolve().parent
 DATA = ("fmu/models", "fmu/src", "fmu/include", "fmu/host", "scenarios", "Resources",
-        "WormGear.mo")
+        "WormGear.mo", "LICENSE")
+
+
+def build_fmus(target: Path) -> None:
+    """The FMUs from the sources beside this file, as `wormgear build` makes them."""
+    sys.path.insert(0, str(HERE / "src"))
+    try:
+        from wormgear import fmubuild
+    finally:
+        sys.path.pop(0)
+    targets = fmubuild.platforms()
+    skipped = [p.folder for p in fmubuild.CROSS_PLATFORMS if p not in targets
+               and p.folder != fmubuild.platform_dir()]
+    if skipped:
+        print(f"warning: the packaged FMUs have no {', '.join(skipped)} binaries "
+              "(their cross compilers are not installed)", file=sys.stderr)
+    with tempfile.TemporaryDirectory(prefix="wormgear-wheel-") as work:
+        for name in fmubuild.MODEL_NAMES:
+            fmubuild.build_fmu(name, target / "fmus", work_root=Path(work), targets=targets,
+                               out_dir3=target / "fmus3")
 
 
 class BuildWithData(build_py):
     def run(self):
         super().run()
         target = Path(self.build_lib) / "wormgear" / "data"
+        shutil.rmtree(target, ignore_errors=True)   # nothing left over from an earlier build
         for item in DATA:
             src, dst = HERE / item, target / item
             if not src.exists():
@@ -30,6 +56,8 @@ class BuildWithData(build_py):
             else:
                 dst.parent.mkdir(parents=True, exist_ok=True)
                 shutil.copy2(src, dst)
+        if not self.editable_mode:   # an editable install runs from the checkout's own build
+            build_fmus(target)
 
 
 setup(cmdclass={"build_py": BuildWithData})

@@ -135,3 +135,14 @@ def fmi_versions_fixture():
         name = "fmu2_paths" if request.param == "2.0" else "fmu3_paths"
         return request.getfixturevalue(name)
     return fmu_paths
+
+
+@pytest.fixture(scope="session")
+def release_dist(tmp_path_factory) -> Path:
+    """What `make dist` writes (scripts/make_dist.py), built once per session."""
+    out = tmp_path_factory.mktemp("release") / "dist"
+    root = Path(__file__).resolve().parent.parent
+    p = subprocess.run([sys.executable, str(root / "scripts" / "make_dist.py"), "--out", str(out)],
+                       cwd=root, capture_output=True, text=True, timeout=900)
+    assert p.returncode == 0, p.stdout + p.stderr
+    return out

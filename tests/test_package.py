@@ -1,17 +1,25 @@
-"""`pip install` gives a working tool: the wheel, installed into a clean virtual environment
-and run from a directory outside the checkout, lists and simulates scenarios, builds the
-FMUs and answers `info`, from the package data alone."""
+"""`pip install` gives a working tool with no compiler: the wheel of `make dist`, installed
+into a clean virtual environment with only its pinned runtime dependencies, run with PATH
+holding only that environment, HOME an empty folder and no C compiler reachable, simulates
+from the FMUs it carries; with a compiler, `wormgear build` still rebuilds them from the
+package data."""
 from __future__ import annotations
 
 import os
+import shutil
 import subprocess
 import sys
+import zipfile
 from pathlib import Path
 
 import pytest
 
+from wormgear import fmubuild, scenarios
+from wormgear.errors import UserError
+
 REPO = Path(__file__).resolve().parents[1]
 RUNTIME = ("fmpy", "numpy", "matplotlib", "tqdm")   # pyproject's dependencies
+COMPILERS = ("cc", "gcc", "clang", "x86_64-w64-mingw32-gcc", "aarch64-linux-gnu-gcc")
 
 
 def pinned_runtime() -> list[str]:
@@ -25,31 +33,54 @@ def pinned_runtime() -> list[str]:
 
 
 @pytest.fixture(scope="module")
-def installed(tmp_path_factory):
-    root = tmp_path_factory.mktemp("wheel")
-    wheels = root / "dist"
-    subprocess.run([sys.executable, "-m", "pip", "wheel", str(REPO), "--no-deps", "-q",
-                    "-w", str(wheels)], check=True, cwd=root)
-    (wheel,) = wheels.glob("wormgear-*.whl")
+def wheel(release_dist) -> Path:
+    (path,) = release_dist.glob("wormgear-*.whl")
+    return path
+
+
+@pytest.fixture(scope="module")
+def installed(wheel, tmp_path_factory):
+    root = tmp_path_factory.mktemp("installed")
     venv = root / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
     bindir = venv / ("Scripts" if os.name == "nt" else "bin")
-    subprocess.run([str(bindir / "python"), "-m", "pip", "install", "-q", str(wheel),
-                    *pinned_runtime()], check=True)
+    subprocess.run([str(bindir / "python"), "-m", "pip", "install", "-q", "--no-compile",
+                    "--disable-pip-version-check", str(wheel), *pinned_runtime()], check=True)
+    home = root / "home"
+    home.mkdir()
     workdir = root / "elsewhere"
     workdir.mkdir()
-    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "WORMGEAR_FMU_DIR",
-                                                          "VIRTUAL_ENV")}
-    env["XDG_CACHE_HOME"] = str(root / "cache")       # the FMUs go to the user's cache
-    env["PATH"] = str(bindir) + os.pathsep + env.get("PATH", "")
+    # nothing of this session's environment: no compiler, no cache, no checkout on a path
+    clean = {"PATH": str(bindir), "HOME": str(home)}
+    if os.name == "nt":
+        clean["SYSTEMROOT"] = os.environ.get("SYSTEMROOT", "")
+    with_compiler = {**clean, "PATH": str(bindir) + os.pathsep + os.environ.get("PATH", "")}
 
-    def run(*argv, tool="wormgear"):
+    def run(*argv, tool="wormgear", compiler=False):
         cmd = [str(bindir / tool), *argv] if tool == "wormgear" else [str(bindir / "python"), *argv]
-        p = subprocess.run(cmd, cwd=workdir, env=env, capture_output=True, text=True, timeout=600)
+        p = subprocess.run(cmd, cwd=workdir, env=with_compiler if compiler else clean,
+                           capture_output=True, text=True, timeout=600)
         assert p.returncode == 0, (argv, p.stdout, p.stderr)
         return p.stdout
-    run.workdir, run.cache = workdir, root / "cache"
+    run.workdir, run.home, run.path = workdir, home, clean["PATH"]
     return run
+
+
+def test_the_wheel_is_pure_python_and_carries_the_license_and_six_fmus(wheel):
+    assert wheel.name == f"wormgear-{fmubuild.VERSION}-py3-none-any.whl"
+    license_text = (REPO / "LICENSE").read_bytes()
+    with zipfile.ZipFile(wheel) as z:
+        names = set(z.namelist())
+        info = f"wormgear-{fmubuild.VERSION}.dist-info"
+        assert z.read(f"{info}/licenses/LICENSE") == license_text
+        assert "License-Expression: BSD-3-Clause" in z.read(f"{info}/METADATA").decode()
+        for folder in ("fmus", "fmus3"):
+            for name in fmubuild.MODEL_NAMES:
+                entry = f"wormgear/data/{folder}/{name}.fmu"
+                assert entry in names, entry
+                with zipfile.ZipFile(z.open(entry)) as fmu:
+                    assert fmu.read(fmubuild.LICENSE_IN_FMU) == license_text, entry
+                    assert any(n.startswith("binaries/") for n in fmu.namelist()), entry
 
 
 def test_the_installed_tool_imports_from_site_packages_not_the_checkout(installed):
@@ -59,21 +90,50 @@ def test_the_installed_tool_imports_from_site_packages_not_the_checkout(installe
     assert flag == "True" and "site-packages" in path and str(REPO) not in path
 
 
-def test_lists_scenarios(installed):
+def test_simulates_with_no_compiler_and_an_empty_cache(installed):
+    """The new user's first command, exactly: nothing to build, nothing cached."""
+    assert not [c for c in COMPILERS if shutil.which(c, path=installed.path)]
+    assert not any(installed.home.iterdir())
+    installed("simulate", "worm-drive-startup")
+    out = installed.workdir / "out"
+    csv = out / "worm-drive-startup.csv"
+    rows = [ln for ln in csv.read_text().splitlines() if not ln.startswith("#")]
+    assert rows[0].startswith("time,") and len(rows) == 1 + 401   # names, 2 s / 5 ms + 1
+    png = out / "worm-drive-startup.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not list(installed.home.rglob("*.fmu")), "an FMU was built or cached"
+
+
+def test_lists_scenarios_and_answers_info_and_version(installed):
     out = installed("simulate", "--list")
     for name in ("torsen-split-traction", "worm-drive-startup", "gear-thermal-warmup"):
         assert name in out
+    info = installed("info", "TorsenT1")
+    assert "caseDrive" in info and "bias_ratio" in info
+    assert installed("--version").split() == ["wormgear", fmubuild.VERSION]
+    assert fmubuild.VERSION in installed("-m", "wormgear", "--version", tool="python")
 
 
-def test_builds_simulates_and_answers_info(installed):
-    out = installed("build", "--model", "TorsenT1")
-    fmu = installed.cache / "wormgear" / "0.1.0" / "fmus" / "TorsenT1.fmu"
+def test_build_still_rebuilds_from_the_package_sources(installed):
+    out = installed("build", "--model", "TorsenT1", "--platform", fmubuild.platform_dir(),
+                    compiler=True)
+    fmu = installed.home / ".cache" / "wormgear" / fmubuild.VERSION / "fmus" / "TorsenT1.fmu"
     assert fmu.is_file() and str(fmu) in out
     out = installed("simulate", "torsen-split-traction", "--no-plot")
     assert "bias ratio while slipping" in out
-    csv = installed.workdir / "out" / "torsen-split-traction.csv"
-    rows = [ln for ln in csv.read_text().splitlines() if not ln.startswith("#")]
-    assert rows[0].startswith("time,") and len(rows) == 502     # names + 501 samples
-    info = installed("info", "TorsenT1")
-    assert "caseDrive" in info and "bias_ratio" in info
-    assert "0.1.0" in installed("-m", "wormgear", "--version", tool="python")
+
+
+def test_fmus_are_found_in_the_asked_folder_else_the_build_else_the_package(tmp_path, monkeypatch):
+    built, packaged, asked = (tmp_path / d for d in ("built", "packaged", "asked"))
+    for folder in (built, packaged, asked):
+        folder.mkdir()
+    monkeypatch.setattr(fmubuild, "DEFAULT_OUT", built)
+    monkeypatch.setattr(fmubuild, "PACKAGED_FMUS", packaged)
+    (packaged / "WormDrive.fmu").write_bytes(b"")
+    assert scenarios.resolve_fmu("WormDrive") == packaged / "WormDrive.fmu"
+    (built / "WormDrive.fmu").write_bytes(b"")
+    assert scenarios.resolve_fmu("WormDrive") == built / "WormDrive.fmu"
+    with pytest.raises(UserError, match="asked.*WormDrive.fmu is missing"):
+        scenarios.resolve_fmu("WormDrive", asked)
+    with pytest.raises(UserError, match="built.*TorsenT1.fmu is missing"):
+        scenarios.resolve_fmu("TorsenT1")

@@ -147,8 +147,9 @@ examples:
 
 def _add_fmu_dir(group) -> None:
     group.add_argument("--fmu-dir", type=Path, default=None, metavar="DIR",
-                       help="folder with the built FMUs (default: $WORMGEAR_FMU_DIR or "
-                            "fmu/build/fmus)")
+                       help="folder with the built FMUs (default: $WORMGEAR_FMU_DIR, else "
+                            "fmu/build/fmus or the user's cache, else those installed with "
+                            "the package)")
 
 
 def _add_set(group) -> None:
@@ -321,11 +322,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 # --------------------------------------------------------------------------- helpers
 
-def _fmu_dir(args) -> Path:
+def _fmu_dir(args) -> Path | None:
+    """The folder asked for, if any (None: scenarios.resolve_fmu searches the build folder,
+    then the FMUs the wheel carries)."""
     if args.fmu_dir is not None:
         return args.fmu_dir
     env = os.environ.get("WORMGEAR_FMU_DIR")
-    return Path(env) if env else fmubuild.DEFAULT_OUT
+    return Path(env) if env else None
 
 
 def _writable_dir(path: Path, option: str = "--out") -> Path:

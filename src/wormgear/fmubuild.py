@@ -25,7 +25,9 @@ import zipfile
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
-VERSION = "0.1.0"
+from . import __version__ as VERSION   # pyproject.toml's (wormgear/__init__.py reads it)
+GENERATION_TOOL = f"WormGear fmubuild {VERSION}"
+
 # The files the tool works from (FMU declarations and C sources, scenarios, WormGear.mo):
 # the checkout when run from one, else the copy an installed wheel carries as package data
 # (setup.py puts it there). FMUs are built into the checkout, or a per-user cache.
@@ -47,6 +49,9 @@ def _user_cache() -> Path:
 
 BUILD_ROOT = _user_cache() if INSTALLED else FMU_ROOT / "build"
 DEFAULT_OUT = BUILD_ROOT / "fmus"
+# The FMUs a wheel carries prebuilt (setup.py builds them), used where none has been built.
+PACKAGED_FMUS = PACKAGE_DATA / "fmus"
+LICENSE_IN_FMU = "documentation/licenses/LICENSE.txt"   # where FMI 3.0 puts it; FMI 2.0 too
 MODEL_NAMES = ("SunPlanetWormGear", "WormDrive", "TorsenT1")
 
 # Order of inclusion into the single translation unit all.c.
@@ -307,7 +312,7 @@ def model_description_xml(d: Declaration) -> str:
     out.append(
         f'<fmiModelDescription fmiVersion="2.0" modelName="{d.name}" guid="{d.guid}"'
         f' description={quoteattr(d.description)} version="{VERSION}"'
-        f' generationTool="WormGear fmubuild" generationDateAndTime="{now.isoformat().replace("+00:00", "Z")}"'
+        f' generationTool="{GENERATION_TOOL}" generationDateAndTime="{now.isoformat().replace("+00:00", "Z")}"'
         ' variableNamingConvention="structured"'
         f' numberOfEventIndicators="{d.nz_declared}">')
     common = ('canGetAndSetFMUstate="true" canSerializeFMUstate="true"'
@@ -390,7 +395,7 @@ def model_description_xml3(d: Declaration) -> str:
     out.append(
         f'<fmiModelDescription fmiVersion="3.0" modelName="{d.name}" instantiationToken="{d.guid}"'
         f' description={quoteattr(d.description)} version="{VERSION}"'
-        f' generationTool="WormGear fmubuild" generationDateAndTime="{now.isoformat().replace("+00:00", "Z")}"'
+        f' generationTool="{GENERATION_TOOL}" generationDateAndTime="{now.isoformat().replace("+00:00", "Z")}"'
         ' variableNamingConvention="structured">')
     common = 'canGetAndSetFMUState="true" canSerializeFMUState="true"'
     out.append(f'  <ModelExchange modelIdentifier="{d.name}" {common}'
@@ -753,6 +758,8 @@ def build_fmu(name: str, out_dir: Path = DEFAULT_OUT, variant: str = "release",
         f"<html><body><h1>{d.name}</h1><p>{d.description}</p>"
         "<p>See WormGear's README and docs/ for variables, units and examples.</p>"
         "</body></html>\n")
+    (work / LICENSE_IN_FMU).parent.mkdir()
+    shutil.copy(REPO / "LICENSE", work / LICENSE_IN_FMU)
     fmu_path = out_dir / f"{name}.fmu"
     _zip(work, fmu_path)
     if out_dir3 is not None:

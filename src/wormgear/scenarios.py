@@ -151,16 +151,19 @@ def load_scenario(ref: str, directory: Path = SCENARIO_DIR) -> Scenario:
 # --------------------------------------------------------------------------- FMUs
 
 def resolve_fmu(fmu: str, fmu_dir: Path | None = None) -> Path:
-    """Path of the FMU a scenario names: a model name (looked up in fmu_dir) or a file."""
+    """Path of the FMU a scenario names: a file, or a model name looked up in fmu_dir if
+    given, else in the build folder (the checkout's fmu/build, or the user's cache when
+    installed) and then among the FMUs the wheel carries prebuilt."""
     if fmu.lower().endswith(".fmu") or "/" in fmu:
         path = Path(fmu)
         if not path.exists():
             raise UserError(f"FMU file {path} does not exist")
         return path
-    fmu_dir = Path(fmu_dir or fmubuild.DEFAULT_OUT)
-    path = fmu_dir / f"{fmu}.fmu"
-    if path.exists():
-        return path
+    folders = [Path(fmu_dir)] if fmu_dir else [fmubuild.DEFAULT_OUT, fmubuild.PACKAGED_FMUS]
+    for folder in folders:
+        if (folder / f"{fmu}.fmu").exists():
+            return folder / f"{fmu}.fmu"
+    path = folders[0] / f"{fmu}.fmu"
     if fmu not in fmubuild.MODEL_NAMES:
         hint = difflib.get_close_matches(fmu, fmubuild.MODEL_NAMES, n=1)
         raise UserError(f"unknown FMU '{fmu}'" + (f": did you mean '{hint[0]}'?" if hint else "")
