@@ -20,7 +20,7 @@ from fmpy.cross_check.validate_vendor_repo import validate_repo
 from fmpy.util import read_ref_opt_file
 
 import wormgear
-from wormgear import cli, fmubuild
+from wormgear import cli, fmubuild, modelica
 
 REPO = Path(__file__).resolve().parents[1]
 VERSION = fmubuild.VERSION
@@ -76,6 +76,8 @@ def test_every_fmu_reports_the_version_and_carries_the_license(native_fmu_dir, f
         assert md.fmiVersion == fmi
         assert md.version == VERSION, name
         assert md.generationTool == f"WormGear fmubuild {VERSION}", name
+        assert md.license == fmubuild.LICENSE_SPDX == pyproject()["project"]["license"]
+        assert md.copyright == "Copyright (c) 2026, The WormGear developers"
         with zipfile.ZipFile(fmu) as z:
             assert z.read(fmubuild.LICENSE_IN_FMU).decode() == LICENSE, name
 
@@ -87,6 +89,13 @@ def test_the_license_is_bsd_3_clause_and_pyproject_declares_it():
     assert "Copyright (c) 2026, The WormGear developers" in LICENSE
     project = pyproject()["project"]
     assert project["license"] == "BSD-3-Clause" and project["license-files"] == ["LICENSE"]
+
+
+def test_every_class_link_of_the_modelica_package_names_a_class():
+    text = (REPO / "WormGear.mo").read_text()
+    links = set(re.findall(r'modelica://(WormGear[\w.]*)(?=[\\"#])', text))
+    assert {"WormGear.UsersGuide.License", "WormGear.UsersGuide.ReleaseNotes"} <= links
+    assert links <= {c.name for c in modelica.list_classes()}
 
 
 def test_the_modelica_package_names_the_license_and_carries_its_text():
@@ -137,6 +146,9 @@ def test_the_modelica_zip_is_a_library_folder_for_the_modelicapath(release_dist)
                      for f in (REPO / "Resources").rglob("*") if f.is_file()}
     assert resources and resources <= names
     assert {n.split("/")[0] for n in names} == {"WormGear"}
+    # a tool resolves modelica://WormGear/... against the library folder
+    uris = set(re.findall(r'modelica://WormGear/([^\\"]+)', (REPO / "WormGear.mo").read_text()))
+    assert uris and {f"WormGear/{u}" for u in uris} <= names
     assert VERSION in readme and "MODELICAPATH" in readme and "BSD 3-Clause" in readme
 
 

@@ -52,6 +52,14 @@ DEFAULT_OUT = BUILD_ROOT / "fmus"
 # The FMUs a wheel carries prebuilt (setup.py builds them), used where none has been built.
 PACKAGED_FMUS = PACKAGE_DATA / "fmus"
 LICENSE_IN_FMU = "documentation/licenses/LICENSE.txt"   # where FMI 3.0 puts it; FMI 2.0 too
+LICENSE_SPDX = "BSD-3-Clause"   # pyproject.toml's license (a test holds them equal)
+
+
+def provenance_attributes() -> str:
+    """The copyright and license attributes of a model description (LICENSE's notice)."""
+    notice = next(line for line in (REPO / "LICENSE").read_text().splitlines()
+                  if line.startswith("Copyright"))
+    return f" copyright={quoteattr(notice)} license=\"{LICENSE_SPDX}\""
 MODEL_NAMES = ("SunPlanetWormGear", "WormDrive", "TorsenT1")
 
 # Order of inclusion into the single translation unit all.c.
@@ -311,7 +319,7 @@ def model_description_xml(d: Declaration) -> str:
     out = ['<?xml version="1.0" encoding="UTF-8"?>']
     out.append(
         f'<fmiModelDescription fmiVersion="2.0" modelName="{d.name}" guid="{d.guid}"'
-        f' description={quoteattr(d.description)} version="{VERSION}"'
+        f' description={quoteattr(d.description)} version="{VERSION}"{provenance_attributes()}'
         f' generationTool="{GENERATION_TOOL}" generationDateAndTime="{now.isoformat().replace("+00:00", "Z")}"'
         ' variableNamingConvention="structured"'
         f' numberOfEventIndicators="{d.nz_declared}">')
@@ -394,7 +402,7 @@ def model_description_xml3(d: Declaration) -> str:
     out = ['<?xml version="1.0" encoding="UTF-8"?>']
     out.append(
         f'<fmiModelDescription fmiVersion="3.0" modelName="{d.name}" instantiationToken="{d.guid}"'
-        f' description={quoteattr(d.description)} version="{VERSION}"'
+        f' description={quoteattr(d.description)} version="{VERSION}"{provenance_attributes()}'
         f' generationTool="{GENERATION_TOOL}" generationDateAndTime="{now.isoformat().replace("+00:00", "Z")}"'
         ' variableNamingConvention="structured">')
     common = 'canGetAndSetFMUState="true" canSerializeFMUState="true"'
