@@ -53,13 +53,6 @@ DEFAULT_OUT = BUILD_ROOT / "fmus"
 PACKAGED_FMUS = PACKAGE_DATA / "fmus"
 LICENSE_IN_FMU = "documentation/licenses/LICENSE.txt"   # where FMI 3.0 puts it; FMI 2.0 too
 LICENSE_SPDX = "BSD-3-Clause"   # pyproject.toml's license (a test holds them equal)
-
-
-def provenance_attributes() -> str:
-    """The copyright and license attributes of a model description (LICENSE's notice)."""
-    notice = next(line for line in (REPO / "LICENSE").read_text().splitlines()
-                  if line.startswith("Copyright"))
-    return f" copyright={quoteattr(notice)} license=\"{LICENSE_SPDX}\""
 MODEL_NAMES = ("SunPlanetWormGear", "WormDrive", "TorsenT1")
 
 # Order of inclusion into the single translation unit all.c.
@@ -272,6 +265,13 @@ def load_declaration(name: str, models_dir: Path = MODELS_DIR) -> Declaration:
 
 
 # --------------------------------------------------------------------------- XML
+
+def provenance_attributes() -> str:
+    """The copyright and license attributes of a model description (LICENSE's notice)."""
+    notice = next(line for line in (REPO / "LICENSE").read_text().splitlines()
+                  if line.startswith("Copyright"))
+    return f" copyright={quoteattr(notice)} license=\"{LICENSE_SPDX}\""
+
 
 def _fmt(value) -> str:
     if isinstance(value, bool):
