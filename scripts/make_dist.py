@@ -35,6 +35,7 @@ VERSION = fmubuild.VERSION
 TOOL = "WormGear"
 CROSS_CHECK_PLATFORMS = ("linux64", "win64")   # the FMI 2.0 platforms the Cross-Check lists
 REL_TOL = 1e-6
+REFINE = 20   # the references are computed at 1/REFINE of the output step (see simulate)
 
 # The Cross-Check experiments: default parameters (an importing tool sets none), inputs
 # given at the rows' times and linear between them; an input not named keeps its start.
@@ -141,14 +142,26 @@ def input_table(name: str) -> tuple[list[str], np.ndarray]:
 
 
 def simulate(fmu: Path, name: str, fmi_type: str) -> np.ndarray:
-    """The FMU's result on its cross-check experiment (fmi_type "cs" or "me"), outputs only."""
+    """The reference: the FMU's result on its cross-check experiment (fmi_type "cs" or "me"),
+    every output, at the experiment's output times. It is computed REFINE times finer and
+    sampled: fmpy holds the inputs between communication (CS) or output (ME) points, so at
+    the output step itself a ramp would enter as a staircase, not the linear input the
+    experiment states."""
     import fmpy
     exp = EXPERIMENTS[name]
     outputs = [s.name for s in fmubuild.load_declaration(name).scalars if s.causality == "output"]
-    return fmpy.simulate_fmu(
+    fine = fmpy.simulate_fmu(
         str(fmu), fmi_type="CoSimulation" if fmi_type == "cs" else "ModelExchange",
-        start_time=0.0, stop_time=exp["stop"], output_interval=exp["step"],
+        start_time=0.0, stop_time=exp["stop"], output_interval=exp["step"] / REFINE,
         relative_tolerance=REL_TOL, input=input_table(name)[1], output=outputs)
+    samples = np.round(fine["time"] / exp["step"])
+    on_grid = np.isclose(fine["time"], samples * exp["step"], rtol=0, atol=1e-9 * exp["step"])
+    result, samples = fine[on_grid], samples[on_grid]
+    # one row per output time: the last (after any event at that instant)
+    last = np.append(samples[1:] != samples[:-1], True)
+    result = result[last]
+    result["time"] = samples[last] * exp["step"]
+    return result
 
 
 def write_csv(path: Path, data: np.ndarray) -> None:
@@ -177,8 +190,12 @@ Inputs ({name}_in.csv, linear between rows): {inputs}.
 ## Reference
 
 {name}_ref.csv holds every output of the FMU: its own {kind} result through fmpy
-{fmpy_version} ({solver}). The project's tests check that the FMU reproduces it and that the
-Co-Simulation and Model Exchange references agree within the Cross-Check's band.
+{fmpy_version} ({solver}), computed with a {refine} times finer communication or output step
+(so the inputs act as the linear ramps of {name}_in.csv) and sampled at the output step.
+The project's tests check that the FMU run on these inputs reproduces it within the
+Cross-Check's band (Co-Simulation at the output step; Model Exchange with outputs ten
+times as often, as a host that holds inputs between output points needs for the ramps),
+and that the Co-Simulation and Model Exchange references agree.
 """
 
 
@@ -207,7 +224,7 @@ def cross_check_tree(fmus2: dict, out: Path) -> list[Path]:
                     kind="Co-Simulation" if kind == "cs" else "Model Exchange",
                     binaries=", ".join(binaries(fmu)), description=d.description,
                     stop=exp["stop"], step=exp["step"], tol=REL_TOL, story=exp["story"],
-                    inputs=", ".join(columns), fmpy_version=fmpy.__version__,
+                    inputs=", ".join(columns), fmpy_version=fmpy.__version__, refine=REFINE,
                     solver="the FMU's own error-controlled solver" if kind == "cs"
                     else "CVode"))
                 made.append(folder)

@@ -199,17 +199,20 @@ def read_csv(path: Path) -> np.ndarray:
 @pytest.mark.parametrize("name", fmubuild.MODEL_NAMES)
 def test_each_fmu_run_on_its_inputs_reproduces_its_reference(release_dist, name):
     """As an importing tool runs it: the _in.csv inputs, the _ref.opt settings; the result
-    is within the Cross-Check's band of _ref.csv. The Co-Simulation and Model Exchange
-    references of a model agree too (the same physics, two solvers)."""
+    is within the Cross-Check's band of _ref.csv. Co-Simulation communicates at the step
+    size; Model Exchange outputs ten times as often, because fmpy holds the inputs between
+    output points and at the step size itself TorsenT1's losses would see the case torque
+    ramp as a staircase. The Co-Simulation and Model Exchange references of a model agree
+    too (the same physics, two solvers)."""
     refs = {}
-    for kind, fmi_type in (("cs", "CoSimulation"), ("me", "ModelExchange")):
+    for kind, fmi_type, per_step in (("cs", "CoSimulation", 1), ("me", "ModelExchange", 10)):
         folder = release_dist / "cross-check" / "fmus" / "2.0" / kind / "linux64" / "WormGear" \
             / VERSION / name
         opt = read_ref_opt_file(str(folder / f"{name}_ref.opt"))
         reference = read_csv(folder / f"{name}_ref.csv")
         result = fmpy.simulate_fmu(
             str(folder / f"{name}.fmu"), fmi_type=fmi_type, start_time=opt["StartTime"],
-            stop_time=opt["StopTime"], output_interval=opt["StepSize"],
+            stop_time=opt["StopTime"], output_interval=opt["StepSize"] / per_step,
             relative_tolerance=opt["RelTol"], input=read_csv(folder / f"{name}_in.csv"),
             output=list(reference.dtype.names[1:]))
         assert validate_result(result, reference, opt["StartTime"], opt["StopTime"]) is None, kind
