@@ -960,6 +960,8 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
       output Types.Energy W_in(start=0, fixed=true) "Work done on the differential by the case drive and both axle torques";
       output Boolean locked = differential.locked
         "True while the differential is locked (stick/slip formulation: eta_GW small or negative); false in the smooth formulation";
+      output Boolean slipping = differential.slipping
+        "True while the axles slip, in both formulations: stick/slip, while not locked; smooth, while both meshes carry more than 5*p_th (the full efficiencies act; below it the axles creep at most)";
 
       BaseClasses.TorsenT1 differential(w_d(stateSelect=StateSelect.prefer), final ratio=ratio, final threadType=threadType,
         final frictionModel=frictionModel, final frictionParameterization=frictionParameterization,
@@ -1336,6 +1338,8 @@ friction model.</p></html>"));
       Integer slipDirection(start=0)
         "Stick/slip limit: 0 while locked, +1 or -1 while slipping (w_d > 0 or < 0)";
       Boolean locked = stickSlip and slipDirection == 0 "= true, while the differential is locked";
+      Boolean slipping = if stickSlip then slipDirection <> 0 else min(abs(p_mesh_L), abs(p_mesh_R)) > slipPower
+        "= true, while the axles slip: not locked (stick/slip), both mesh powers above 5*p_th (smooth)";
       Types.Torque lockReserve = if lockedMode then Functions.lockReserve(tau_SL, tau_SR, eta_GW_eff, Functions.drivenFactor(eta_WG_eff)) else 0
         "Friction torque the lock holds in reserve while locked (>= 0 while it holds; 0 when not locked)";
     protected
@@ -1343,6 +1347,9 @@ friction model.</p></html>"));
       // event iteration on (the same motion, as the iteration ends with pre = new), and the
       // when-equations that switch it stay outside the algebraic loop of the mesh torques.
       Boolean lockedMode = stickSlip and pre(slipDirection) == 0 "The mode the equations use";
+      // above 5*p_th, tanh(4*p/p_th) is 1 to double precision: the full efficiencies act
+      final parameter Types.Power slipPower = if frictionModel == Types.FrictionModel.NoMeshingLosses then 0 else 5*p_th
+        "Smooth formulation: the mesh power above which the axles count as slipping";
       Types.Torque s "Path variable: the worm torque imbalance the lock takes while locked, unitInertia*a_d while slipping";
       constant Types.Inertia unitInertia = 1 "Gives the path variable one unit in both modes";
     initial equation

@@ -10,6 +10,7 @@
 #include "model.h"
 
 #define WG_TABLE_CAPACITY 8
+#define WG_DEG(x) ((x) * 57.29577951308232)  /* radians to degrees, for messages */
 
 /* The gear parameters as declared in fmu/models/gear_parameters.toml. */
 typedef struct {

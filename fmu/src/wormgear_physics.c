@@ -3,7 +3,6 @@
 #include "wormgear_physics.h"
 
 #define WG_HALF_PI 1.5707963267948966
-#define WG_DEG(x) ((x) * 57.29577951308232)
 
 int wg_thermal(const WgParameters *g)
 {

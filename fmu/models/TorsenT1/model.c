@@ -174,6 +174,16 @@ static int can_self_lock(const WgMesh *mesh)
     return mesh->eta_GW <= 0.0;
 }
 
+/* Smooth formulation: the axles count as slipping where both meshes carry more than this
+ * power [W]. Above 5*p_th, tanh(4*p/p_th) is 1 to double precision: the full efficiencies
+ * act; below it the mesh law is still passing from stick to slip (creep). */
+static double slip_power(const WgParameters *g)
+{
+    return g->frictionModel == FrictionModel_NoMeshingLosses ? 0.0 : 5.0 * g->p_th;
+}
+
+static int evaluate(ModelEnv *env, ModelData *m, int warm);
+
 /* ------------------------------------------------------------------ contract */
 
 int model_validate(ModelEnv *env, const ModelData *m)
@@ -244,9 +254,16 @@ int model_event_update(ModelEnv *env, ModelData *m)
     FrictionCone cone;
     double tau_SL, tau_SR;
     int changed = 0, dir;
-    (void)env;
-    if (!m->stick_slip) return 0;
-    if (!m->locked && m->w_d * m->slip_dir > 0.0) return 0;  /* slipping on */
+    if (!m->stick_slip) {
+        /* the slipping flag follows the mesh power, switched at the indicator's events */
+        if (evaluate(env, m, 0) != 0) return -1;
+        m->slipping = m->mode_indicator > 0.0;
+        return 0;
+    }
+    if (!m->locked && m->w_d * m->slip_dir > 0.0) {  /* slipping on */
+        m->slipping = 1;
+        return 0;
+    }
     mesh = wg_mesh(&g, m->T);
     if (m->w_d != 0.0) {
         stop_slip(m);
@@ -258,6 +275,7 @@ int model_event_update(ModelEnv *env, ModelData *m)
     dir = lock_reserve(&cone, tau_SL, tau_SR) >= 0.0 ? 0 : unlock_direction(&cone, tau_SL, tau_SR);
     if (m->locked != (dir == 0) || (dir != 0 && m->slip_dir != dir)) changed = 1;
     m->locked = (dir == 0);
+    m->slipping = !m->locked;
     if (dir != 0) m->slip_dir = dir;
     return changed;
 }
@@ -274,6 +292,7 @@ int model_initialize(ModelEnv *env, ModelData *m)
     m->follow_case_state = 0;
     m->stick_slip = wg_reachable_slope_min(&g) <= 0.0;
     m->locked = 0;
+    m->slipping = 0;
     m->slip_dir = m->w_d_start < 0.0 ? -1 : 1;
     return model_event_update(env, m) < 0;
 }
@@ -366,8 +385,11 @@ static int evaluate(ModelEnv *env, ModelData *m, int warm)
     m->der_E_loss = m->P_loss;
     m->der_E_heat = thermal ? m->Q_flow : 0.0;
     m->der_W_in = m->tau_case_drive * w_C + m->tau_left * m->w_L + m->tau_right * m->w_R;
-    /* locked: the friction reserve; slipping: the slip in its direction; smooth: none */
-    m->mode_indicator = !m->stick_slip ? 1.0 : (m->locked ? m->lock_reserve : d * m->slip_dir);
+    /* locked: the friction reserve; slipping: the slip in its direction; smooth: the mesh
+     * power of the lesser-loaded gear above the slip threshold (where slipping switches) */
+    m->mode_indicator = !m->stick_slip
+        ? fmin(fabs(m->p_mesh_L), fabs(m->p_mesh_R)) - slip_power(&g)
+        : (m->locked ? m->lock_reserve : d * m->slip_dir);
     return wg_outputs_finite(env, m);
 }
 

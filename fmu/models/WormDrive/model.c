@@ -43,7 +43,20 @@ int model_validate(ModelEnv *env, const ModelData *m)
         const WgMesh mesh = wg_mesh(&g, g.T_start);
         const double g_min = wg_reachable_slope_min(&g);
         const double reduced = m->J_S * g_min + m->J_P * m->ratio * m->ratio;
-        if (!(reduced > 0.0)) {
+        if (!(reduced > 0.0) && g.frictionModel == FrictionModel_ConstantEfficiency &&
+            g.frictionParameterization == FrictionParameterization_FrictionCoefficientAndGeometry) {
+            /* the geometry sets the efficiencies: name it first, it is what the user chose */
+            model_error(env, "Parameters lambda = %g deg, k = %g, alpha = %g deg give eta_WG = %g, "
+                        "eta_GW = %g (self-locking %s): with J_S = %g, J_P = %g, ratio = %g "
+                        "(least mesh-law slope g_min = %g) J_S*g_min + J_P*ratio^2 = %g <= 0, so "
+                        "the mesh torque has several or no solutions; raise lambda or lower k "
+                        "(eta_GW closer to 0), or raise J_P or lower J_S.",
+                        WG_DEG(g.lambda), g.k, WG_DEG(g.alpha), mesh.eta_WG, mesh.eta_GW,
+                        mesh.eta_GW <= -1.0 ? "beyond eta_GW = -1, the least a given eta_GW may be"
+                                            : "as the geometry gives it",
+                        m->J_S, m->J_P, m->ratio, g_min, reduced);
+            bad++;
+        } else if (!(reduced > 0.0)) {
             model_error(env, "Parameters J_S, J_P, ratio (J_S = %g, J_P = %g, ratio = %g with "
                         "eta_WG = %g, eta_GW = %g; least mesh-law slope g_min = %g, J_S*g_min + "
                         "J_P*ratio^2 = %g) give J_S*g_min + J_P*ratio^2 <= 0: it must be > 0, or "
