@@ -7,6 +7,7 @@ traceback (`--debug` shows one for internal errors).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import os
 import sys
@@ -231,9 +232,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="lead angles [deg] (default 1:45:89)")
     g.add_argument("--k", default="0.01:0.20:77", metavar="START:STOP:N",
                    help="friction coefficients (default 0.01:0.20:77)")
-    g.add_argument("--engine", choices=["fmu", "oracle"], default="fmu",
-                   help="fmu: SunPlanetWormGear.fmu computes the efficiencies (default); "
-                        "oracle: the numpy closed form")
+    g.add_argument("--engine", choices=["fmu", "oracle"], default=None,
+                   help="fmu: SunPlanetWormGear.fmu computes the efficiencies (default where "
+                        "it is built); oracle: the numpy closed form (default without the FMU)")
     g.add_argument("--bias-max", type=float, default=20.0, metavar="TBR",
                    help="upper end of the bias-ratio colour scale (default 20)")
     g = p.add_argument_group("output")
@@ -257,6 +258,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--seed", type=int, default=None, help="random seed (reproducible samples)")
     _add_set(g)
     g.add_argument("--stop-time", type=float, metavar="T", help="override the stop time [s]")
+    g.add_argument("--inputs", type=Path, metavar="FILE.csv",
+                   help="input signals from a CSV file for every run (as in simulate)")
     g = p.add_argument_group("execution")
     g.add_argument("--jobs", "-j", type=int, default=None, metavar="N",
                    help="parallel runs (default: number of cores; 1: in this process)")
@@ -266,6 +269,9 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--connect-timeout", type=float, default=10.0, metavar="SECONDS",
                    help="how long to try reaching a --scheduler address (default 10)")
     g.add_argument("--no-progress", action="store_true", help="no progress bar")
+    g.add_argument("--resume", action="store_true",
+                   help="keep the runs already in the results table (e.g. of an interrupted "
+                        "sweep) and run only the others")
     g = p.add_argument_group("output")
     g.add_argument("--out", type=Path, default=Path("out"), metavar="DIR",
                    help="output folder (default: out)")
@@ -303,6 +309,11 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--left", type=float, metavar="N.m", help="road load on the left axle (< 0 brakes)")
     g.add_argument("--right", type=float, metavar="N.m", help="road load on the right axle")
     g = p.add_argument_group("parameters")
+    g.add_argument("--scenario", metavar="NAME|FILE",
+                   help="take the parameters of this scenario (inertias included) and its inputs "
+                        "at --time; the options above override them")
+    g.add_argument("--time", type=float, metavar="T",
+                   help="the instant of the scenario's inputs [s] (default: its stop time)")
     g.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                    help="change a parameter of the FMU (repeatable), e.g. --set eta_GW=0.3")
     _add_fmu_dir(g)
@@ -368,6 +379,42 @@ def _warn_not_in_effect(model, start_values: dict, named) -> None:
             _warn(f"{name} is not in effect in this run: {idle[name]}")
 
 
+def _warn_units(model, values: dict) -> None:
+    from . import input_checks
+    for message in input_checks.unit_warnings(model, values):
+        _warn(message)
+
+
+def _with_inputs_file(model, s, overrides: dict, path: Path):
+    """The scenario with the input tables of an --inputs file over its own; the inputs the
+    file leaves out are named (an error for one nothing else gives a value)."""
+    from . import input_checks, scenarios
+    file_inputs = scenarios.inputs_from_csv(model, path)
+    params, set_inputs = scenarios.split_overrides(model, overrides)
+    start = model.start_values({**s.parameters, **params})
+    for message in input_checks.inputs_left_out(model, file_inputs, s.inputs, set_inputs, start, path):
+        _warn(message)
+    return s.replace(inputs={**s.inputs, **file_inputs})
+
+
+@contextlib.contextmanager
+def _output_dir(path: Path, option: str = "--out"):
+    """The output folder, made writable before the work starts (_writable_dir); if the work
+    fails, the folders made for it are removed again as long as they are empty."""
+    path = Path(path)
+    made = [p for p in [path, *path.parents] if not p.exists()]
+    out = _writable_dir(path, option)
+    try:
+        yield out
+    except BaseException:
+        for folder in made:   # deepest first
+            try:
+                folder.rmdir()
+            except OSError:
+                break
+        raise
+
+
 def _replaced(path: Path) -> str:
     return " (replaced the previous one)" if path.exists() else ""
 
@@ -426,6 +473,35 @@ def _scenario(args):
     return s
 
 
+def _calculation_model(name: str, args):
+    """The model a closed-form command reads its parameters from: the FMU where one is built
+    (or --fmu-dir names one), else the FMU's declaration (nothing to build for a formula)."""
+    from . import scenarios
+    path = _fmu_dir(args) / f"{name}.fmu"
+    if path.exists() or args.fmu_dir is not None:
+        return scenarios.FmuModel.open(scenarios.resolve_fmu(name, _fmu_dir(args)))
+    return scenarios.FmuModel.from_declaration(name)
+
+
+def _scenario_point(args, model) -> tuple[dict, str]:
+    """--scenario and --time: ({name, parameters, inputs at the time}, ' at t = T s of NAME')."""
+    from . import scenarios
+    if args.scenario is None:
+        if args.time is not None:
+            raise UserError("--time picks an instant of a scenario's inputs: give --scenario NAME")
+        return {"name": None, "parameters": {}, "inputs": {}}, ""
+    s = scenarios.load_scenario(args.scenario)
+    if Path(s.fmu).stem != model.name:
+        raise UserError(f"scenario {s.name} runs {s.fmu}; operating-point {args.case} takes a "
+                        f"{model.name} scenario")
+    t = s.stop_time if args.time is None else args.time
+    if not (0.0 <= t <= s.stop_time):
+        raise UserError(f"--time {t:g}: give an instant of the scenario, 0 .. {s.stop_time:g} s")
+    inputs = {n: scenarios.input_value(model, n, spec, t) for n, spec in s.inputs.items()}
+    return {"name": s.name, "parameters": dict(s.parameters), "inputs": inputs}, \
+        f" (the inputs of {s.name} at t = {t:g} s)"
+
+
 def _say(*lines) -> None:
     print("\n".join(lines), flush=True)
 
@@ -448,7 +524,8 @@ def cmd_build(args) -> int:
                            and p.folder != fmubuild.platform_dir()]
                 for p in missing:
                     _say(f"note: no {p.folder} binaries ({p.cc()} is not installed)")
-            results = fmubuild.build_all(args.out or fmubuild.DEFAULT_OUT, args.variant, names,
+            from . import staged_build
+            results = staged_build.build(args.out or fmubuild.DEFAULT_OUT, args.variant, names,
                                          targets)
     except (RuntimeError, fmubuild.DeclarationError, FileNotFoundError) as e:
         raise UserError(f"the build failed: {e}") from None
@@ -472,24 +549,26 @@ def cmd_simulate(args) -> int:
     if not args.scenario:
         raise UserError("name a scenario (see `wormgear simulate --list`) or give a .toml file")
     s = _scenario(args)
-    out = _writable_dir(args.out)
     model = scenarios.FmuModel.open(scenarios.resolve_fmu(s.fmu, _fmu_dir(args)))
     overrides = _overrides(args.set)
+    changed = {"overrides": ", ".join(args.set)} if args.set else {}
     if args.inputs is not None:
-        s = s.replace(inputs={**s.inputs, **scenarios.inputs_from_csv(model, args.inputs)})
+        s = _with_inputs_file(model, s, overrides, args.inputs)
+        changed["inputs"] = str(args.inputs)
     if args.rtol is not None:
         if not (0 < args.rtol < 1):
             raise UserError(f"--rtol {args.rtol:g}: give a relative tolerance in (0, 1), e.g. 1e-8")
         s = s.replace(rtol=args.rtol)
     start_values = scenarios.prepare(model, s, overrides)[0]
+    _warn_units(model, {**s.parameters, **overrides})
     _warn_not_in_effect(model, start_values, list(s.parameters) + list(overrides))
-    t0 = time.perf_counter()
-    result = scenarios.simulate(model, s, overrides)
-    seconds = time.perf_counter() - t0
+    with _output_dir(args.out) as out:
+        t0 = time.perf_counter()
+        result = scenarios.simulate(model, s, overrides)
+        seconds = time.perf_counter() - t0
     stem = s.name.replace(" ", "_")
     csv = out / f"{stem}.csv"
     note = _replaced(csv)
-    changed = {"overrides": ", ".join(args.set)} if args.set else {}
     scenarios.write_csv(result, csv, changed)
     written = [f"{csv}{note}"]
     if args.mat:
@@ -498,7 +577,7 @@ def cmd_simulate(args) -> int:
         written.append(str(mat))
     if not args.no_plot:
         png = out / f"{stem}.png"
-        names = [n.strip() for n in args.plot.split(",")] if args.plot else None
+        names = [n.strip() for n in args.plot.split(",") if n.strip()] if args.plot else None
         written.append(str(plotting.plot_result(result, png, variables=names)))
     lines = scenarios.summary_lines(result, overrides=args.set)
     _say(*lines, f"  ran in {seconds:.2f} s; wrote {' and '.join(written)}")
@@ -513,14 +592,14 @@ def cmd_map(args) -> int:
     if not (args.bias_max > 1.0 and math.isfinite(args.bias_max)):
         raise UserError(f"--bias-max {args.bias_max:g}: the bias ratio is at least 1; give an "
                         "upper end of the colour scale above 1, e.g. 20")
-    args.out = _writable_dir(args.out)
-    t0 = time.perf_counter()
-    if args.engine == "fmu":
+    path = _fmu_dir(args) / "SunPlanetWormGear.fmu"
+    engine = args.engine or ("fmu" if path.exists() or args.fmu_dir is not None else "oracle")
+    if engine == "fmu":
         from . import scenarios
         path = scenarios.resolve_fmu("SunPlanetWormGear", _fmu_dir(args))
-        m = maps.fmu_map(path, args.alpha, lam, k)
-    else:
-        m = maps.oracle_map(args.alpha, lam, k)
+    args.out = _writable_dir(args.out)
+    t0 = time.perf_counter()
+    m = maps.fmu_map(path, args.alpha, lam, k) if engine == "fmu" else maps.oracle_map(args.alpha, lam, k)
     seconds = time.perf_counter() - t0
     tag = f"alpha{args.alpha:g}".replace(".", "p")
     written = [m.write_csv(args.out / f"map_{tag}.csv")]
@@ -531,7 +610,9 @@ def cmd_map(args) -> int:
     n = m.eta_WG.size
     lines = [f"map over lead angle {lam[0]:g}..{lam[-1]:g} deg ({lam.size}) x friction coefficient "
              f"{k[0]:g}..{k[-1]:g} ({k.size}), alpha = {args.alpha:g} deg",
-             f"  {n} points computed by {m.engine_label} in {seconds:.2f} s",
+             f"  {n} points computed by {m.engine_label} in {seconds:.2f} s"
+             + ("" if args.engine or engine == "fmu" else
+                f" ({path.name} is not built: `wormgear build` makes it; the closed form needs none)"),
              f"  self-locking (eta_GW <= 0): {int(m.self_locking.sum())} points "
              f"({100 * m.self_locking.mean():.1f}%); boundary k = cos(alpha)*tan(lambda):"]
     picks = sorted({float(x) for x in lam[[0, lam.size // 4, lam.size // 2, -1]]})
@@ -580,20 +661,45 @@ def cmd_sweep(args) -> int:
         sweep.check_parquet()  # before the runs, not after
     fmu = scenarios.resolve_fmu(s.fmu, _fmu_dir(args))
     model = scenarios.FmuModel.open(fmu)
+    if args.inputs is not None:
+        s = _with_inputs_file(model, s, base, args.inputs)
     if base:  # --set may also name inputs: move those to the scenario's inputs
         params, inputs = scenarios.split_overrides(model, base)
         s = s.replace(parameters={**s.parameters, **params}, inputs={**s.inputs, **inputs})
     first = {**s.parameters, **design.overrides(design.cases[0])} if design.cases else s.parameters
     first_params = scenarios.split_overrides(model, first)[0]
+    _warn_units(model, {**s.parameters, **{a.name: a.values[0] if a.values else a.low
+                                          for a in design.axes if a.unit is None}})
     _warn_not_in_effect(model, model.start_values(first_params),
                         list(design.columns) + list(s.parameters))
+    done = _resumed_rows(table_path, design) if args.resume else []
+    note = "" if args.resume else _replaced(table_path)
+    metadata = {"scenario": s.name, "fmu": f"{model.name}.fmu ({s.fmi_type})",
+                "stop_time": f"{s.stop_time:g} s", "step": f"{s.step:g} s",
+                "design": f"{design.kind}: " + "; ".join(args.grid or args.random)
+                          if args.grid or args.random else f"{design.kind}: the scenario's [sweep]",
+                **({"seed": str(args.seed)} if args.seed is not None else {}),
+                **({"overrides": ", ".join(args.set)} if args.set else {}),
+                **({"inputs": str(args.inputs)} if args.inputs is not None else {})}
     t0 = time.perf_counter()
-    rows = sweep.run_sweep(s, fmu, design, jobs=args.jobs, scheduler=args.scheduler,
-                           progress=not args.no_progress, connect_timeout=args.connect_timeout)
+    try:
+        rows = sweep.run_sweep(s, fmu, design, jobs=args.jobs, scheduler=args.scheduler,
+                               progress=not args.no_progress, connect_timeout=args.connect_timeout,
+                               done=done)
+    except sweep.SweepInterrupted as stop:
+        metadata["partial"] = (f"interrupted: {len(stop.rows)} of {stop.total} runs; add --resume "
+                               "to the same command to run the others")
+        if stop.rows:
+            sweep.write_table(stop.rows, table_path, metadata, _sweep_units(model, stop.rows))
+        print(f"{PROG} sweep: interrupted; " + (
+              f"wrote the {len(stop.rows)} finished of {stop.total} runs to {table_path}{note}: "
+              "rerun the same command with --resume to run the others" if stop.rows else
+              "no run had finished"), file=sys.stderr)
+        return 130
     seconds = time.perf_counter() - t0
     stem = s.name.replace(" ", "_") + "_sweep"
     args.out = out
-    table = sweep.write_table(rows, table_path)
+    table = sweep.write_table(rows, table_path, metadata, _sweep_units(model, rows))
     ok = [r for r in rows if r["status"] == "ok"]
     metric = args.metric or DEFAULT_METRIC.get(model.name, "P_loss_end")
     if ok and metric not in ok[0]:
@@ -602,7 +708,8 @@ def cmd_sweep(args) -> int:
     where = (f"Dask scheduler {args.scheduler}" if args.scheduler else
              f"{args.jobs or os.cpu_count()} local process(es)")
     lines = [f"sweep of {s.name} ({model.name}.fmu): {len(rows)} runs ({design.kind}: "
-             f"{', '.join(design.columns)}) on {where} in {seconds:.2f} s",
+             f"{', '.join(design.columns)}) on {where} in {seconds:.2f} s"
+             + (f" ({len(done)} of them already in the table, kept)" if done else ""),
              f"  {len(ok)} ok, {len(rows) - len(ok)} failed"]
     for r in [r for r in rows if r["status"] != "ok"][:3]:
         lines.append(f"    run {r['run']}: {r['status'][:200]}")
@@ -613,7 +720,7 @@ def cmd_sweep(args) -> int:
             fmt = lambda r: ", ".join(f"{c}={r[c]:.4g}" if isinstance(r[c], float) else f"{c}={r[c]}"
                                       for c in design.columns)
             lines.append(f"  {metric}: min {lo[0]:.5g} ({fmt(lo[1])}), max {hi[0]:.5g} ({fmt(hi[1])})")
-    written = [str(table)]
+    written = [f"{table}{note}"]
     if ok and not args.no_plot:
         numeric = [c for c in design.columns if all(isinstance(r[c], float) for r in ok)]
         if numeric:
@@ -629,19 +736,53 @@ def cmd_sweep(args) -> int:
     return 0 if ok else 1
 
 
+def _sweep_units(model, rows: list[dict]) -> dict:
+    from . import scenarios, sweep
+    units = {"run": "", "status": "", "seconds": "s"}
+    for c in sweep.columns(rows):
+        if c not in units:
+            unit = c[c.index("[") + 1:-1] if c.endswith("]") and " [" in c else None
+            units[c] = unit or scenarios.column_unit(model, c)
+    return units
+
+
+def _resumed_rows(path: Path, design) -> list[dict]:
+    """The rows of an earlier results table that --resume keeps: those of this design."""
+    from . import sweep
+    if not path.is_file():
+        raise UserError(f"--resume: there is no results table {path} yet; run the sweep without "
+                        "--resume (or give its table with --table)")
+    try:
+        rows = sweep.read_table(path)
+    except (OSError, ValueError) as e:
+        raise UserError(f"--resume: cannot read {path} ({e})") from None
+    missing = [c for c in design.columns if rows and c not in rows[0]]
+    if missing:
+        raise UserError(f"--resume: {path} has no column {', '.join(missing)}: it holds another "
+                        "sweep; give a new --table, or leave out --resume to replace it")
+    keys = {sweep.case_key(design, c) for c in design.cases}
+    return [r for r in rows if sweep.case_key(design, r) in keys]
+
+
 def cmd_operating_point(args) -> int:
     from . import operating_point, scenarios
     name = "WormDrive" if args.case == "worm-drive" else "TorsenT1"
-    model = scenarios.FmuModel.open(scenarios.resolve_fmu(name, _fmu_dir(args)))
+    model = _calculation_model(name, args)
     params, inputs = scenarios.split_overrides(model, _overrides(args.set))
     if inputs:
         raise UserError(f"--set {', '.join(inputs)}: inputs are given by the options of "
                         f"`operating-point {args.case}`")
-    start = model.start_values(params)
+    given, at = _scenario_point(args, model)
+    given["parameters"].update(params)
+    start = model.start_values(given["parameters"])
+    _warn_units(model, given["parameters"])
     _warn_not_in_effect(model, start, list(params))
     p = scenarios.gear_parameters(model, start)
     value = lambda n: start[n] if n in start else model.default(n)
+    scenario_input = lambda n: given["inputs"].get(n)
     if args.case == "worm-drive":
+        if args.load is None:
+            args.load = scenario_input("tau_sun")
         if args.load is None:
             raise UserError("worm-drive needs --load N.m (the torque on the sun, e.g. -50)")
         r = operating_point.worm_drive(p, args.load, args.speed)
@@ -661,15 +802,29 @@ def cmd_operating_point(args) -> int:
                       "  (lowering at that speed: the worm torque above)"]
         _say(*lines)
         return 0
+    if value("caseDrive") != 1:
+        raise UserError("operating-point torsen takes a torque-driven case (caseDrive = Torque); "
+                        "the scenario drives the case by speed")
+    for option, n in (("case_torque", "tau_case"), ("left", "tau_left"), ("right", "tau_right")):
+        if getattr(args, option) is None:
+            setattr(args, option, scenario_input(n))
     missing = [o for o, v in (("--case-torque", args.case_torque), ("--left", args.left),
                               ("--right", args.right)) if v is None]
     if missing:
-        raise UserError(f"torsen needs {', '.join(missing)} [N.m] (road loads < 0 brake)")
+        raise UserError(f"torsen needs {', '.join(missing)} [N.m] (road loads < 0 brake), or "
+                        "--scenario NAME to take them from a scenario")
     r = operating_point.torsen_lock(p, args.case_torque, args.left, args.right,
                                     value("J_C"), value("J_L"), value("J_R"))
     bias = "any split (self-locking)" if math.isinf(r["bias_ratio"]) else f"{r['bias_ratio']:.4g}"
+    changed = [n for n in ("J_C", "J_L", "J_R") if n in params]
+    source = (f"of the scenario {given['name']}" if given["name"] else
+              "" if changed else "the FMU's defaults; --set J_L=... or --scenario NAME for a vehicle's")
+    source += (", " if source and changed else "") + (f"{', '.join(changed)} by --set" if changed else "")
     lines = [f"Torsen T-1, case torque {args.case_torque:g} N.m, road loads left {args.left:g}, "
-             f"right {args.right:g} N.m: eta_WG {r['eta_WG']:.4f}, eta_GW {r['eta_GW']:.4f}",
+             f"right {args.right:g} N.m{at}: eta_WG {r['eta_WG']:.4f}, eta_GW {r['eta_GW']:.4f}"
+             + (f" (at T_start = {value('T_start') - 273.15:.2f} degC)" if value("frictionModel") == 3 else ""),
+             f"  inertias J_C {value('J_C'):g}, J_L {value('J_L'):g}, J_R {value('J_R'):g} kg.m2 "
+             f"({source})",
              f"  locked, the axles would take left {r['tau_axle_L']:.6g} N.m, right "
              f"{r['tau_axle_R']:.6g} N.m (split {r['split']:.4g}; the worms carry {bias})"]
     if r["locked"]:

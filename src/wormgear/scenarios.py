@@ -202,6 +202,21 @@ class FmuModel:
         self.units = {u.name: u for u in self.md.unitDefinitions}
 
     @classmethod
+    def from_declaration(cls, name: str) -> "FmuModel":
+        """The model description of a WormGear FMU from its declaration in fmu/models, with
+        nothing compiled: enough for everything but a simulation (closed forms, checks)."""
+        import io
+        import zipfile
+        key = f"declaration:{name}"
+        if key not in _EXTRACTED:
+            blob = io.BytesIO()
+            with zipfile.ZipFile(blob, "w") as z:
+                z.writestr("modelDescription.xml",
+                           fmubuild.model_description_xml(fmubuild.load_declaration(name)))
+            _EXTRACTED[key] = cls(blob.getvalue(), f"the {name} declaration")
+        return _EXTRACTED[key]
+
+    @classmethod
     def open(cls, path) -> "FmuModel":
         path = Path(path)
         return cls.from_bytes(path.read_bytes(), path.name)
@@ -310,6 +325,8 @@ class FmuModel:
         unit = self.UNIT_ALIASES.get(unit, unit)
         if base is not None and unit == base:
             return value
+        if base == "1" and unit == "%":
+            return value / 100.0
         definition = self.units.get(base) if base else None
         allowed = [base] if base else []
         if definition is not None:
@@ -462,6 +479,15 @@ def _side_value(times, values, t, side: str) -> float:
     if hits.size:
         return float(values[hits[0] if side == "left" else hits[-1]])
     return float(np.interp(t, times, values))
+
+
+def input_value(model: FmuModel, name: str, spec, t: float) -> float:
+    """An input of a scenario (a constant or a time table) at time t; after a step, its new
+    value."""
+    if name not in model.variables or model.variables[name].causality != "input":
+        raise model.unknown_name_error(name, "input")
+    times, values = _table(model, name, spec)
+    return _side_value(times, values, t, "right")
 
 
 def input_signals(model: FmuModel, inputs: dict, stop_time: float):
@@ -694,8 +720,9 @@ def read_csv(path: Path) -> dict:
 
 def inputs_from_csv(model: FmuModel, path: Path) -> dict:
     """Input tables from a CSV file, fmpy style: a 'time' column and one column per input
-    (linear between rows, a repeated time a step); columns that are not inputs of the FMU
-    (outputs of an earlier run, say) are left out. {input: {time, value}}."""
+    (linear between rows, a repeated time a step); columns of the FMU's outputs (of an
+    earlier run, say) are left out, a column that names no variable of the FMU is an error
+    (with the input it may mean). {input: {time, value}}."""
     path = Path(path)
     if not path.is_file():
         raise UserError(f"inputs file {path}: no such file")
@@ -707,6 +734,13 @@ def inputs_from_csv(model: FmuModel, path: Path) -> dict:
     if "time" not in table:
         raise UserError(f"inputs file {path}: needs a 'time' column [s]")
     columns = [n for n in table if n not in ("time", "units", "metadata")]
+    for name in columns:
+        if name not in model.variables:   # a typo would leave its input silently at 0
+            raise UserError(f"inputs file {path}, column '{name}': "
+                            + str(model.unknown_name_error(name, "input")))
+        if model.variables[name].causality == "parameter":
+            raise UserError(f"inputs file {path}, column '{name}': a parameter, not an input of "
+                            f"{model.name}; set it with --set {name}=VALUE or in [parameters]")
     used = [n for n in columns if n in model.inputs]
     if not used:
         raise UserError(f"inputs file {path}: no column names an input of {model.name} "
@@ -720,10 +754,14 @@ def inputs_from_csv(model: FmuModel, path: Path) -> dict:
 # --------------------------------------------------------------------------- summaries
 
 def _slipping(result: Result) -> np.ndarray:
-    """Rows of a TorsenT1 run where the axles slip: in the stick/slip formulation (the run
-    locks at some point) whenever it is not locked, in the smooth one where the mesh power
-    is well above p_th (below it the law is still passing from locked to slipping)."""
+    """Rows of a TorsenT1 run where the axles slip: the FMU's `slipping` output where it was
+    recorded (both formulations), else in the stick/slip formulation (the run locks at some
+    point) whenever it is not locked, in the smooth one where the mesh power is well above
+    p_th (below it the law is still passing from locked to slipping)."""
     d = result.data
+    if "slipping" in result.names:
+        slip = d["slipping"].astype(bool)
+        return slip & (d["w_d"] != 0) if "w_d" in result.names else slip
     if "locked" in result.names and np.any(d["locked"]):
         return (~d["locked"].astype(bool)) & (d["w_d"] != 0) if "w_d" in result.names \
             else ~d["locked"].astype(bool)
@@ -785,6 +823,21 @@ def bias_prediction(result: Result) -> dict | None:
             else float("nan")}
 
 
+def locked_split_line(result: Result) -> str:
+    """A Torsen not slipping at the end: its torque split, the split's ratio and the capacity
+    of the worm friction (the bias ratio 1/(eta_WG*eta_GW), any split when self-locking)."""
+    d = result.data
+    left, right = float(d["tau_axle_L"][-1]), float(d["tau_axle_R"][-1])
+    small, large = sorted((abs(left), abs(right)))
+    ratio = f"{large / small:.3g}" if small > 0 else "unbounded"
+    prod = float(d["eta_WG_eff"][-1] * d["eta_GW_eff"][-1]) if "eta_WG_eff" in result.names else math.nan
+    capacity = (f"a capacity (bias ratio 1/(eta_WG*eta_GW)) of {1.0 / prod:.3g}" if prod > 0 else
+                "a self-locking differential, which carries any split" if prod <= 0 else "")
+    signs = " (torques of opposite signs)" if left * right < 0 else ""
+    return (f"  not slipping at end: torque split left {left:.1f} N.m / right {right:.1f} N.m, ratio "
+            f"{ratio}{signs}" + (f" against {capacity}" if capacity else ""))
+
+
 METRIC_UNITS = {"slip_fraction": "-", "T_rise": "K"}
 
 
@@ -827,18 +880,18 @@ def summary_lines(result: Result, overrides: list[str] | None = None) -> list[st
                 if b is not None:
                     lines.append(f"    mesh friction alone, 1/(eta_WG*eta_GW) at the same instants: "
                                  f"{np.min(b['mesh_only']):.3f} .. {np.max(b['mesh_only']):.3f}")
-                    if math.isfinite(b["deviation"]):
+                    if math.isfinite(b["deviation"]) and (result.parameter("mu_SC", 0.0)
+                                                          or result.parameter("mu_WC", 0.0)):
                         lines.append("    with the bearing losses, T_fast = eta^2*T_slow - [mu_SC*(1+eta^2)"
                                      " + 2*eta_WG*mu_WC*R^2]*|w_d|,")
                         lines.append(f"    the same instants give {np.nanmin(b['predicted']):.3f} .. "
                                      f"{np.nanmax(b['predicted']):.3f} (largest difference to the FMU "
                                      f"{b['deviation']:.1e})")
-            elif "locked" in result.names and np.all(d["locked"]):
-                split = d["bias_ratio"]
-                lines.append(f"  locked throughout: the axles turned as one; torque split (larger over "
-                             f"smaller) {np.min(split):.3g} .. {np.max(split):.3g}")
             else:
-                lines.append("  the axles never slipped")
+                lines.append("  the axles never slipped: they turned as one (or crept within the "
+                             "mesh law's power threshold)")
+            if not _slipping(result)[-1]:
+                lines.append(locked_split_line(result))
     if result.model == "WormDrive" and has("w_S", "w_P", "a_S"):
         lines.append(f"  speeds at end           sun {m['w_S_end']:10.4g} rad/s   worm {m['w_P_end']:10.4g} rad/s")
         lines.append(f"  sun acceleration        mean {m['a_S_mean']:10.4g} rad/s2, at end {m['a_S_end']:10.4g} rad/s2")
@@ -853,7 +906,7 @@ def summary_lines(result: Result, overrides: list[str] | None = None) -> list[st
         e = f", dissipated {m['E_loss_end'] / 1e3:.3f} kJ" if has("E_loss") else ""
         lines.append(f"  loss power              at end {m['P_loss_end'] / 1e3:.3f} kW, "
                      f"mean {m['P_loss_mean'] / 1e3:.3f} kW{e}")
-    if has("T"):
+    if has("T") and np.ptp(d["T"]) > 0:   # a constant temperature says nothing
         lines.append(f"  temperature             {d['T'][0] - 273.15:.2f} -> {d['T'][-1] - 273.15:.2f} degC"
                      f" (rise {m['T_rise']:.3f} K)")
     return lines

@@ -99,7 +99,8 @@ def parse_axis(text: str, random: bool = False) -> Axis:
         except ValueError:
             raise UserError(f"--grid {text!r}: write NAME=START:STOP:N (N points, ends "
                             "included) or NAME=A,B,C") from None
-        return Axis(name, unit, values=[float(v) for v in values])
+        # 12 digits: the grid a user means (0.4), not linspace's round-off (0.39999999999999997)
+        return Axis(name, unit, values=[float(f"{v:.12g}") for v in values])
     return Axis(name, unit, values=[_number_or_text(v) for v in spec.split(",") if v.strip()])
 
 
@@ -177,38 +178,81 @@ def _progress(total: int, enabled: bool, desc: str):
                 dynamic_ncols=True)
 
 
+class SweepInterrupted(KeyboardInterrupt):
+    """Ctrl-C during a sweep: `rows` holds the runs that finished (sorted by run index)."""
+
+    def __init__(self, rows: list[dict], total: int):
+        super().__init__(f"{len(rows)} of {total} runs finished")
+        self.rows, self.total = rows, total
+
+
+def _ignore_sigint() -> None:
+    # a worker leaves Ctrl-C to the sweep, which stops the pool at once
+    import signal
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _run_task(args) -> dict:
+    return run_case(*args)
+
+
+def case_key(design: Design, row: dict) -> tuple:
+    """What identifies a run across tables: its values on the design's axes."""
+    return tuple(float(row[c]) if isinstance(row[c], (int, float)) else str(row[c])
+                 for c in design.columns)
+
+
 def run_sweep(scenario, fmu_path: Path, design: Design, jobs: int | None = None,
               scheduler: str | None = None, progress: bool = True,
-              connect_timeout: float = 10.0) -> list[dict]:
-    """Run every case of the design; rows sorted by run index."""
+              connect_timeout: float = 10.0, done: list[dict] | None = None) -> list[dict]:
+    """Run every case of the design but those of `done` (rows of an earlier table, matched
+    by their axis values, kept as they are); rows sorted by run index. Ctrl-C stops the runs
+    at once and raises SweepInterrupted with the rows that finished."""
     from .scenarios import FmuModel, prepare
     model = FmuModel.open(fmu_path)
-    tasks = []
+    earlier = {case_key(design, r): r for r in done or []}
+    tasks, rows = [], {}
     for i, case in enumerate(design.cases):
+        key = case_key(design, case)
+        if key in earlier:
+            rows[i] = {**earlier.pop(key), "run": i}
+            continue
         overrides = design.overrides(case)
         prepare(model, scenario, overrides)  # names, units, enum items: fail before running
         tasks.append((i, case, overrides))
     jobs = jobs or os.cpu_count() or 1
-    rows = {}
-    with _progress(len(tasks), progress, f"sweep {scenario.name}") as bar:
-        if scheduler:
-            _run_dask(scheduler, jobs, fmu_path, scenario, tasks, rows, bar, connect_timeout)
-        elif jobs == 1 or len(tasks) == 1:
-            for i, _, overrides in tasks:
-                rows[i] = run_case(str(fmu_path), scenario, overrides, i)
-                bar.update()
-        else:
-            from concurrent.futures import ProcessPoolExecutor, as_completed
-            with ProcessPoolExecutor(max_workers=min(jobs, len(tasks))) as pool:
-                futures = [pool.submit(run_case, str(fmu_path), scenario, ov, i) for i, _, ov in tasks]
-                for f in as_completed(futures):
-                    row = f.result()
-                    rows[row["run"]] = row
+
+    def table() -> list[dict]:
+        return [{"run": i, **design.cases[i], **{k: v for k, v in rows[i].items() if k != "run"}}
+                for i in sorted(rows)]
+
+    try:
+        with _progress(len(tasks), progress, f"sweep {scenario.name}") as bar:
+            if not tasks:
+                pass
+            elif scheduler:
+                _run_dask(scheduler, jobs, fmu_path, scenario, tasks, rows, bar, connect_timeout)
+            elif jobs == 1 or len(tasks) == 1:
+                for i, _, overrides in tasks:
+                    rows[i] = run_case(str(fmu_path), scenario, overrides, i)
                     bar.update()
-    out = []
-    for i, case, _ in tasks:
-        out.append({"run": i, **case, **{k: v for k, v in rows[i].items() if k != "run"}})
-    return out
+            else:
+                import multiprocessing
+                pool = multiprocessing.Pool(min(jobs, len(tasks)), initializer=_ignore_sigint)
+                try:
+                    work = [(str(fmu_path), scenario, ov, i) for i, _, ov in tasks]
+                    for row in pool.imap_unordered(_run_task, work):
+                        rows[row["run"]] = row
+                        bar.update()
+                    pool.close()
+                except BaseException:
+                    pool.terminate()   # the runs in flight are lost; the finished ones kept
+                    raise
+                finally:
+                    pool.join()
+    except KeyboardInterrupt:
+        raise SweepInterrupted(table(), len(design.cases)) from None
+    return table()
 
 
 def _run_dask(scheduler: str, jobs: int, fmu_path: Path, scenario, tasks, rows, bar,
@@ -263,21 +307,32 @@ def check_parquet() -> None:
                         "or write CSV with --table results.csv") from None
 
 
-def write_table(rows: list[dict], path: Path) -> Path:
-    """CSV (default) or Parquet (.parquet, needs pyarrow)."""
+def write_table(rows: list[dict], path: Path, metadata: dict | None = None,
+                units: dict | None = None) -> Path:
+    """CSV (default) or Parquet (.parquet, needs pyarrow). CSV as simulate writes results:
+    '#' lines with `metadata` (what ran), the row of names, a '# units:' row, the values.
+    Parquet keeps the metadata and units in its schema's metadata."""
     path.parent.mkdir(parents=True, exist_ok=True)
     cols = columns(rows)
+    metadata, units = metadata or {}, units or {}
     if path.suffix.lower() == ".parquet":
         check_parquet()
+        import json
         import pyarrow as pa
         import pyarrow.parquet as pq
         table = pa.table({c: [r.get(c) for r in rows] for c in cols})
+        table = table.replace_schema_metadata({**{k: str(v) for k, v in metadata.items()},
+                                               "units": json.dumps({c: units.get(c, "") for c in cols})})
         pq.write_table(table, path)
         return path
     import csv
     with open(path, "w", newline="") as f:
+        for k, v in metadata.items():
+            f.write(f"# {k}: {v}\n")
         w = csv.writer(f)
         w.writerow(cols)
+        if units:
+            f.write("# units: " + ",".join(units.get(c, "") for c in cols) + "\n")
         for r in rows:
             w.writerow([_cell(r.get(c)) for c in cols])
     return path
@@ -291,12 +346,25 @@ def _cell(v):
     return v
 
 
+def read_metadata(path: Path) -> dict:
+    """The '#' header of a CSV results table (what ran; 'partial' if it was interrupted)."""
+    with open(path) as f:
+        lines = [ln.rstrip("\n") for ln in f if ln.startswith("#")]
+    return dict(ln[2:].split(": ", 1) for ln in lines
+                if ln.startswith("# ") and ": " in ln and not ln.startswith("# units: "))
+
+
 def read_table(path: Path) -> list[dict]:
-    """A CSV results table back as dicts of floats (status kept as text)."""
+    """A results table back as dicts of floats (status kept as text): CSV ('#' lines are
+    its header) or Parquet."""
+    if Path(path).suffix.lower() == ".parquet":
+        check_parquet()
+        import pyarrow.parquet as pq
+        return pq.read_table(path).to_pylist()
     import csv
     out = []
     with open(path, newline="") as f:
-        for r in csv.DictReader(f):
+        for r in csv.DictReader(ln for ln in f if not ln.startswith("#")):
             row = {}
             for k, v in r.items():
                 try:
