@@ -26,6 +26,10 @@ def _kW(x):
     return x / 1e3
 
 
+def _slip_speed(d):
+    return d["w_L"] - d["w_R"]
+
+
 def _bias_theory(d):
     prod = d["eta_WG_eff"] * d["eta_GW_eff"]
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -38,10 +42,12 @@ LAYOUTS = {
     "TorsenT1": [
         ("Axle and case speeds", "speed [rad/s]",
          [("w_L", "left axle", "C0-", None), ("w_R", "right axle", "C1-", None),
-          ("w_C", "case", "k--", None)], None, []),
+          ("w_C", "case", "k--", None), (_slip_speed, "slip w_L - w_R", "C2-.", None)], None, []),
         ("Torques", "torque [N.m]",
          [("tau_axle_L", "to left axle", "C0-", None), ("tau_axle_R", "to right axle", "C1-", None),
-          ("tau_case_drive", "case drive", "k--", None)], None, []),
+          ("tau_case_drive", "case drive", "k--", None),
+          ("tau_left", "road load left", "C0:", None), ("tau_right", "road load right", "C1:", None)],
+         None, []),
         ("Torque bias ratio", "T_slow / T_fast [-]",
          [("bias_ratio", "bias ratio (FMU)", "C2-", None),
           (_bias_theory, "1/(eta_WG*eta_GW)", "k:", None)], None, []),
@@ -106,16 +112,23 @@ def _generic_layout(names):
 
 
 def variables_layout(result, variables: list[str]):
-    """One panel per variable the user asked for (--plot), in the order given."""
+    """One panel per item the user asked for (--plot), in the order given; an item
+    A+B draws A and B on one panel."""
     from .errors import UserError
-    unknown = [v for v in variables if v not in result.names]
-    if unknown or not variables:
+    panels = [[v.strip() for v in item.split("+") if v.strip()] for item in variables]
+    unknown = [v for panel in panels for v in panel if v not in result.names]
+    if unknown or not variables or not all(panels):
         recorded = ", ".join(n for n in result.names if n != "time")
         raise UserError(f"--plot {','.join(variables)}: "
                         + (f"{', '.join(unknown)} not recorded in this run; " if unknown else "")
-                        + f"choose from {recorded}")
-    return [(v, f"{v} [{result.units.get(v) or '-'}]", [(v, v, "C0-", None)], None, [])
-            for v in variables]
+                        + f"choose from {recorded} (A+B: both on one panel)")
+    layout = []
+    for panel in panels:
+        units = sorted({result.units.get(v) or "-" for v in panel})
+        layout.append((", ".join(panel), f"{', '.join(panel)} [{', '.join(units)}]" if len(panel) > 1
+                       else f"{panel[0]} [{units[0]}]",
+                       [(v, v, f"C{j % 10}-", None) for j, v in enumerate(panel)], None, []))
+    return layout
 
 
 def plot_result(result, path: Path, title: str | None = None,
@@ -242,7 +255,8 @@ def _shade_slip(ax, result):
     if not slip.any():
         return []
     locking = "locked" in result.names and np.any(result.data["locked"])
-    label = "slipping" if locking else "slipping (|p_mesh| > 20 p_th)"
+    label = ("slipping" if locking else "slipping (both |p_mesh| > 5 p_th)" if "slipping" in result.names
+             else "slipping (|p_mesh| > 20 p_th)")
     return [ax.fill_between(t, 0, 1, where=slip, transform=ax.get_xaxis_transform(),
                             color="C2", alpha=0.10, lw=0, label=label)]
 
