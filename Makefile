@@ -12,8 +12,17 @@ $(STAMP): requirements.txt pyproject.toml
 	$(PY) -m pip install --quiet --no-deps -e .
 	touch $(STAMP)
 
-fmus: $(STAMP)
+# The FMUs are rebuilt only when a declaration, a C source or the build code is newer than
+# the last build (make clean, or deleting the stamp, forces one).
+FMU_SOURCES := $(shell find fmu/models fmu/src fmu/include -type f) \
+	src/wormgear/fmubuild.py src/wormgear/staged_build.py scripts/build_fmus.py
+FMU_STAMP ?= fmu/build/.fmus-built
+
+fmus: $(FMU_STAMP)
+
+$(FMU_STAMP): $(STAMP) $(FMU_SOURCES)
 	$(PY) scripts/build_fmus.py
+	touch $(FMU_STAMP)
 
 run: fmus
 	$(VENV)/bin/wormgear simulate torsen-split-traction --out out

@@ -5,11 +5,15 @@ the top of the repository (one copy, where developers edit them); building the p
 copies them into wormgear/data so that an installed `wormgear` lists and runs scenarios,
 builds FMUs and answers `info` from any directory.
 """
+import atexit
 import shutil
+import tempfile
 from pathlib import Path
 
 from setuptools import setup
+from setuptools.command.build import build
 from setuptools.command.build_py import build_py
+from setuptools.command.egg_info import egg_info
 
 HERE = Path(__file__).resolve().parent
 DATA = ("fmu/models", "fmu/src", "fmu/include", "fmu/host", "scenarios", "Resources",
@@ -32,4 +36,28 @@ class BuildWithData(build_py):
                 shutil.copy2(src, dst)
 
 
-setup(cmdclass={"build_py": BuildWithData})
+_SCRATCH = []
+
+
+def scratch() -> Path:
+    """One temporary folder per setup run for what setuptools writes while it builds (build/,
+    wormgear.egg-info): `pip install .` leaves nothing in the checkout."""
+    if not _SCRATCH:
+        _SCRATCH.append(Path(tempfile.mkdtemp(prefix="wormgear-build-")))
+        atexit.register(shutil.rmtree, _SCRATCH[0], True)
+    return _SCRATCH[0]
+
+
+class BuildOutOfTree(build):
+    def initialize_options(self):
+        super().initialize_options()
+        self.build_base = str(scratch() / "build")
+
+
+class EggInfoOutOfTree(egg_info):
+    def initialize_options(self):
+        super().initialize_options()
+        self.egg_base = str(scratch())
+
+
+setup(cmdclass={"build_py": BuildWithData, "build": BuildOutOfTree, "egg_info": EggInfoOutOfTree})
