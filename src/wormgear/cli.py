@@ -107,11 +107,16 @@ examples:
   wormgear sweep worm-drive-startup --random k=0.03:0.12 --samples 40 --seed 1
   wormgear sweep torsen-bias-study --scheduler local --jobs 2 --table out/bias.parquet
   wormgear sweep torsen-bias-study --scheduler tcp://scheduler-host:8786
+  wormgear sweep torsen-bias-study --grid eta_GW=0.3:0.7:40 --resume   # after a Ctrl-C
+
+Ctrl-C stops the sweep at once and writes the finished runs (the table's header says it is
+partial); the same command with --resume keeps them and runs the others.
 """
 
 OPERATING_POINT_HELP = """\
-Closed-form operating points from the FMU's parameters (its defaults, changed with --set),
-for sizing a gear before simulating it.
+Closed-form operating points from the FMU's parameters (its defaults, changed with --set,
+or a scenario's with --scenario, which also gives the inputs at --time), for sizing a gear
+before simulating it. No FMU needed: without one the FMU declarations give the defaults.
 
 worm-drive: the worm torque that lifts a sun load (the worm drives: 1/eta_WG) and the one
   at which the load starts to drive the worm back (eta_GW); between the two the gear holds
@@ -126,6 +131,7 @@ examples:
   wormgear operating-point worm-drive --load -50 --speed 5 --set frictionParameterization=Efficiencies --set eta_GW=-0.2
   wormgear operating-point torsen --case-torque 500 --left -60 --right -50
   wormgear operating-point torsen --case-torque 800 --left -20 --right -400 --set eta_GW=0.3
+  wormgear operating-point torsen --scenario torsen-split-traction --time 0.25
 """
 
 PLOT_HELP = """\
@@ -207,7 +213,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="output folder for NAME.csv and NAME.png (default: out)")
     g.add_argument("--no-plot", action="store_true", help="write no PNG")
     g.add_argument("--plot", metavar="VAR,...",
-                   help="plot these variables (one panel each) instead of the model's layout")
+                   help="plot these variables (one panel each; A+B: both on one panel) instead "
+                        "of the model's layout")
     g.add_argument("--mat", action="store_true",
                    help="also write NAME.mat (MATLAB v4 result file: Dymola, OMEdit, MATLAB)")
     g.add_argument("--inputs", type=Path, metavar="FILE.csv",

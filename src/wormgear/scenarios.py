@@ -301,7 +301,7 @@ class FmuModel:
         if isinstance(raw, (int, float)):
             value = float(raw)
         elif isinstance(raw, str):
-            m = re.fullmatch(r"\s*([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)\s*([A-Za-z./0-9*^°]*)\s*", raw)
+            m = re.fullmatch(r"\s*([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)\s*([A-Za-z./0-9*^°%]*)\s*", raw)
             if not m:
                 raise UserError(f"{what} = {raw!r}: expected a number, optionally with a unit "
                                 "(e.g. '12 deg')")
@@ -325,7 +325,7 @@ class FmuModel:
         unit = self.UNIT_ALIASES.get(unit, unit)
         if base is not None and unit == base:
             return value
-        if base == "1" and unit == "%":
+        if base in (None, "1") and unit == "%":   # dimensionless (its unit "1" is implied)
             return value / 100.0
         definition = self.units.get(base) if base else None
         allowed = [base] if base else []
