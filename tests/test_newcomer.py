@@ -363,7 +363,7 @@ def test_overlay_of_two_runs(capsys, native_fmu_dir, tmp_path):
 
 def test_inputs_from_a_csv_file_equal_the_same_table_in_the_scenario(capsys, native_fmu_dir, tmp_path):
     csv = tmp_path / "road.csv"
-    csv.write_text("time,tau_case,tau_left,tau_right,unused_column\n"
+    csv.write_text("time,tau_case,tau_left,tau_right,w_L\n"     # an output column is left out
                    "0,0,0,0,7\n0.2,500,-60,-50,7\n1,500,-60,-50,7\n")
     code, _, err = run(capsys, "simulate", "torsen-bias-study", "--inputs", csv, "--fmu-dir",
                        native_fmu_dir, "--out", tmp_path / "csv", "--no-plot")
@@ -379,7 +379,7 @@ def test_inputs_from_a_csv_file_equal_the_same_table_in_the_scenario(capsys, nat
                        "--no-plot")
     assert code == 0, err
     bad = tmp_path / "bad.csv"
-    bad.write_text("time,speed\n0,1\n")
+    bad.write_text("time,w_L\n0,1\n")      # outputs only (an unknown column: test_newcomer2)
     code, _, err = run(capsys, "simulate", "torsen-bias-study", "--inputs", bad,
                        "--fmu-dir", native_fmu_dir, "--out", tmp_path, "--no-plot")
     one_line_error(code, err, "no column names an input", "tau_case")

@@ -32,7 +32,7 @@ def _hint(name: str, unit: str, x: float) -> str | None:
     if unit == "K" and x < LOWEST_TEMPERATURE:
         return (f"{name} = {x:g} is read in K, the SI unit ({x - 273.15:.2f} degC); "
                 f"for degrees Celsius write \"{name}={x:g} degC\"")
-    if unit in ("1", "") and name.startswith("eta") and 1.0 < abs(x) <= 100.0:  # "1": not in the XML
+    if unit in ("1", "") and name.startswith("eta") and 1.0 < x <= 100.0:  # "1": not in the XML
         return (f"{name} = {x:g}: an efficiency is a fraction (0.9 for 90 %); "
                 f"did you mean {x / 100:g} (or \"{name}={x:g} %\")?")
     if unit == "rad" and abs(x) > 2.0 * math.pi:
