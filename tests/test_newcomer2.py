@@ -113,10 +113,10 @@ def test_operating_point_and_map_need_no_fmu(capsys, native_fmu_dir, tmp_path, m
 def test_a_missing_compiler_is_named_with_how_to_get_it(capsys, tmp_path, monkeypatch):
     monkeypatch.setenv("CC", "no-such-compiler-cc")
     out = tmp_path / "cache" / "fmus"
-    code, _, err = run(capsys, "build", "--out", out, "--model", "WormDrive", "--platform",
-                       fmubuild.platform_dir())
-    assert code == 2 and "no-such-compiler-cc" in err and "Traceback" not in err
-    assert "apt-get install gcc" in err or "xcode-select" in err or "MSYS2" in err
+    for platform in ([], ["--platform", fmubuild.platform_dir()]):
+        code, _, err = run(capsys, "build", "--out", out, "--model", "WormDrive", *platform)
+        assert code == 2 and "the C compiler 'no-such-compiler-cc' is not installed" in err
+        assert staged_build.compiler_help("no-such-compiler-cc") in err and "Traceback" not in err
     assert not list((tmp_path / "cache").glob("*/*.fmu")) and not list((tmp_path / "cache").glob(".wormgear-build-*"))
 
 
@@ -135,8 +135,8 @@ def test_a_failed_build_leaves_nothing_half_made(capsys, tmp_path, monkeypatch):
         pytest.skip("no 'false' command to stand in for a failing compiler")
     monkeypatch.setenv("CC", "false")      # a compiler that fails every file
     out = tmp_path / "fmus"
-    code, _, err = run(capsys, "build", "--out", out, "--platform", fmubuild.platform_dir())
-    assert code == 2 and "the build failed" in err
+    code, _, err = run(capsys, "build", "--out", out, "--model", "SunPlanetWormGear")
+    assert code == 2 and "the build failed" in err and "compiling SunPlanetWormGear failed" in err
     assert sorted(p.name for p in tmp_path.iterdir()) in ([], ["fmus"], ["fmus", "fmus3"])
     assert not list(tmp_path.rglob("*.fmu")) and not list(tmp_path.rglob("*.c"))
 

@@ -524,6 +524,8 @@ def cmd_build(args) -> int:
             results = fmubuild.build_with_openmodelica(
                 args.out or fmubuild.BUILD_ROOT / "openmodelica", names)
         else:
+            from . import staged_build
+            staged_build.check_compiler()    # this machine's own, before any cross compiler
             targets = fmubuild.platforms(args.platform) if args.platform else None
             if targets is None and args.variant == "release":
                 targets = fmubuild.platforms()
@@ -531,7 +533,6 @@ def cmd_build(args) -> int:
                            and p.folder != fmubuild.platform_dir()]
                 for p in missing:
                     _say(f"note: no {p.folder} binaries ({p.cc()} is not installed)")
-            from . import staged_build
             results = staged_build.build(args.out or fmubuild.DEFAULT_OUT, args.variant, names,
                                          targets)
     except (RuntimeError, fmubuild.DeclarationError, FileNotFoundError) as e:
