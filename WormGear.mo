@@ -961,7 +961,7 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
       output Boolean locked = differential.locked
         "True while the differential is locked (stick/slip formulation: eta_GW small or negative); false in the smooth formulation";
       output Boolean slipping = differential.slipping
-        "True while the axles slip, in both formulations: stick/slip, while not locked; smooth, while both meshes carry more than 5*p_th (the full efficiencies act; below it the axles creep at most)";
+        "True while the axles slip, in both formulations: stick/slip, while not locked; smooth, from where both meshes carry more than 5*p_th (the full efficiencies act; below it the axles creep at most) until one carries less than 4*p_th";
 
       BaseClasses.TorsenT1 differential(w_d(stateSelect=StateSelect.prefer), final ratio=ratio, final threadType=threadType,
         final frictionModel=frictionModel, final frictionParameterization=frictionParameterization,
@@ -1338,8 +1338,8 @@ friction model.</p></html>"));
       Integer slipDirection(start=0)
         "Stick/slip limit: 0 while locked, +1 or -1 while slipping (w_d > 0 or < 0)";
       Boolean locked = stickSlip and slipDirection == 0 "= true, while the differential is locked";
-      Boolean slipping = if stickSlip then slipDirection <> 0 else min(abs(p_mesh_L), abs(p_mesh_R)) > slipPower
-        "= true, while the axles slip: not locked (stick/slip), both mesh powers above 5*p_th (smooth)";
+      Boolean slipping = if stickSlip then slipDirection <> 0 else smoothSlipping
+        "= true, while the axles slip: not locked (stick/slip); smooth: from both mesh powers above 5*p_th until one is below 4*p_th";
       Types.Torque lockReserve = if lockedMode then Functions.lockReserve(tau_SL, tau_SR, eta_GW_eff, Functions.drivenFactor(eta_WG_eff)) else 0
         "Friction torque the lock holds in reserve while locked (>= 0 while it holds; 0 when not locked)";
     protected
@@ -1347,14 +1347,20 @@ friction model.</p></html>"));
       // event iteration on (the same motion, as the iteration ends with pre = new), and the
       // when-equations that switch it stay outside the algebraic loop of the mesh torques.
       Boolean lockedMode = stickSlip and pre(slipDirection) == 0 "The mode the equations use";
-      // above 5*p_th, tanh(4*p/p_th) is 1 to double precision: the full efficiencies act
-      final parameter Types.Power slipPower = if frictionModel == Types.FrictionModel.NoMeshingLosses then 0 else 5*p_th
-        "Smooth formulation: the mesh power above which the axles count as slipping";
+      // above 4*p_th, tanh(4*p/p_th) is 1 to 1e-13: the full efficiencies act; the band
+      // between the two thresholds keeps the flag from chattering
+      final parameter Types.Power slipOn = if p_th > 0 then 5*p_th else 0
+        "Smooth formulation: the axles start to count as slipping where both mesh powers exceed it";
+      final parameter Types.Power slipOff = if p_th > 0 then 4*p_th else 0
+        "Smooth formulation: they stop where one falls below it";
+      Boolean smoothSlipping(start=false) "Smooth formulation: the axles slip";
       Types.Torque s "Path variable: the worm torque imbalance the lock takes while locked, unitInertia*a_d while slipping";
       constant Types.Inertia unitInertia = 1 "Gives the path variable one unit in both modes";
     initial equation
       // the mode at the start follows the start motion: slipping where the axles turn apart
       pre(slipDirection) = if stickSlip and w_d > 0 then 1 elseif stickSlip and w_d < 0 then -1 else 0;
+      // the start motion: slipping where the axles turn apart (the power then decides)
+      pre(smoothSlipping) = not stickSlip and w_d <> 0;
       // a self-locking differential never slips, so it must start locked (it then stays locked)
       assert(not selfLocking or noEvent(abs(w_d) <= 1e-10*(1 + abs(w_C))), getInstanceName() + ": parameter eta_GW = "
         + String(eta_GW_start) + " makes the differential self-locking (eta_GW <= 0): no sun can "
@@ -1406,6 +1412,9 @@ friction model.</p></html>"));
       elsewhen pre(slipDirection) <> 0 and w_d*pre(slipDirection) < 0 and a_d*pre(slipDirection) < 0 then
         slipDirection = 0;
       end when;
+      // on above slipOn, off below slipOff: the power decides, the band against chatter
+      smoothSlipping = not stickSlip and (if pre(smoothSlipping) then not min(abs(p_mesh_L), abs(p_mesh_R)) < slipOff
+        else min(abs(p_mesh_L), abs(p_mesh_R)) > slipOn);
     end PartialTorsenT1;
   end Interfaces;
 

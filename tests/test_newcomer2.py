@@ -194,7 +194,8 @@ def test_the_slipping_output_in_both_formulations(native_fmu_dir):
     smooth = _result(native_fmu_dir, "torsen-bias-study")
     d = smooth.data
     assert not d["slipping"][0] and d["slipping"][-1] and not d["locked"].any()
-    # slipping exactly where both meshes carry more than 5*p_th (p_th = 1 W here)
+    # slipping from where both meshes carry more than 5*p_th (p_th = 1 W here; the power
+    # rises throughout, so the flag never meets its 4*p_th end)
     both = np.minimum(np.abs(d["p_mesh_L"]), np.abs(d["p_mesh_R"]))
     assert np.array_equal(d["slipping"].astype(bool)[1:], both[1:] > 5.0)
     held = _result(native_fmu_dir, "torsen-bias-study", overrides={"J_R": 1.0})

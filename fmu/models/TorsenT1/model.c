@@ -174,12 +174,24 @@ static int can_self_lock(const WgMesh *mesh)
     return mesh->eta_GW <= 0.0;
 }
 
-/* Smooth formulation: the axles count as slipping where both meshes carry more than this
- * power [W]. Above 5*p_th, tanh(4*p/p_th) is 1 to double precision: the full efficiencies
- * act; below it the mesh law is still passing from stick to slip (creep). */
-static double slip_power(const WgParameters *g)
+/* Smooth formulation: the axles count as slipping from where both meshes carry more than
+ * SLIP_ON*p_th until one carries less than SLIP_OFF*p_th. Above 4*p_th, tanh(4*p/p_th) is 1
+ * to 1e-13: the full efficiencies act; below it the mesh law passes from stick to slip
+ * (creep). The band keeps the flag from chattering; the slack lets the update at a located
+ * crossing, where the power is the threshold to the event tolerance, switch it. */
+#define SLIP_ON 5.0
+#define SLIP_OFF 4.0
+#define SLIP_SLACK 1e-6
+
+static double slip_threshold(const WgParameters *g, int slipping)
 {
-    return g->frictionModel == FrictionModel_NoMeshingLosses ? 0.0 : 5.0 * g->p_th;
+    const double p_th = (g->p_th > 0.0 && isfinite(g->p_th)) ? g->p_th : 0.0;
+    return (slipping ? SLIP_OFF : SLIP_ON) * p_th;
+}
+
+static double smaller_mesh_power(const ModelData *m)
+{
+    return fmin(fabs(m->p_mesh_L), fabs(m->p_mesh_R));
 }
 
 static int evaluate(ModelEnv *env, ModelData *m, int warm);
@@ -256,9 +268,13 @@ int model_event_update(ModelEnv *env, ModelData *m)
     int changed = 0, dir;
     if (!m->stick_slip) {
         /* the slipping flag follows the mesh power, switched at the indicator's events */
+        const int before = m->slipping;
+        double power;
         if (evaluate(env, m, 0) != 0) return -1;
-        m->slipping = m->mode_indicator > 0.0;
-        return 0;
+        power = smaller_mesh_power(m);
+        m->slipping = before ? !(power < slip_threshold(&g, 1) * (1.0 + SLIP_SLACK))
+                             : power > slip_threshold(&g, 0) * (1.0 - SLIP_SLACK);
+        return m->slipping != before;
     }
     if (!m->locked && m->w_d * m->slip_dir > 0.0) {  /* slipping on */
         m->slipping = 1;
@@ -292,7 +308,7 @@ int model_initialize(ModelEnv *env, ModelData *m)
     m->follow_case_state = 0;
     m->stick_slip = wg_reachable_slope_min(&g) <= 0.0;
     m->locked = 0;
-    m->slipping = 0;
+    m->slipping = m->w_d != 0.0;   /* the start motion; the update lets the power decide */
     m->slip_dir = m->w_d_start < 0.0 ? -1 : 1;
     return model_event_update(env, m) < 0;
 }
@@ -385,10 +401,10 @@ static int evaluate(ModelEnv *env, ModelData *m, int warm)
     m->der_E_loss = m->P_loss;
     m->der_E_heat = thermal ? m->Q_flow : 0.0;
     m->der_W_in = m->tau_case_drive * w_C + m->tau_left * m->w_L + m->tau_right * m->w_R;
-    /* locked: the friction reserve; slipping: the slip in its direction; smooth: the mesh
-     * power of the lesser-loaded gear above the slip threshold (where slipping switches) */
+    /* locked: the friction reserve; slipping: the slip in its direction; smooth: the
+     * smaller mesh power less the threshold where the slipping flag switches */
     m->mode_indicator = !m->stick_slip
-        ? fmin(fabs(m->p_mesh_L), fabs(m->p_mesh_R)) - slip_power(&g)
+        ? smaller_mesh_power(m) - slip_threshold(&g, m->slipping)
         : (m->locked ? m->lock_reserve : d * m->slip_dir);
     return wg_outputs_finite(env, m);
 }
