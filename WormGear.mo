@@ -960,7 +960,7 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
       output Types.Energy W_in(start=0, fixed=true) "Work done on the differential by the case drive and both axle torques";
       output Boolean locked = differential.locked
         "True while the differential is locked (stick/slip formulation: eta_GW small or negative); false in the smooth formulation";
-      output Boolean slipping = differential.slipping
+      output Boolean slipping = if differential.stickSlip then not differential.locked else smoothSlipping
         "True while the axles slip, in both formulations: stick/slip, while not locked; smooth, from where both meshes carry more than 5*p_th (the full efficiencies act; below it the axles creep at most) until one carries less than 4*p_th";
 
       BaseClasses.TorsenT1 differential(w_d(stateSelect=StateSelect.prefer), final ratio=ratio, final threadType=threadType,
@@ -976,6 +976,13 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
       final parameter Boolean torqueDrive = caseDrive == Types.CaseDrive.Torque;
       Types.AngularVelocity w_Ct(start=w_C_start, fixed=true) "Case speed of the torque drive";
       Types.AngularAcceleration a_Ct = der(w_Ct) "Case acceleration of the torque drive";
+      // the smooth formulation's slipping flag, as the C FMU decides it: on where both mesh
+      // powers exceed 5*p_th (above 4*p_th, tanh(4*p/p_th) is 1 to 1e-13: the full
+      // efficiencies act), off where one falls below 4*p_th (the band against chatter)
+      final parameter Types.Power slipOn = if p_th > 0 then 5*p_th else 0 "Where the flag switches on";
+      final parameter Types.Power slipOff = if p_th > 0 then 4*p_th else 0 "Where it switches off";
+      Types.Power smallerMeshPower = min(abs(p_mesh_L), abs(p_mesh_R)) "The less loaded gear's mesh power";
+      Boolean smoothSlipping(start=false) "Smooth formulation: the axles slip";
       constant Types.Inertia unitInertia = 1 "Scales the speed-drive residual to a torque";
       Components.Inertia caseInertia(final J=J_C, phi(start=0, fixed=true))
         annotation (Placement(transformation(extent={{-10,30},{10,50}})));
@@ -988,6 +995,7 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
     initial equation
       leftAxle.phi = caseInertia.phi;
       w_d = w_d_start;
+      pre(smoothSlipping) = not differential.stickSlip and w_d_start <> 0;   // the start motion
     equation
       assert(Integer(caseDrive) >= 1 and Integer(caseDrive) <= 2, getInstanceName() + ": parameter caseDrive = "
         + String(Integer(caseDrive)) + " is out of range: it must be 1 (Torque) or 2 (Speed).");
@@ -999,6 +1007,8 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
         + " is out of range: the right axle inertia must be > 0.");
       caseInertia.w = Functions.followSpeed(if torqueDrive then w_Ct else w_case, if torqueDrive then a_Ct else a_case, time);
       0 = if torqueDrive then tau_case_drive - tau_case else unitInertia*(a_Ct - a_case);
+      smoothSlipping = not differential.stickSlip and (if pre(smoothSlipping) then not smallerMeshPower < slipOff
+        else smallerMeshPower > slipOn);
       der(E_loss) = P_loss;
       der(E_heat) = if temperatureDependent then Q_flow else 0;
       der(W_in) = tau_case_drive*w_C + tau_left*w_L + tau_right*w_R;
@@ -1338,8 +1348,6 @@ friction model.</p></html>"));
       Integer slipDirection(start=0)
         "Stick/slip limit: 0 while locked, +1 or -1 while slipping (w_d > 0 or < 0)";
       Boolean locked = stickSlip and slipDirection == 0 "= true, while the differential is locked";
-      Boolean slipping = if stickSlip then slipDirection <> 0 else smoothSlipping
-        "= true, while the axles slip: not locked (stick/slip); smooth: from both mesh powers above 5*p_th until one is below 4*p_th";
       Types.Torque lockReserve = if lockedMode then Functions.lockReserve(tau_SL, tau_SR, eta_GW_eff, Functions.drivenFactor(eta_WG_eff)) else 0
         "Friction torque the lock holds in reserve while locked (>= 0 while it holds; 0 when not locked)";
     protected
@@ -1347,20 +1355,11 @@ friction model.</p></html>"));
       // event iteration on (the same motion, as the iteration ends with pre = new), and the
       // when-equations that switch it stay outside the algebraic loop of the mesh torques.
       Boolean lockedMode = stickSlip and pre(slipDirection) == 0 "The mode the equations use";
-      // above 4*p_th, tanh(4*p/p_th) is 1 to 1e-13: the full efficiencies act; the band
-      // between the two thresholds keeps the flag from chattering
-      final parameter Types.Power slipOn = if p_th > 0 then 5*p_th else 0
-        "Smooth formulation: the axles start to count as slipping where both mesh powers exceed it";
-      final parameter Types.Power slipOff = if p_th > 0 then 4*p_th else 0
-        "Smooth formulation: they stop where one falls below it";
-      Boolean smoothSlipping(start=false) "Smooth formulation: the axles slip";
       Types.Torque s "Path variable: the worm torque imbalance the lock takes while locked, unitInertia*a_d while slipping";
       constant Types.Inertia unitInertia = 1 "Gives the path variable one unit in both modes";
     initial equation
       // the mode at the start follows the start motion: slipping where the axles turn apart
       pre(slipDirection) = if stickSlip and w_d > 0 then 1 elseif stickSlip and w_d < 0 then -1 else 0;
-      // the start motion: slipping where the axles turn apart (the power then decides)
-      pre(smoothSlipping) = not stickSlip and w_d <> 0;
       // a self-locking differential never slips, so it must start locked (it then stays locked)
       assert(not selfLocking or noEvent(abs(w_d) <= 1e-10*(1 + abs(w_C))), getInstanceName() + ": parameter eta_GW = "
         + String(eta_GW_start) + " makes the differential self-locking (eta_GW <= 0): no sun can "
@@ -1412,9 +1411,6 @@ friction model.</p></html>"));
       elsewhen pre(slipDirection) <> 0 and w_d*pre(slipDirection) < 0 and a_d*pre(slipDirection) < 0 then
         slipDirection = 0;
       end when;
-      // on above slipOn, off below slipOff: the power decides, the band against chatter
-      smoothSlipping = not stickSlip and (if pre(smoothSlipping) then not min(abs(p_mesh_L), abs(p_mesh_R)) < slipOff
-        else min(abs(p_mesh_L), abs(p_mesh_R)) > slipOn);
     end PartialTorsenT1;
   end Interfaces;
 
