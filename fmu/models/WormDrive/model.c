@@ -47,13 +47,13 @@ int model_validate(ModelEnv *env, const ModelData *m)
             g.frictionParameterization == FrictionParameterization_FrictionCoefficientAndGeometry) {
             /* the geometry sets the efficiencies: name it first, it is what the user chose */
             model_error(env, "Parameters lambda = %g deg, k = %g, alpha = %g deg give eta_WG = %g, "
-                        "eta_GW = %g (self-locking %s): with J_S = %g, J_P = %g, ratio = %g "
+                        "eta_GW = %g (%s): with J_S = %g, J_P = %g, ratio = %g "
                         "(least mesh-law slope g_min = %g) J_S*g_min + J_P*ratio^2 = %g <= 0, so "
                         "the mesh torque has several or no solutions; raise lambda or lower k "
                         "(eta_GW closer to 0), or raise J_P or lower J_S.",
                         WG_DEG(g.lambda), g.k, WG_DEG(g.alpha), mesh.eta_WG, mesh.eta_GW,
-                        mesh.eta_GW <= -1.0 ? "beyond eta_GW = -1, the least a given eta_GW may be"
-                                            : "as the geometry gives it",
+                        mesh.eta_GW < -1.0  ? "self-locking beyond eta_GW = -1, the least a given eta_GW may be"
+                        : mesh.eta_GW <= 0.0 ? "self-locking" : "near self-locking",
                         m->J_S, m->J_P, m->ratio, g_min, reduced);
             bad++;
         } else if (!(reduced > 0.0)) {
