@@ -992,6 +992,8 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
       output Types.Energy W_in(start=0, fixed=true) "Work done on the differential by the case drive and both axle torques";
       output Boolean locked = differential.locked
         "True while the differential is locked (stick/slip formulation: eta_GW small or negative); false in the smooth formulation";
+      output Boolean slipping = if differential.stickSlip then not differential.locked else smoothSlipping
+        "True while the axles slip, in both formulations: stick/slip, while not locked; smooth, from where both meshes carry more than 5*p_th (the full efficiencies act; below it the axles creep at most) until one carries less than 4*p_th";
 
       BaseClasses.TorsenT1 differential(w_d(stateSelect=StateSelect.prefer), final ratio=ratio, final threadType=threadType,
         final frictionModel=frictionModel, final frictionParameterization=frictionParameterization,
@@ -1006,6 +1008,13 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
       final parameter Boolean torqueDrive = caseDrive == Types.CaseDrive.Torque;
       Types.AngularVelocity w_Ct(start=w_C_start, fixed=true) "Case speed of the torque drive";
       Types.AngularAcceleration a_Ct = der(w_Ct) "Case acceleration of the torque drive";
+      // the smooth formulation's slipping flag, as the C FMU decides it: on where both mesh
+      // powers exceed 5*p_th (above 4*p_th, tanh(4*p/p_th) is 1 to 1e-13: the full
+      // efficiencies act), off where one falls below 4*p_th (the band against chatter)
+      final parameter Types.Power slipOn = if p_th > 0 then 5*p_th else 0 "Where the flag switches on";
+      final parameter Types.Power slipOff = if p_th > 0 then 4*p_th else 0 "Where it switches off";
+      Types.Power smallerMeshPower = min(abs(p_mesh_L), abs(p_mesh_R)) "The less loaded gear's mesh power";
+      Boolean smoothSlipping(start=false) "Smooth formulation: the axles slip";
       constant Types.Inertia unitInertia = 1 "Scales the speed-drive residual to a torque";
       Components.Inertia caseInertia(final J=J_C, phi(start=0, fixed=true))
         annotation (Placement(transformation(extent={{-10,30},{10,50}})));
@@ -1018,6 +1027,7 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
     initial equation
       leftAxle.phi = caseInertia.phi;
       w_d = w_d_start;
+      pre(smoothSlipping) = not differential.stickSlip and w_d_start <> 0;   // the start motion
     equation
       assert(Integer(caseDrive) >= 1 and Integer(caseDrive) <= 2, getInstanceName() + ": parameter caseDrive = "
         + String(Integer(caseDrive)) + " is out of range: it must be 1 (Torque) or 2 (Speed).");
@@ -1029,6 +1039,8 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
         + " is out of range: the right axle inertia must be > 0.");
       caseInertia.w = Functions.followSpeed(if torqueDrive then w_Ct else w_case, if torqueDrive then a_Ct else a_case, time);
       0 = if torqueDrive then tau_case_drive - tau_case else unitInertia*(a_Ct - a_case);
+      smoothSlipping = not differential.stickSlip and (if pre(smoothSlipping) then not smallerMeshPower < slipOff
+        else smallerMeshPower > slipOn);
       der(E_loss) = P_loss;
       der(E_heat) = if temperatureDependent then Q_flow else 0;
       der(W_in) = tau_case_drive*w_C + tau_left*w_L + tau_right*w_R;
