@@ -176,7 +176,8 @@ DOCS_PATH = re.compile(r"(?<![\w/.])docs/([\w.-]+(?:/[\w.-]+)*)")
 
 def test_every_docs_path_named_in_sources_and_docs_exists():
     """A comment, docstring or page that sends the reader to docs/... names a file there."""
-    files = {f for pattern in SOURCE_GLOBS for f in REPO.glob(pattern) if f.is_file()}
+    files = {f for pattern in SOURCE_GLOBS for f in REPO.glob(pattern) if f.is_file()
+             and not f.relative_to(REPO).parts[:2] == ("fmu", "build")}   # build output
     named = 0
     for f in sorted(files):
         for target in DOCS_PATH.findall(f.read_text(errors="replace")):

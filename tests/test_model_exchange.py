@@ -150,8 +150,10 @@ def test_a_careful_host_relocks_a_slipping_torsen(fmu2_paths):
     # the lock fails in the input event at 0.5 s; the relock is the one step event
     assert len(me["events"]) == 1, me["events"]
     relock = me["events"][0]
+    # the slip reaches zero within one output step after CS's last slipping row; ME finds
+    # it at most one integrator step (max_step = the output step) later
     slipping = np.flatnonzero(cs["locked"] < 0.5)
-    assert cs["time"][slipping[-1]] < relock < cs["time"][slipping[-1]] + step
+    assert cs["time"][slipping[-1]] < relock < cs["time"][slipping[-1]] + 2 * step
     assert (me["locked"][-60:] == 1).all()
     away = np.abs(me["time"] - relock) > step
     for name in ("w_L", "w_R"):

@@ -603,11 +603,16 @@ def cmd_map(args) -> int:
     if not (args.bias_max > 1.0 and math.isfinite(args.bias_max)):
         raise UserError(f"--bias-max {args.bias_max:g}: the bias ratio is at least 1; give an "
                         "upper end of the colour scale above 1, e.g. 20")
-    path = _fmu_dir(args) / "SunPlanetWormGear.fmu"
-    engine = args.engine or ("fmu" if path.exists() or args.fmu_dir is not None else "oracle")
-    if engine == "fmu":
-        from . import scenarios
-        path = scenarios.resolve_fmu("SunPlanetWormGear", _fmu_dir(args))
+    from . import scenarios
+    engine, path = args.engine, None
+    if engine != "oracle":
+        try:
+            path = scenarios.resolve_fmu("SunPlanetWormGear", _fmu_dir(args))
+            engine = "fmu"
+        except UserError:
+            if engine == "fmu" or _fmu_dir(args) is not None:
+                raise
+            engine = "oracle"     # no FMU anywhere: the oracle computes the same map
     args.out = _writable_dir(args.out)
     t0 = time.perf_counter()
     m = maps.fmu_map(path, args.alpha, lam, k) if engine == "fmu" else maps.oracle_map(args.alpha, lam, k)
