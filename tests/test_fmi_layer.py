@@ -837,8 +837,13 @@ def test_unsupported_functions_are_errors(model):
                match="canInterpolateInputs")
         expect(i.log, lambda: i.fmu.getRealOutputDerivatives([y], [1]),
                match="maxOutputDerivativeOrder")
-        expect(i.log, lambda: i.fmu.getDirectionalDerivative([y], [u], [1.0]),
-               match="providesDirectionalDerivative")
+        # directional derivatives are provided (tests/test_jacobian.py), for states and
+        # inputs as knowns and outputs and derivatives as unknowns only
+        p = model.vars("parameter", "Real")[0].valueReference
+        expect(i.log, lambda: i.fmu.getDirectionalDerivative([y], [p], [1.0]),
+               match="cannot be a known")
+        expect(i.log, lambda: i.fmu.getDirectionalDerivative([u], [u], [1.0]),
+               match="cannot be an unknown")
 
 
 # --------------------------------------------------------------------------- FMU state

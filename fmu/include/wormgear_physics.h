@@ -77,6 +77,22 @@ void wg_gear_from_mesh_torque(const WgMesh *mesh, double w_rel, double tau_Sm, W
 /* The same with the mesh factor f given (the stick/slip limit of the law). */
 void wg_gear_with_factor(const WgMesh *mesh, double w_rel, double tau_Sm, double f, WgGear *out);
 
+/*
+ * Tangents (forward-mode derivatives) of the functions above, for the exact Jacobians of
+ * model_tangent: each takes the point's values and a direction of its arguments and
+ * returns the directional derivative of its results. A tangent WgMesh or WgGear holds in
+ * every field the derivative of that field.
+ */
+double wg_interpolate_held_slope(const double *x, const double *y, int n, double xq);
+WgMesh wg_mesh_tangent(const WgParameters *g, double T, double dT);
+double wg_mesh_factor_tangent(const WgMesh *mesh, const WgMesh *dmesh, double p, double dp);
+void wg_gear_with_factor_tangent(const WgMesh *mesh, const WgGear *gear, double dw_rel,
+                                 double dtau_Sm, double df, WgGear *dgear);
+void wg_gear_from_mesh_torque_tangent(const WgMesh *mesh, const WgMesh *dmesh, const WgGear *gear,
+                                      double dw_rel, double dtau_Sm, WgGear *dgear);
+void wg_gear_from_sun_torque_tangent(const WgMesh *mesh, const WgMesh *dmesh, const WgGear *gear,
+                                     double dw_P, double dtau_S, WgGear *dgear);
+
 /* 0 if every Real output is finite; otherwise logs the first that is not, returns 1.
  * The models end model_evaluate with it, so an overflow is an error, never a result. */
 int wg_outputs_finite(ModelEnv *env, const ModelData *m);

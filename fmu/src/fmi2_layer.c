@@ -1087,19 +1087,75 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
     return fmi2OK;
 }
 
+/* Why v cannot be a known (a seeded variable) of a directional derivative, or NULL. */
+static const char *wgl_not_known(const VariableInfo *v)
+{
+    if (v->is_state || v->causality == CA_INPUT) return NULL;
+    return "knowns must be continuous states or inputs (derivatives with respect to "
+           "parameters are not provided)";
+}
+
+/* Why v cannot be an unknown of a directional derivative, or NULL. */
+static const char *wgl_not_unknown(const VariableInfo *v)
+{
+    if (v->causality == CA_OUTPUT || v->is_derivative) return NULL;
+    return "unknowns must be outputs or state derivatives";
+}
+
+/* The exact directional derivative (model_tangent) of the unknowns along the direction
+ * dvKnown of the knowns, at the instance's current point. */
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c,
                                         const fmi2ValueReference vUnknown_ref[],
                                         size_t nUnknown,
                                         const fmi2ValueReference vKnown_ref[], size_t nKnown,
                                         const fmi2Real dvKnown[], fmi2Real dvUnknown[])
 {
-    (void)vUnknown_ref; (void)nUnknown; (void)vKnown_ref; (void)nKnown; (void)dvKnown;
-    (void)dvUnknown;
-    {
-        WGL_BEGIN("fmi2GetDirectionalDerivative", WGL_MASK_GET, WGL_FOR_BOTH);
-        return wgl_error(inst, "fmi2GetDirectionalDerivative: not provided by this FMU "
-                         "(providesDirectionalDerivative = false).");
+    static const char fn[] = "fmi2GetDirectionalDerivative";
+    ModelData dm;
+    fmi2Status status;
+    size_t i;
+    WGL_BEGIN(fn, WGL_MASK_GET, WGL_FOR_BOTH);
+    if ((nUnknown > 0 && (vUnknown_ref == NULL || dvUnknown == NULL))
+        || (nKnown > 0 && (vKnown_ref == NULL || dvKnown == NULL))) {
+        return wgl_error(inst, "%s: the arguments vUnknown_ref, dvUnknown (nUnknown = %lu) and "
+                         "vKnown_ref, dvKnown (nKnown = %lu) must not be NULL.", fn,
+                         (unsigned long)nUnknown, (unsigned long)nKnown);
     }
+    for (i = 0; i < nKnown; i++) {
+        const VariableInfo *v = wgl_variable(inst, fn, vKnown_ref[i], WGL_KIND_REAL);
+        if (v == NULL) return fmi2Error;
+        if (wgl_not_known(v) != NULL) {
+            return wgl_error(inst, "%s: variable '%s' (value reference %u) cannot be a known: "
+                             "%s.", fn, v->name, vKnown_ref[i], wgl_not_known(v));
+        }
+        if (!isfinite(dvKnown[i])) {
+            return wgl_error(inst, "%s: dvKnown[%lu] = %g for '%s' must be finite.", fn,
+                             (unsigned long)i, dvKnown[i], v->name);
+        }
+    }
+    for (i = 0; i < nUnknown; i++) {
+        const VariableInfo *v = wgl_variable(inst, fn, vUnknown_ref[i], WGL_KIND_REAL);
+        if (v == NULL) return fmi2Error;
+        if (wgl_not_unknown(v) != NULL) {
+            return wgl_error(inst, "%s: variable '%s' (value reference %u) cannot be an unknown: "
+                             "%s.", fn, v->name, vUnknown_ref[i], wgl_not_unknown(v));
+        }
+    }
+    status = wgl_update(inst, fn);
+    if (status != fmi2OK) return status;
+    memset(&dm, 0, sizeof(dm));
+    for (i = 0; i < nKnown; i++) {
+        double *seed = (double *)((char *)&dm + MODEL_VARIABLES[vKnown_ref[i]].offset);
+        *seed += dvKnown[i];   /* a known listed twice adds up, as a sum of directions */
+    }
+    if (model_tangent(inst, &inst->v.data, &dm) != 0) {
+        return wgl_error(inst, "%s: the derivative could not be evaluated (see above).", fn);
+    }
+    for (i = 0; i < nUnknown; i++) {
+        memcpy(dvUnknown + i, (const char *)&dm + MODEL_VARIABLES[vUnknown_ref[i]].offset,
+               sizeof(double));
+    }
+    return fmi2OK;
 }
 
 /* ------------------------------------------------------------------------------------ */

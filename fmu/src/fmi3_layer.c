@@ -8,9 +8,11 @@
  *   the independent variable time (value reference N_VARIABLES) reads the instance's time;
  *   the FMI 3.0 logger (no varargs, no instance name) behind an FMI 2.0 logger;
  *   fmi3EnterInitializationMode = fmi2SetupExperiment + fmi2EnterInitializationMode,
- *   fmi3UpdateDiscreteStates = fmi2NewDiscreteStates.
+ *   fmi3UpdateDiscreteStates = fmi2NewDiscreteStates,
+ *   fmi3GetDirectionalDerivative = fmi2GetDirectionalDerivative (exact, model_tangent), and
+ *   fmi3GetAdjointDerivative from one of those per known.
  * Not provided (fmi3Error with a message): configuration mode, clocks, scheduled execution,
- * event mode in Co-Simulation, directional and adjoint derivatives, output derivatives, and
+ * event mode in Co-Simulation, output derivatives, and
  * the variable types the FMUs do not have (Float32, Int8..UInt64 but Int32/Int64, String,
  * Binary).
  */
@@ -460,25 +462,60 @@ fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference
                            "the model description lists no dependencies");
 }
 
+/* The seed and sensitivity vectors must match the unknowns and knowns they belong to. */
+static int wg3_derivative_sizes_ok(Wg3Instance *w, const char *fn, size_t nSeed, size_t nSeedWant,
+                                   size_t nSensitivity, size_t nSensitivityWant)
+{
+    if (nSeed == nSeedWant && nSensitivity == nSensitivityWant) return 1;
+    wg3_error(w, "%s: nSeed = %lu and nSensitivity = %lu must be %lu and %lu (scalar "
+              "variables only).", fn, (unsigned long)nSeed, (unsigned long)nSensitivity,
+              (unsigned long)nSeedWant, (unsigned long)nSensitivityWant);
+    return 0;
+}
+
 fmi3Status fmi3GetDirectionalDerivative(fmi3Instance instance, const fmi3ValueReference unknowns[],
                                         size_t nUnknowns, const fmi3ValueReference knowns[],
                                         size_t nKnowns, const fmi3Float64 seed[], size_t nSeed,
                                         fmi3Float64 sensitivity[], size_t nSensitivity)
 {
-    (void)unknowns, (void)nUnknowns, (void)knowns, (void)nKnowns, (void)seed, (void)nSeed;
-    (void)sensitivity, (void)nSensitivity;
-    return wg3_unsupported(instance, "fmi3GetDirectionalDerivative",
-                           "providesDirectionalDerivatives = false");
+    WG3_BEGIN("fmi3GetDirectionalDerivative");
+    if (!wg3_derivative_sizes_ok(w, "fmi3GetDirectionalDerivative", nSeed, nKnowns,
+                                 nSensitivity, nUnknowns)) return fmi3Error;
+    return wg3_status(wg2_fmi2GetDirectionalDerivative(w->c2, unknowns, nUnknowns, knowns,
+                                                       nKnowns, seed, sensitivity));
 }
 
+/* sensitivity = J^T*seed, one exact forward derivative per known: the FMUs have a handful
+ * of knowns, so the transpose costs no more than the Jacobian itself. */
 fmi3Status fmi3GetAdjointDerivative(fmi3Instance instance, const fmi3ValueReference unknowns[],
                                     size_t nUnknowns, const fmi3ValueReference knowns[],
                                     size_t nKnowns, const fmi3Float64 seed[], size_t nSeed,
                                     fmi3Float64 sensitivity[], size_t nSensitivity)
 {
-    (void)unknowns, (void)nUnknowns, (void)knowns, (void)nKnowns, (void)seed, (void)nSeed;
-    (void)sensitivity, (void)nSensitivity;
-    return wg3_unsupported(instance, "fmi3GetAdjointDerivative", "providesAdjointDerivatives = false");
+    static const char fn[] = "fmi3GetAdjointDerivative";
+    fmi3Float64 column[N_VARIABLES];
+    size_t i, j;
+    WG3_BEGIN(fn);
+    if (!wg3_derivative_sizes_ok(w, fn, nSeed, nUnknowns, nSensitivity, nKnowns)) return fmi3Error;
+    if (nUnknowns > N_VARIABLES) {
+        return wg3_error(w, "%s: nUnknowns = %lu exceeds the %d variables of the model.", fn,
+                         (unsigned long)nUnknowns, (int)N_VARIABLES);
+    }
+    if ((nKnowns > 0 && (knowns == NULL || sensitivity == NULL))
+        || (nUnknowns > 0 && (unknowns == NULL || seed == NULL))) {
+        return wg3_error(w, "%s: the arguments unknowns, seed (nUnknowns = %lu) and knowns, "
+                         "sensitivity (nKnowns = %lu) must not be NULL.", fn,
+                         (unsigned long)nUnknowns, (unsigned long)nKnowns);
+    }
+    for (j = 0; j < nKnowns; j++) {
+        const fmi3Float64 one = 1.0;
+        const fmi2Status s = wg2_fmi2GetDirectionalDerivative(w->c2, unknowns, nUnknowns,
+                                                              knowns + j, 1, &one, column);
+        if (s != fmi2OK) return wg3_status(s);
+        sensitivity[j] = 0.0;
+        for (i = 0; i < nUnknowns; i++) sensitivity[j] += seed[i] * column[i];
+    }
+    return fmi3OK;
 }
 
 fmi3Status fmi3EnterConfigurationMode(fmi3Instance instance)

@@ -33,6 +33,17 @@ double wg_interpolate_held(const double *x, const double *y, int n, double xq)
     return y[i - 1] + (y[i] - y[i - 1]) * (xq - x[i - 1]) / (x[i] - x[i - 1]);
 }
 
+/* d/dxq of wg_interpolate_held: the slope of the segment it interpolates on (the left one
+ * at a breakpoint, as the interpolation chooses), zero where it holds an end value. */
+double wg_interpolate_held_slope(const double *x, const double *y, int n, double xq)
+{
+    int i;
+    if (xq <= x[0] || xq >= x[n - 1]) return 0.0;
+    for (i = 1; i < n - 1 && xq > x[i]; i++) {
+    }
+    return (y[i] - y[i - 1]) / (x[i] - x[i - 1]);
+}
+
 WgMesh wg_mesh(const WgParameters *g, double T)
 {
     WgMesh mesh;
@@ -58,6 +69,17 @@ WgMesh wg_mesh(const WgParameters *g, double T)
     return mesh;
 }
 
+/* Only the temperature moves the mesh: the efficiencies of the thermal model follow it. */
+WgMesh wg_mesh_tangent(const WgParameters *g, double T, double dT)
+{
+    WgMesh dmesh = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0 };
+    if (wg_thermal(g) && dT != 0.0) {
+        dmesh.eta_WG = dT * wg_interpolate_held_slope(g->T_table, g->eta_WG_table, g->nTable, T);
+        dmesh.eta_GW = dT * wg_interpolate_held_slope(g->T_table, g->eta_GW_table, g->nTable, T);
+    }
+    return dmesh;
+}
+
 /* f = 1 + ((A + B)*h + (A - B)*h^2)/2, h = tanh(4*p/p_th): f(0) = 1, f(+inf) = 1/eta_WG,
  * f(-inf) = eta_GW, and p*(f - 1) >= 0 for every p. */
 double wg_mesh_factor(const WgMesh *mesh, double p, double *df_dp)
@@ -68,6 +90,16 @@ double wg_mesh_factor(const WgMesh *mesh, double p, double *df_dp)
         *df_dp = 0.5 * ((A + B) + 2.0 * (A - B) * h) * (4.0 / mesh->p_th) * (1.0 - h * h);
     }
     return 1.0 + 0.5 * ((A + B) * h + (A - B) * h * h);
+}
+
+/* df along (dp, and the efficiencies' tangents in dmesh) */
+double wg_mesh_factor_tangent(const WgMesh *mesh, const WgMesh *dmesh, double p, double dp)
+{
+    const double A = 1.0 / mesh->eta_WG - 1.0, B = 1.0 - mesh->eta_GW;
+    const double dA = -dmesh->eta_WG / (mesh->eta_WG * mesh->eta_WG), dB = -dmesh->eta_GW;
+    const double h = tanh(4.0 * p / mesh->p_th);
+    const double dh = (1.0 - h * h) * 4.0 * dp / mesh->p_th;
+    return 0.5 * ((dA + dB) * h + (dA - dB) * h * h) + 0.5 * ((A + B) + 2.0 * (A - B) * h) * dh;
 }
 
 /* g(u) = d(p*f)/dp at u = 4*p/p_th: the slope, with respect to the mesh torque, of the
@@ -132,6 +164,14 @@ void wg_gear_from_mesh_torque(const WgMesh *mesh, double w_rel, double tau_Sm, W
     wg_gear_with_factor(mesh, w_rel, tau_Sm, wg_mesh_factor(mesh, -tau_Sm * w_rel, NULL), out);
 }
 
+void wg_gear_from_mesh_torque_tangent(const WgMesh *mesh, const WgMesh *dmesh, const WgGear *gear,
+                                      double dw_rel, double dtau_Sm, WgGear *dgear)
+{
+    const double dp = -(dtau_Sm * gear->w_rel + gear->tau_Sm * dw_rel);
+    wg_gear_with_factor_tangent(mesh, gear, dw_rel, dtau_Sm,
+                                wg_mesh_factor_tangent(mesh, dmesh, gear->p, dp), dgear);
+}
+
 void wg_gear_with_factor(const WgMesh *mesh, double w_rel, double tau_Sm, double f, WgGear *out)
 {
     const double w_P = mesh->R_WG * w_rel;
@@ -146,12 +186,35 @@ void wg_gear_with_factor(const WgMesh *mesh, double w_rel, double tau_Sm, double
     out->P_loss = out->p * (out->f - 1.0) + mesh->mu_SC * w_rel * w_rel + mesh->mu_WC * w_P * w_P;
 }
 
+void wg_gear_with_factor_tangent(const WgMesh *mesh, const WgGear *gear, double dw_rel,
+                                 double dtau_Sm, double df, WgGear *dgear)
+{
+    const double w_P = mesh->R_WG * gear->w_rel, dw_P = mesh->R_WG * dw_rel;
+    dgear->w_rel = dw_rel;
+    dgear->tau_Sm = dtau_Sm;
+    dgear->p = -(dtau_Sm * gear->w_rel + gear->tau_Sm * dw_rel);
+    dgear->f = df;
+    dgear->tau_Pm = -(dtau_Sm * gear->f + gear->tau_Sm * df) / mesh->R_WG;
+    dgear->tau_S = dtau_Sm + mesh->mu_SC * dw_rel;
+    dgear->tau_P = dgear->tau_Pm + mesh->mu_WC * dw_P;
+    dgear->tau_C = -dgear->tau_S;
+    dgear->P_loss = dgear->p * (gear->f - 1.0) + gear->p * df
+                  + 2.0 * (mesh->mu_SC * gear->w_rel * dw_rel + mesh->mu_WC * w_P * dw_P);
+}
+
 void wg_gear_from_sun_torque(const WgMesh *mesh, double w_P, double w_C, double tau_S,
                              WgGear *out)
 {
     const double w_rel = w_P / mesh->R_WG;
     (void)w_C;  /* the mesh sees only the motion relative to the carrier */
     wg_gear_from_mesh_torque(mesh, w_rel, tau_S - mesh->mu_SC * w_rel, out);
+}
+
+void wg_gear_from_sun_torque_tangent(const WgMesh *mesh, const WgMesh *dmesh, const WgGear *gear,
+                                     double dw_P, double dtau_S, WgGear *dgear)
+{
+    const double dw_rel = dw_P / mesh->R_WG;
+    wg_gear_from_mesh_torque_tangent(mesh, dmesh, gear, dw_rel, dtau_S - mesh->mu_SC * dw_rel, dgear);
 }
 
 int wg_outputs_finite(ModelEnv *env, const ModelData *m)

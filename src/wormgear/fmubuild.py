@@ -140,6 +140,10 @@ class Declaration:
     fields: list          # (c_type, field declarator, comment) of the ModelData struct
     states: list          # Scalar of each continuous state, in order
     derivatives: list     # matching der() Scalars
+    # [dependencies]: unknown name -> [(known name, kind)], the states and inputs an output
+    # or derivative may depend on; [initial_dependencies]: state -> what initializes it
+    dependencies: dict = dataclasses.field(default_factory=dict)
+    initial_dependencies: dict = dataclasses.field(default_factory=dict)
 
     @property
     def nx(self) -> int:
@@ -238,7 +242,73 @@ def load_declaration(name: str, models_dir: Path = MODELS_DIR) -> Declaration:
                        float(model.get("stop_time", 1.0)), float(model.get("step_size", 1e-3)),
                        float(model.get("tolerance", 1e-8)),
                        sum(1 for s in scalars if s.event_indicator),
-                       enums, scalars, fields, states, derivatives)
+                       enums, scalars, fields, states, derivatives,
+                       *_read_dependencies(name, top, scalars))
+
+
+DEPENDENCY_KINDS = ("dependent", "constant", "fixed", "tunable", "discrete")
+
+
+def _read_dependencies(name: str, top: dict, scalars: list) -> tuple[dict, dict]:
+    """The [dependencies] and [initial_dependencies] tables of a declaration, checked:
+    an entry "known" or "known:kind" names a state or input (kind: how the unknown depends
+    on it, dependent unless given)."""
+    by_name = {s.name: s for s in scalars}
+    deps = {}
+    for unknown, knowns in top.get("dependencies", {}).items():
+        u = by_name.get(unknown)
+        if u is None or not (u.causality == "output" or u.derivative_of is not None):
+            raise DeclarationError(f"{name}: dependencies of {unknown}: not an output or derivative")
+        entries = []
+        for entry in knowns:
+            known, _, kind = entry.partition(":")
+            k = by_name.get(known)
+            if k is None or not (k.is_state or k.causality == "input"):
+                raise DeclarationError(f"{name}: {unknown} depends on {known}: not a state or input")
+            if (kind or "dependent") not in DEPENDENCY_KINDS:
+                raise DeclarationError(f"{name}: {unknown} depends on {known} as {kind}: the kind "
+                                       f"must be one of {', '.join(DEPENDENCY_KINDS)}")
+            entries.append((known, kind or "dependent"))
+        deps[unknown] = entries
+    initial = {}
+    for state, knowns in top.get("initial_dependencies", {}).items():
+        if state not in by_name or not by_name[state].is_state:
+            raise DeclarationError(f"{name}: initial_dependencies of {state}: not a state")
+        for known in knowns:
+            if known not in by_name or by_name[known].causality not in ("parameter", "input"):
+                raise DeclarationError(f"{name}: {state} starts from {known}: not a parameter or input")
+        initial[state] = list(knowns)
+    return deps, initial
+
+
+def structure_dependencies(d: Declaration, unknown: Scalar, initial: bool = False):
+    """[(known Scalar, kind)] of an unknown of the ModelStructure, or None (depends on all
+    knowns) where the declaration lists none. At initialization (initial=True) the knowns
+    are the inputs and parameters: a state depends on what initializes it, everything
+    else on its inputs and, through the physics, on every parameter."""
+    by_name = {s.name: s for s in d.scalars}
+    if initial and unknown.is_state:
+        if unknown.name not in d.initial_dependencies:
+            return None
+        return [(by_name[k], "dependent") for k in d.initial_dependencies[unknown.name]]
+    if unknown.name not in d.dependencies:
+        return None
+    listed = [(by_name[k], kind) for k, kind in d.dependencies[unknown.name]]
+    if not initial:
+        return listed
+    inputs = {id(k) for k, _ in listed if k.causality == "input"}
+    return [(s, "dependent") for s in d.scalars
+            if s.causality == "parameter" or id(s) in inputs]
+
+
+def _dependency_attributes(deps, ref) -> str:
+    """The dependencies and dependenciesKind attributes (ref: a known's index or value
+    reference), or none where the unknown depends on all knowns."""
+    if deps is None:
+        return ""
+    deps = sorted(deps, key=lambda dep: ref(dep[0]))   # FMI 2.0: in increasing order
+    return (f' dependencies="{" ".join(str(ref(k)) for k, _ in deps)}"'
+            f' dependenciesKind="{" ".join(kind for _, kind in deps)}"')
 
 
 # --------------------------------------------------------------------------- XML
@@ -294,7 +364,7 @@ def model_description_xml(d: Declaration) -> str:
         ' variableNamingConvention="structured"'
         f' numberOfEventIndicators="{d.nz}">')
     common = ('canGetAndSetFMUstate="true" canSerializeFMUstate="true"'
-              ' providesDirectionalDerivative="false"')
+              ' providesDirectionalDerivative="true"')
     sources = '<SourceFiles><File name="all.c"/></SourceFiles>'
     out.append(f'  <ModelExchange modelIdentifier="{d.name}" {common}>{sources}</ModelExchange>')
     out.append(f'  <CoSimulation modelIdentifier="{d.name}" {common}'
@@ -337,17 +407,22 @@ def model_description_xml(d: Declaration) -> str:
     idx = {id(s): i + 1 for i, s in enumerate(d.scalars)}
     outputs = [s for s in d.scalars if s.causality == "output"]
     out.append("    <Outputs>")
-    out += [f'      <Unknown index="{idx[id(s)]}"/>' for s in outputs]
+    ref2 = lambda k: idx[id(k)]  # noqa: E731 (FMI 2.0 refers to knowns by index)
+    out += [f'      <Unknown index="{idx[id(s)]}"'
+            f'{_dependency_attributes(structure_dependencies(d, s), ref2)}/>' for s in outputs]
     out.append("    </Outputs>")
     out.append("    <Derivatives>")
-    out += [f'      <Unknown index="{idx[id(s)]}"/>' for s in d.derivatives]
+    out += [f'      <Unknown index="{idx[id(s)]}"'
+            f'{_dependency_attributes(structure_dependencies(d, s), ref2)}/>' for s in d.derivatives]
     out.append("    </Derivatives>")
     initial = [s for s in d.scalars
                if (s.causality == "output" and s.initial == "calculated")
                or s.causality == "calculatedParameter"
                or (s.is_state and s.initial == "calculated") or s.derivative_of is not None]
     out.append("    <InitialUnknowns>")
-    out += [f'      <Unknown index="{idx[id(s)]}"/>' for s in initial]
+    out += [f'      <Unknown index="{idx[id(s)]}"'
+            f'{_dependency_attributes(structure_dependencies(d, s, initial=True), ref2)}/>'
+            for s in initial]
     out.append("    </InitialUnknowns>")
     out.append("  </ModelStructure>")
     out.append("</fmiModelDescription>")
@@ -375,7 +450,8 @@ def model_description_xml3(d: Declaration) -> str:
         f' description={quoteattr(d.description)} version="{VERSION}"'
         f' generationTool="WormGear fmubuild" generationDateAndTime="{now.isoformat().replace("+00:00", "Z")}"'
         ' variableNamingConvention="structured">')
-    common = 'canGetAndSetFMUState="true" canSerializeFMUState="true"'
+    common = ('canGetAndSetFMUState="true" canSerializeFMUState="true"'
+              ' providesDirectionalDerivatives="true" providesAdjointDerivatives="true"')
     out.append(f'  <ModelExchange modelIdentifier="{d.name}" {common}'
                ' needsCompletedIntegratorStep="false"/>')
     out.append(f'  <CoSimulation modelIdentifier="{d.name}" {common}'
@@ -411,15 +487,20 @@ def model_description_xml3(d: Declaration) -> str:
         out.append(f"    <{FMI3_TYPE[s.base_type]} {' '.join(attrs)}/>")
     out.append("  </ModelVariables>")
     out.append("  <ModelStructure>")
+    ref3 = lambda k: vr_of[id(k)]  # noqa: E731 (FMI 3.0 refers to knowns by value reference)
     for s in d.scalars:
         if s.causality == "output":
-            out.append(f'    <Output valueReference="{vr_of[id(s)]}"/>')
+            out.append(f'    <Output valueReference="{vr_of[id(s)]}"'
+                       f'{_dependency_attributes(structure_dependencies(d, s), ref3)}/>')
     for s in d.derivatives:
-        out.append(f'    <ContinuousStateDerivative valueReference="{vr_of[id(s)]}"/>')
+        out.append(f'    <ContinuousStateDerivative valueReference="{vr_of[id(s)]}"'
+                   f'{_dependency_attributes(structure_dependencies(d, s), ref3)}/>')
     for s in d.scalars:
         if ((s.causality == "output" and s.initial == "calculated")
                 or s.causality == "calculatedParameter" or s.derivative_of is not None):
-            out.append(f'    <InitialUnknown valueReference="{vr_of[id(s)]}"/>')
+            deps = structure_dependencies(d, s, initial=True)
+            out.append(f'    <InitialUnknown valueReference="{vr_of[id(s)]}"'
+                       f'{_dependency_attributes(deps, ref3)}/>')
     for s in d.scalars:
         if s.event_indicator:
             out.append(f'    <EventIndicator valueReference="{vr_of[id(s)]}"/>')

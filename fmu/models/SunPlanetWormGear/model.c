@@ -38,6 +38,30 @@ int model_evaluate(ModelEnv *env, ModelData *m)
     return wg_outputs_finite(env, m);
 }
 
+/* The tangent of model_evaluate: explicit, the chain rule through the gear. */
+int model_tangent(ModelEnv *env, const ModelData *m, ModelData *dm)
+{
+    const WgParameters g = WG_PARAMETERS_OF(m);
+    const int thermal = wg_thermal(&g);
+    const WgMesh mesh = wg_mesh(&g, m->T), dmesh = wg_mesh_tangent(&g, m->T, dm->T);
+    WgGear gear, dgear;
+    (void)env;
+    wg_gear_from_sun_torque(&mesh, m->w_P, m->w_C, m->tau_S, &gear);
+    wg_gear_from_sun_torque_tangent(&mesh, &dmesh, &gear, dm->w_P, dm->tau_S, &dgear);
+    dm->w_S = dm->w_C + dgear.w_rel;
+    dm->tau_P = dgear.tau_P;
+    dm->tau_C = dgear.tau_C;
+    dm->P_loss = dgear.P_loss;
+    dm->p_mesh = dgear.p;
+    dm->f_mesh = dgear.f;
+    dm->eta_WG_eff = dmesh.eta_WG;
+    dm->eta_GW_eff = dmesh.eta_GW;
+    dm->der_T = thermal ? (dgear.P_loss + dm->Q_flow) / m->C_th : 0.0;
+    dm->der_E_loss = dgear.P_loss;
+    dm->der_E_heat = thermal ? dm->Q_flow : 0.0;
+    return 0;
+}
+
 int model_evaluate_trial(ModelEnv *env, ModelData *m)
 {
     return model_evaluate(env, m);   /* explicit: nothing to start from */

@@ -381,6 +381,139 @@ int model_evaluate_trial(ModelEnv *env, ModelData *m)
     return evaluate(env, m, 1);
 }
 
+/* ------------------------------------------------------------------ tangent */
+
+/* The tangent of inertia_line: aL, aR are parameters, c moves with the inputs. */
+static double inertia_line_tangent(const ModelData *m, const ModelData *dm)
+{
+    if (speed_drive(m)) return dm->tau_left / m->J_L + dm->tau_right / m->J_R - 2.0 * dm->a_case;
+    return 0.5 * m->J_C * (dm->tau_left / m->J_L + dm->tau_right / m->J_R) - dm->tau_case;
+}
+
+/* The tangent of a friction factor of the cone: f_hi = 1/eta_WG or f_lo = eta_GW. */
+static double cone_factor_tangent(const WgMesh *mesh, const WgMesh *dmesh, int high)
+{
+    return high ? -dmesh->eta_WG / (mesh->eta_WG * mesh->eta_WG) : dmesh->eta_GW;
+}
+
+/* The sun torque tau_SL and its tangent in the mode evaluate is in: smooth (implicit,
+ * through the coupling residual), locked (linear) or slipping (the closed form of the
+ * piece the root lies on, whose factors vary only with the temperature). */
+static void sun_torque_tangent(const ModelData *m, const ModelData *dm, const WgMesh *mesh,
+                               const WgMesh *dmesh, const InertiaLine *l, double dc,
+                               double tau_SL, double *dtau_SL, double *df_L, double *df_R)
+{
+    const double d = m->w_d, dd = dm->w_d;
+    *df_L = 0.0, *df_R = 0.0;
+    if (!m->stick_slip) {
+        /* G(tau_SL) = tau_SLm*f_L - tau_SRm*f_R - 2*mu_WC*R^2*w_d = 0: dtau_SL = -dG/G' */
+        const double tau_SLm = tau_SL - mesh->mu_SC * d;
+        const double tau_SRm = (l->c - l->aL * tau_SL) / l->aR + mesh->mu_SC * d;
+        const double dtau_SLm = -mesh->mu_SC * dd, dtau_SRm = dc / l->aR + mesh->mu_SC * dd;
+        const double p_L = -tau_SLm * d, p_R = tau_SRm * d;
+        const double dfL = wg_mesh_factor_tangent(mesh, dmesh, p_L, -(dtau_SLm * d + tau_SLm * dd));
+        const double dfR = wg_mesh_factor_tangent(mesh, dmesh, p_R, dtau_SRm * d + tau_SRm * dd);
+        const double f_L = wg_mesh_factor(mesh, p_L, NULL), f_R = wg_mesh_factor(mesh, p_R, NULL);
+        CouplingEquation e;
+        double slope;
+        e.mesh = mesh, e.line = *l, e.w_d = d;
+        coupling_residual(&e, tau_SL, &slope);
+        *dtau_SL = -(dtau_SLm * f_L + tau_SLm * dfL - dtau_SRm * f_R - tau_SRm * dfR
+                     - 2.0 * mesh->mu_WC * mesh->R_WG * mesh->R_WG * dd) / slope;
+    } else if (m->locked) {
+        const double de = dm->tau_left / m->J_L - dm->tau_right / m->J_R;
+        *dtau_SL = (dc + l->aR * m->J_R * de) / (l->aL + l->aR * m->J_R / m->J_L);
+    } else {
+        /* on its piece: tau_SL*(f_L + f_R*aL/aR) = K + f_L*mu + f_R*(c/aR + mu) */
+        const FrictionCone cone = friction_cone(mesh);
+        const int s = m->slip_dir;
+        const double mu = mesh->mu_SC * d, dmu = mesh->mu_SC * dd;
+        const double dK = 2.0 * mesh->mu_WC * mesh->R_WG * mesh->R_WG * dd;
+        const double tau_SR = (l->c - l->aL * tau_SL) / l->aR;
+        double f_L, f_R;
+        slip_factors(&cone, s, tau_SL - mu, tau_SR + mu, &f_L, &f_R);
+        *df_L = cone_factor_tangent(mesh, dmesh, (tau_SL - mu) * s < 0.0);
+        *df_R = cone_factor_tangent(mesh, dmesh, (tau_SR + mu) * s > 0.0);
+        *dtau_SL = (dK + *df_L * mu + f_L * dmu + *df_R * (l->c / l->aR + mu)
+                    + f_R * (dc / l->aR + dmu)
+                    - tau_SL * (*df_L + *df_R * l->aL / l->aR)) / (f_L + f_R * l->aL / l->aR);
+    }
+}
+
+int model_tangent(ModelEnv *env, const ModelData *m, ModelData *dm)
+{
+    const WgParameters g = WG_PARAMETERS_OF(m);
+    const int thermal = wg_thermal(&g);
+    const WgMesh mesh = wg_mesh(&g, m->T), dmesh = wg_mesh_tangent(&g, m->T, dm->T);
+    const InertiaLine line = inertia_line(m);
+    const double dc = inertia_line_tangent(m, dm);
+    const double d = m->w_d, dd = dm->w_d, w_C = case_speed(m);
+    const double dw_C = (speed_drive(m) && !m->follow_case_state) ? dm->w_case : dm->w_C;
+    const double tau_SL = -m->tau_axle_L, tau_SR = -m->tau_axle_R;
+    const int locked = m->stick_slip && m->locked;
+    double dtau_SL, dtau_SR, df_L, df_R, num, den, dnum, dden;
+    WgGear left, right, dleft, dright;
+    (void)env;
+
+    sun_torque_tangent(m, dm, &mesh, &dmesh, &line, dc, tau_SL, &dtau_SL, &df_L, &df_R);
+    dtau_SR = (dc - line.aL * dtau_SL) / line.aR;
+    if (m->stick_slip) {
+        /* the factors evaluate used: 1 when locked, else the cone's bounds */
+        const FrictionCone cone = friction_cone(&mesh);
+        double f_L = 1.0, f_R = 1.0;
+        if (!locked) {
+            slip_factors(&cone, m->slip_dir, tau_SL - mesh.mu_SC * d, tau_SR + mesh.mu_SC * d,
+                         &f_L, &f_R);
+        }
+        wg_gear_with_factor(&mesh, d, tau_SL - mesh.mu_SC * d, f_L, &left);
+        wg_gear_with_factor(&mesh, -d, tau_SR + mesh.mu_SC * d, f_R, &right);
+        wg_gear_with_factor_tangent(&mesh, &left, dd, dtau_SL - mesh.mu_SC * dd, df_L, &dleft);
+        wg_gear_with_factor_tangent(&mesh, &right, -dd, dtau_SR + mesh.mu_SC * dd, df_R, &dright);
+    } else {
+        wg_gear_from_mesh_torque(&mesh, d, tau_SL - mesh.mu_SC * d, &left);
+        wg_gear_from_mesh_torque(&mesh, -d, tau_SR + mesh.mu_SC * d, &right);
+        wg_gear_from_mesh_torque_tangent(&mesh, &dmesh, &left, dd, dtau_SL - mesh.mu_SC * dd, &dleft);
+        wg_gear_from_mesh_torque_tangent(&mesh, &dmesh, &right, -dd, dtau_SR + mesh.mu_SC * dd,
+                                         &dright);
+    }
+
+    dm->der_w_d = locked ? 0.0
+        : 0.5 * ((dm->tau_left - dtau_SL) / m->J_L - (dm->tau_right - dtau_SR) / m->J_R);
+    if (speed_drive(m)) {
+        dm->der_w_C = dm->a_case;
+        dm->tau_case_drive = m->J_C * dm->a_case - dtau_SL - dtau_SR;
+    } else {
+        dm->der_w_C = (dm->tau_case + dtau_SL + dtau_SR) / m->J_C;
+        dm->tau_case_drive = dm->tau_case;
+    }
+    dm->w_C = dw_C;
+    dm->w_L = dw_C + dd;
+    dm->w_R = dw_C - dd;
+    dm->w_P = mesh.R_WG * dd;
+    dm->tau_axle_L = -dtau_SL;
+    dm->tau_axle_R = -dtau_SR;
+    /* bias_ratio = num/den on the branch evaluate took: slipping, the slower over the
+     * faster axle; not slipping, the larger over the smaller torque */
+    if (d != 0.0 ? d < 0.0 : fabs(m->tau_axle_L) >= fabs(m->tau_axle_R)) {
+        num = m->tau_axle_L, den = m->tau_axle_R, dnum = dm->tau_axle_L, dden = dm->tau_axle_R;
+    } else {
+        num = m->tau_axle_R, den = m->tau_axle_L, dnum = dm->tau_axle_R, dden = dm->tau_axle_L;
+    }
+    dm->bias_ratio = den != 0.0 ? (dnum * den - num * dden) / (den * den) : 0.0;
+    dm->P_loss = dleft.P_loss + dright.P_loss;
+    dm->p_mesh_L = dleft.p;
+    dm->p_mesh_R = dright.p;
+    dm->eta_WG_eff = dmesh.eta_WG;
+    dm->eta_GW_eff = dmesh.eta_GW;
+    dm->E_kin = m->J_C * w_C * dw_C + m->J_L * m->w_L * dm->w_L + m->J_R * m->w_R * dm->w_R;
+    dm->der_T = thermal ? (dm->P_loss + dm->Q_flow) / m->C_th : 0.0;
+    dm->der_E_loss = dm->P_loss;
+    dm->der_E_heat = thermal ? dm->Q_flow : 0.0;
+    dm->der_W_in = dm->tau_case_drive * w_C + m->tau_case_drive * dw_C + dm->tau_left * m->w_L
+                 + m->tau_left * dm->w_L + dm->tau_right * m->w_R + m->tau_right * dm->w_R;
+    return 0;
+}
+
 void model_event_indicators(const ModelData *m, double z[])
 {
     z[0] = m->mode_indicator;

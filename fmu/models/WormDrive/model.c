@@ -123,6 +123,49 @@ int model_evaluate_trial(ModelEnv *env, ModelData *m)
     return evaluate(env, m, 1);
 }
 
+/* The tangent of evaluate. The mesh torque x is implicit, r(x, w_S, T, inputs) = 0 with
+ * r = x*(J_S*f + J_P*R^2) - b: by the implicit function theorem dx = -(dr at fixed x)/r_x,
+ * where r_x = J_S*g(p) + J_P*R^2 > 0 is the slope the validation guarantees. */
+int model_tangent(ModelEnv *env, const ModelData *m, ModelData *dm)
+{
+    const WgParameters g = WG_PARAMETERS_OF(m);
+    const int thermal = wg_thermal(&g);
+    const WgMesh mesh = wg_mesh(&g, m->T), dmesh = wg_mesh_tangent(&g, m->T, dm->T);
+    const double R = mesh.R_WG, w_P = R * m->w_S, dw_S = dm->w_S, dw_P = R * dw_S;
+    const double JR2 = m->J_P * R * R;
+    const double x = m->tau_S - mesh.mu_SC * m->w_S;  /* the sun mesh torque evaluate solved */
+    const double db = JR2 * (dm->tau_sun - mesh.mu_SC * dw_S)
+                    - m->J_S * R * (dm->tau_worm - mesh.mu_WC * dw_P);
+    double df_fixed_x, r_x, dx;
+    WgGear gear, dgear;
+    (void)env;
+    wg_gear_from_mesh_torque(&mesh, m->w_S, x, &gear);
+    df_fixed_x = wg_mesh_factor_tangent(&mesh, &dmesh, gear.p, -x * dw_S);
+    wg_mesh_factor(&mesh, gear.p, &r_x);
+    r_x = m->J_S * (gear.f + gear.p * r_x) + JR2;
+    dx = (db - x * m->J_S * df_fixed_x) / r_x;
+    wg_gear_from_mesh_torque_tangent(&mesh, &dmesh, &gear, dw_S, dx, &dgear);
+    dm->w_P = dw_P;
+    dm->phi_P = R * dm->phi_S;
+    dm->tau_S = dgear.tau_S;
+    dm->tau_P = dgear.tau_P;
+    dm->tau_C = dgear.tau_C;
+    dm->a_S = (dm->tau_sun - dgear.tau_S) / m->J_S;
+    dm->P_loss = dgear.P_loss;
+    dm->p_mesh = dgear.p;
+    dm->f_mesh = dgear.f;
+    dm->eta_WG_eff = dmesh.eta_WG;
+    dm->eta_GW_eff = dmesh.eta_GW;
+    dm->E_kin = m->J_S * m->w_S * dw_S + m->J_P * w_P * dw_P;
+    dm->der_phi_S = dw_S;
+    dm->der_w_S = dm->a_S;
+    dm->der_T = thermal ? (dgear.P_loss + dm->Q_flow) / m->C_th : 0.0;
+    dm->der_E_loss = dgear.P_loss;
+    dm->der_E_heat = thermal ? dm->Q_flow : 0.0;
+    dm->der_W_in = dm->tau_worm * w_P + m->tau_worm * dw_P + dm->tau_sun * m->w_S + m->tau_sun * dw_S;
+    return 0;
+}
+
 int model_derivatives_state_free(const ModelData *m)
 {
     (void)m;  /* the inertias' speeds are states */
