@@ -32,6 +32,7 @@ Typical session:
     wormgear sweep torsen-bias-study --grid eta_GW=0.3:0.7:5 --jobs 2
     wormgear info TorsenT1                           # variables, units, defaults
     wormgear operating-point worm-drive --load -50   # worm torque to lift / hold a load
+    wormgear linearize WormDrive --state w_S=2       # A, B, C, D, eigenvalues (CSV, --mat)
     wormgear plot out/run1.csv out/run2.csv --var w_L,bias_ratio   # overlay runs
 
 Run `wormgear COMMAND --help` for each command's options and more examples.
@@ -316,6 +317,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, default=Path("out") / "overlay.png", metavar="FILE.png",
                    help="the PNG to write (default: out/overlay.png)")
     p.set_defaults(func=cmd_plot)
+    from . import linearize_cli
+    linearize_cli.add_command(sub, _add_fmu_dir, _add_set)
     return parser
 
 

@@ -96,7 +96,7 @@ class Linearization:
             width = max(12, *(len(c) + 2 for c in cols))
             lines.append(" " * 16 + "".join(f"{c:>{width}}" for c in cols))
             for r, row in zip(rows, m):
-                lines.append(f"  {r:<14}" + "".join(f"{v:>{width}.5g}" for v in row))
+                lines.append(f"  {r:<14}" + "".join(f"{v + 0.0:>{width}.5g}" for v in row))
         lines.append("eigenvalues of A (time constant -1/Re):")
         for ev in sorted(self.eigenvalues(), key=lambda e: (np.real(e), np.imag(e))):
             tc = self.time_constant(ev)
@@ -153,7 +153,7 @@ def _mat4_text(f, name: str, names: list) -> None:
     width = max((len(n) for n in names), default=0)
     codes = np.array([[ord(c) for c in n.ljust(width)] for n in names], dtype="<f8")
     codes = codes.reshape(len(names), width)
-    header = np.array([0, len(names), width, 1, len(name) + 1], dtype="<i4")
+    header = np.array([1, len(names), width, 0, len(name) + 1], dtype="<i4")  # 1: text
     f.write(header.tobytes() + name.encode() + b"\0")
     f.write(codes.T.tobytes())
 
