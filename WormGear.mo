@@ -467,6 +467,31 @@ turn. The sun speed, the worm and carrier torques and the loss follow in closed 
 <code>powerError</code> and <code>kinematicError</code> stay at round-off.</p>
 </html>"));
     end PowerFlowRegimes;
+
+    model LinearizeWormDrive "The worm drive at an operating point, to linearize: the worm drives a load at w_S0"
+      extends WormGear.Icons.Example;
+      parameter Types.Torque tau_worm0 = 2 "Worm torque at the operating point";
+      parameter Types.Torque tau_load = -10 "Load torque on the sun";
+      parameter Types.AngularVelocity w_S0 = 2 "Sun speed at the operating point";
+      FMU.WormDrive drive(ratio=25, eta_WG=0.8, eta_GW=0.5, J_P=0.001, J_S=0.5, mu_SC=0.05,
+        w_S_start=w_S0, tau_worm=tau_worm0, tau_sun=tau_load, Q_flow=0)
+        annotation (Placement(transformation(extent={{-10,-10},{10,10}})));
+      Types.AngularAcceleration a_S = drive.a_S "Sun acceleration";
+      annotation (experiment(StopTime=1, Interval=0.01, Tolerance=1e-8), Documentation(info="<html>
+<p>The operating point of a linearization: the worm drives (mesh power far above
+<code>p_th</code>), so the efficiency is <code>eta_WG</code> and the sun obeys</p>
+<pre>  (J_S + eta_WG*R^2*J_P)*der(w_S) = eta_WG*R_WG*tau_worm + tau_sun - mu_SC*w_S</pre>
+<p>Linearized at the start (in OpenModelica:
+<code>linearize(WormGear.Examples.LinearizeWormDrive, stopTime=0)</code>, which writes
+<code>linear_WormGear_Examples_LinearizeWormDrive.mo</code> with A, B, C, D), the speed
+state has the eigenvalue <code>-mu_SC/(J_S + eta_WG*R^2*J_P)</code> = -0.05 1/s (time
+constant 20 s), and the sun angle integrates the speed. The same matrices of the FMU, with
+the inputs' columns: <code>wormgear linearize WormDrive --state w_S=2 --set tau_worm=2
+--set tau_sun=-10 --set mu_SC=0.05 --set eta_WG=0.8</code>. For input columns in a Modelica
+tool, linearize the twin <code>WormGear.FMU.WormDrive</code>, whose inputs are
+top-level.</p>
+</html>"));
+    end LinearizeWormDrive;
   end Examples;
 
   package Components "The gear, a Torsen T-1 differential, and the few mechanical parts the examples need"
