@@ -78,6 +78,39 @@ coast; a near-locking one locks below its bias ratio and slips at it above.</li>
 </html>"));
     end WellPosedness;
 
+    class Linearization "Linearization: A, B, C, D at an operating point"
+      extends WormGear.Icons.Information;
+      annotation (Documentation(info="<html>
+<p>Every equation of the package is differentiable between events, so a Modelica tool
+linearizes a model built from it like any other: in OpenModelica
+<code>linearize(Model, stopTime=t)</code> simulates to <code>t</code> and writes
+<code>linear_Model.mo</code> with the matrices of</p>
+<pre>  der(dx) = A*dx + B*du,   dy = C*dx + D*du</pre>
+<p>(in Dymola: <code>linearizeModel</code>; the Modelica_LinearSystems2 library takes the
+result further). The operating point is where the simulation stands at <code>t</code>; with
+<code>stopTime=0</code> it is the start values, as in
+<a href=\"modelica://WormGear.Examples.LinearizeWormDrive\">Examples.LinearizeWormDrive</a>.
+The inputs of the linear model are the top-level inputs: linearize a
+<code>WormGear.FMU</code> twin directly for the columns of its inputs, or bind them in a
+model of your own (as the example does) for the state matrix alone.</p>
+<p>Two things to know of the gear's physics:</p>
+<ul>
+<li>The smooth mesh law changes its slope within a few <code>p_th</code> of zero mesh
+power: a linearization there is valid only for deviations small against <code>p_th</code>.
+Far from it (the worm or the sun clearly drives) the gear acts with the constant efficiency
+<code>eta_WG</code> or <code>eta_GW</code>.</li>
+<li>A stick/slip Torsen (see <a href=\"modelica://WormGear.UsersGuide.WellPosedness\">Well-posedness</a>)
+is linearized in the mode it is in: locked, the slip state is frozen (its row of A is
+zero); slipping, the slip decays with <code>-(mu_SC + 2*mu_WC*R^2/(f_L + f_R))/J</code>
+for equal axle inertias <code>J</code>.</li>
+</ul>
+<p>The FMUs provide the exact Jacobians of their derivatives and outputs to an FMI host
+(<code>fmi2GetDirectionalDerivative</code>, <code>fmi3GetDirectionalDerivative</code>,
+<code>fmi3GetAdjointDerivative</code>), and <code>wormgear linearize</code> builds A, B, C, D
+from them, at given states and inputs or at a time of a scenario.</p>
+</html>"));
+    end Linearization;
+
     class ReleaseNotes "Release notes"
       extends WormGear.Icons.Information;
       annotation (Documentation(info="<html>
@@ -101,6 +134,7 @@ and thermal components of <code>Modelica.Mechanics.Rotational</code> and
 <li><a href=\"modelica://WormGear.UsersGuide.SignConventions\">Sign conventions</a></li>
 <li><a href=\"modelica://WormGear.UsersGuide.SeedCorrections\">Corrections to the seed description</a></li>
 <li><a href=\"modelica://WormGear.UsersGuide.WellPosedness\">Self-locking and unique mesh torques</a></li>
+<li><a href=\"modelica://WormGear.UsersGuide.Linearization\">Linearization</a></li>
 <li><a href=\"modelica://WormGear.Components.SunPlanetWormGear\">The gear: equations and parameters</a></li>
 </ul>
 </html>"));
