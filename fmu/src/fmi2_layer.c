@@ -1102,6 +1102,26 @@ static const char *wgl_not_unknown(const VariableInfo *v)
     return "unknowns must be outputs or state derivatives";
 }
 
+/* 1 if every value reference names a Real variable that can be a known (known = 1) or
+ * an unknown (known = 0); else 0, logged. */
+static int wgl_derivative_roles_ok(ModelEnv *inst, const char *fn, const fmi2ValueReference vr[],
+                                   size_t n, int known)
+{
+    size_t i;
+    for (i = 0; i < n; i++) {
+        const VariableInfo *v = wgl_variable(inst, fn, vr[i], WGL_KIND_REAL);
+        const char *why;
+        if (v == NULL) return 0;
+        why = known ? wgl_not_known(v) : wgl_not_unknown(v);
+        if (why != NULL) {
+            wgl_error(inst, "%s: variable '%s' (value reference %u) cannot be %s: %s.", fn,
+                      v->name, vr[i], known ? "a known" : "an unknown", why);
+            return 0;
+        }
+    }
+    return 1;
+}
+
 /* The exact directional derivative (model_tangent) of the unknowns along the direction
  * dvKnown of the knowns, at the instance's current point. */
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c,
@@ -1121,24 +1141,12 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c,
                          "vKnown_ref, dvKnown (nKnown = %lu) must not be NULL.", fn,
                          (unsigned long)nUnknown, (unsigned long)nKnown);
     }
+    if (!wgl_derivative_roles_ok(inst, fn, vKnown_ref, nKnown, 1)
+        || !wgl_derivative_roles_ok(inst, fn, vUnknown_ref, nUnknown, 0)) return fmi2Error;
     for (i = 0; i < nKnown; i++) {
-        const VariableInfo *v = wgl_variable(inst, fn, vKnown_ref[i], WGL_KIND_REAL);
-        if (v == NULL) return fmi2Error;
-        if (wgl_not_known(v) != NULL) {
-            return wgl_error(inst, "%s: variable '%s' (value reference %u) cannot be a known: "
-                             "%s.", fn, v->name, vKnown_ref[i], wgl_not_known(v));
-        }
         if (!isfinite(dvKnown[i])) {
             return wgl_error(inst, "%s: dvKnown[%lu] = %g for '%s' must be finite.", fn,
-                             (unsigned long)i, dvKnown[i], v->name);
-        }
-    }
-    for (i = 0; i < nUnknown; i++) {
-        const VariableInfo *v = wgl_variable(inst, fn, vUnknown_ref[i], WGL_KIND_REAL);
-        if (v == NULL) return fmi2Error;
-        if (wgl_not_unknown(v) != NULL) {
-            return wgl_error(inst, "%s: variable '%s' (value reference %u) cannot be an unknown: "
-                             "%s.", fn, v->name, vUnknown_ref[i], wgl_not_unknown(v));
+                             (unsigned long)i, dvKnown[i], MODEL_VARIABLES[vKnown_ref[i]].name);
         }
     }
     status = wgl_update(inst, fn);

@@ -17,48 +17,44 @@ int model_initialize(ModelEnv *env, ModelData *m)
     return 0;
 }
 
+/* Every output and derivative is linear in the gear's results and the inputs w_C, Q_flow:
+ * one assignment serves the values (out = m) and their tangents (out = the tangent). */
+static void store(const ModelData *m, int thermal, ModelData *out, const WgGear *gear,
+                  const WgMesh *mesh)
+{
+    out->w_S = out->w_C + gear->w_rel;
+    out->tau_P = gear->tau_P;
+    out->tau_C = gear->tau_C;
+    out->P_loss = gear->P_loss;
+    out->p_mesh = gear->p;
+    out->f_mesh = gear->f;
+    out->eta_WG_eff = mesh->eta_WG;
+    out->eta_GW_eff = mesh->eta_GW;
+    out->der_T = thermal ? (gear->P_loss + out->Q_flow) / m->C_th : 0.0;
+    out->der_E_loss = gear->P_loss;
+    out->der_E_heat = thermal ? out->Q_flow : 0.0;
+}
+
 int model_evaluate(ModelEnv *env, ModelData *m)
 {
     const WgParameters g = WG_PARAMETERS_OF(m);
-    const int thermal = wg_thermal(&g);
     const WgMesh mesh = wg_mesh(&g, m->T);
     WgGear gear;
     wg_gear_from_sun_torque(&mesh, m->w_P, m->w_C, m->tau_S, &gear);
-    m->w_S = m->w_C + gear.w_rel;
-    m->tau_P = gear.tau_P;
-    m->tau_C = gear.tau_C;
-    m->P_loss = gear.P_loss;
-    m->p_mesh = gear.p;
-    m->f_mesh = gear.f;
-    m->eta_WG_eff = mesh.eta_WG;
-    m->eta_GW_eff = mesh.eta_GW;
-    m->der_T = thermal ? (gear.P_loss + m->Q_flow) / m->C_th : 0.0;
-    m->der_E_loss = gear.P_loss;
-    m->der_E_heat = thermal ? m->Q_flow : 0.0;
+    store(m, wg_thermal(&g), m, &gear, &mesh);
     return wg_outputs_finite(env, m);
 }
 
-/* The tangent of model_evaluate: explicit, the chain rule through the gear. */
+/* The tangent of model_evaluate: explicit, the chain rule through the gear and store. */
 int model_tangent(ModelEnv *env, const ModelData *m, ModelData *dm)
 {
     const WgParameters g = WG_PARAMETERS_OF(m);
-    const int thermal = wg_thermal(&g);
     const WgMesh mesh = wg_mesh(&g, m->T), dmesh = wg_mesh_tangent(&g, m->T, dm->T);
     WgGear gear, dgear;
     (void)env;
     wg_gear_from_sun_torque(&mesh, m->w_P, m->w_C, m->tau_S, &gear);
     wg_gear_from_sun_torque_tangent(&mesh, &dmesh, &gear, dm->w_P, dm->tau_S, &dgear);
-    dm->w_S = dm->w_C + dgear.w_rel;
-    dm->tau_P = dgear.tau_P;
-    dm->tau_C = dgear.tau_C;
-    dm->P_loss = dgear.P_loss;
-    dm->p_mesh = dgear.p;
-    dm->f_mesh = dgear.f;
-    dm->eta_WG_eff = dmesh.eta_WG;
-    dm->eta_GW_eff = dmesh.eta_GW;
-    dm->der_T = thermal ? (dgear.P_loss + dm->Q_flow) / m->C_th : 0.0;
-    dm->der_E_loss = dgear.P_loss;
-    dm->der_E_heat = thermal ? dm->Q_flow : 0.0;
+    store(m, wg_thermal(&g), dm, &dgear, &dmesh);
     return 0;
 }
 

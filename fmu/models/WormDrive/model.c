@@ -67,6 +67,28 @@ int model_initialize(ModelEnv *env, ModelData *m)
     return 0;
 }
 
+/* The outputs and derivatives linear in the gear's results (gear, and of mesh the
+ * efficiencies), the speed w_S and the inputs: one assignment serves the values
+ * (out = m) and their tangents (out = the tangent). */
+static void store_linear(const ModelData *m, int thermal, ModelData *out, const WgGear *gear,
+                         const WgMesh *mesh)
+{
+    out->tau_S = gear->tau_S;
+    out->tau_P = gear->tau_P;
+    out->tau_C = gear->tau_C;
+    out->a_S = (out->tau_sun - gear->tau_S) / m->J_S;
+    out->P_loss = gear->P_loss;
+    out->p_mesh = gear->p;
+    out->f_mesh = gear->f;
+    out->eta_WG_eff = mesh->eta_WG;
+    out->eta_GW_eff = mesh->eta_GW;
+    out->der_phi_S = out->w_S;
+    out->der_w_S = out->a_S;
+    out->der_T = thermal ? (gear->P_loss + out->Q_flow) / m->C_th : 0.0;
+    out->der_E_loss = gear->P_loss;
+    out->der_E_heat = thermal ? out->Q_flow : 0.0;
+}
+
 static int evaluate(ModelEnv *env, ModelData *m, int warm)
 {
     const WgParameters g = WG_PARAMETERS_OF(m);
@@ -92,23 +114,10 @@ static int evaluate(ModelEnv *env, ModelData *m, int warm)
     }
     m->last_root = x;
     wg_gear_from_mesh_torque(&mesh, m->w_S, x, &gear);
+    store_linear(m, thermal, m, &gear, &mesh);
     m->w_P = w_P;
     m->phi_P = R * (m->phi_S - m->phi_S_start);
-    m->tau_S = gear.tau_S;
-    m->tau_P = gear.tau_P;
-    m->tau_C = gear.tau_C;
-    m->a_S = (m->tau_sun - gear.tau_S) / m->J_S;
-    m->P_loss = gear.P_loss;
-    m->p_mesh = gear.p;
-    m->f_mesh = gear.f;
-    m->eta_WG_eff = mesh.eta_WG;
-    m->eta_GW_eff = mesh.eta_GW;
     m->E_kin = 0.5 * (m->J_S * m->w_S * m->w_S + m->J_P * w_P * w_P);
-    m->der_phi_S = m->w_S;
-    m->der_w_S = m->a_S;
-    m->der_T = thermal ? (gear.P_loss + m->Q_flow) / m->C_th : 0.0;
-    m->der_E_loss = gear.P_loss;
-    m->der_E_heat = thermal ? m->Q_flow : 0.0;
     m->der_W_in = m->tau_worm * w_P + m->tau_sun * m->w_S;
     return wg_outputs_finite(env, m);
 }
@@ -145,23 +154,10 @@ int model_tangent(ModelEnv *env, const ModelData *m, ModelData *dm)
     r_x = m->J_S * (gear.f + gear.p * r_x) + JR2;
     dx = (db - x * m->J_S * df_fixed_x) / r_x;
     wg_gear_from_mesh_torque_tangent(&mesh, &dmesh, &gear, dw_S, dx, &dgear);
+    store_linear(m, thermal, dm, &dgear, &dmesh);
     dm->w_P = dw_P;
     dm->phi_P = R * dm->phi_S;
-    dm->tau_S = dgear.tau_S;
-    dm->tau_P = dgear.tau_P;
-    dm->tau_C = dgear.tau_C;
-    dm->a_S = (dm->tau_sun - dgear.tau_S) / m->J_S;
-    dm->P_loss = dgear.P_loss;
-    dm->p_mesh = dgear.p;
-    dm->f_mesh = dgear.f;
-    dm->eta_WG_eff = dmesh.eta_WG;
-    dm->eta_GW_eff = dmesh.eta_GW;
     dm->E_kin = m->J_S * m->w_S * dw_S + m->J_P * w_P * dw_P;
-    dm->der_phi_S = dw_S;
-    dm->der_w_S = dm->a_S;
-    dm->der_T = thermal ? (dgear.P_loss + dm->Q_flow) / m->C_th : 0.0;
-    dm->der_E_loss = dgear.P_loss;
-    dm->der_E_heat = thermal ? dm->Q_flow : 0.0;
     dm->der_W_in = dm->tau_worm * w_P + m->tau_worm * dw_P + dm->tau_sun * m->w_S + m->tau_sun * dw_S;
     return 0;
 }
