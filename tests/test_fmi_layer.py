@@ -1188,6 +1188,22 @@ void model_event_indicators(const ModelData *m, double z[]) { (void)m, (void)z; 
 int model_event_update(ModelEnv *env, ModelData *m) { (void)env, (void)m; return 0; }
 int model_begin_step(ModelData *m) { (void)m; return 0; }
 int model_evaluate_trial(ModelEnv *env, ModelData *m) { return model_evaluate(env, m); }
+int model_tangent(ModelEnv *env, const ModelData *m, ModelData *dm)
+{
+    int i;
+    (void)env;
+    if (m->mode == 2) {
+        for (i = 0; i < 4; i++) dm->der_x[i] = -m->k * (dm->x[i] - dm->u);
+    } else if (m->mode == 5) {
+        dm->der_x[0] = m->k * dm->x[1];
+        dm->der_x[1] = -m->k * dm->x[0];
+    } else {
+        dm->der_x[0] = dm->u;
+        for (i = 1; i < 4; i++) dm->der_x[i] = dm->x[i - 1];
+    }
+    dm->y = dm->x[3];
+    return 0;
+}
 """
 
 PROBE_ALL_C = '#include "model_data.c"\n#include "model.c"\n' \

@@ -287,3 +287,51 @@ def test_slipping_torsen_viscous_eigenvalue(fmu_paths, thread):
     assert entry == pytest.approx(closed, rel=1e-12)
     eigenvalues = np.linalg.eigvals(A)
     assert np.min(np.abs(eigenvalues - closed)) <= 1e-12 * abs(closed)
+
+
+# --------------------------------------------------------------------------- misuse
+
+def test_bad_requests_are_errors_that_change_nothing(fmu_paths):
+    """A parameter as known, an input as unknown, a seed that is not finite, an unknown
+    value reference: fmiError with a message naming it; the next good call still works."""
+    from fmpy.fmi1 import FMICallException
+    name = "WormDrive"
+    require_native(fmu_paths[name], "the exact directional derivative")
+    with ModelExchangePoint(fmu_paths[name], {}, {"w_S": 1.0}, {"tau_worm": 1.0}) as p:
+        good = p.directional(["der(w_S)"], ["tau_worm"], [1.0])
+        for unknowns, knowns, seed, message in [
+                (["der(w_S)"], ["J_S"], [1.0], "'J_S' (value reference"),
+                (["tau_sun"], ["tau_worm"], [1.0], "cannot be an unknown"),
+                (["der(w_S)"], ["tau_worm"], [float("nan")], "must be finite")]:
+            p.messages.clear()
+            with pytest.raises(FMICallException):
+                p.directional(unknowns, knowns, seed)
+            assert any(message in m for _, m in p.messages), p.messages
+        p.messages.clear()
+        with pytest.raises(FMICallException):
+            p.fmu.getDirectionalDerivative([p.vr("der(w_S)")], [10_000], [1.0])
+        assert any("out of range" in m for _, m in p.messages), p.messages
+        if p.fmi3:   # the seed must have one value per known
+            p.messages.clear()
+            with pytest.raises(FMICallException):
+                p.fmu.getDirectionalDerivative([p.vr("der(w_S)")], [p.vr("tau_worm")], [1.0, 2.0])
+            assert any("nSeed" in m for _, m in p.messages), p.messages
+        assert p.directional(["der(w_S)"], ["tau_worm"], [1.0]) == pytest.approx(good, rel=0)
+
+
+def test_benchmark_script_reports_every_fmu(native_fmu_dir, tmp_path):
+    """scripts/bench_jacobian.py --quick: a row per FMU with both costs measured."""
+    import json
+    import subprocess
+    import sys
+    from wormgear import fmubuild
+    out, figures = tmp_path / "j.md", tmp_path / "j.json"
+    r = subprocess.run([sys.executable, str(fmubuild.REPO / "scripts" / "bench_jacobian.py"),
+                        "--quick", "--fmu-dir", str(native_fmu_dir), "--out", str(out),
+                        "--json", str(figures)], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    data = json.loads(figures.read_text())
+    assert set(data) == set(fmubuild.MODEL_NAMES)
+    for name, row in data.items():
+        assert row["exact"] > 0 and row["differences"] > 0, (name, row)
+        assert f"| {name} |" in out.read_text()
