@@ -136,6 +136,7 @@ def test_columns_match_central_differences(fmu_paths, case):
     for _ in range(POINTS):
         parameters, states, inputs = make_point(rng, friction, thread, **extra)
         with ModelExchangePoint(fmu_paths[name], parameters, states, inputs) as p:
+            assert p.exact, "the FMU must declare its directional derivatives"
             if name == "TorsenT1" and extra["formulation"] != "smooth":
                 assert p.fmu.getBoolean([p.vr("locked")])[0] == (extra["formulation"] == "locked")
             knowns = p.state_names + p.input_names

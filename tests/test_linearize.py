@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from wormgear import cli
+from wormgear import cli, oracle
 from wormgear.linearize import ModelExchangePoint, linearize
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -118,7 +118,55 @@ def test_cli_scenario_at_a_time(capsys, tmp_path, native_fmu_dir):
     (["worm-drive-startup", "--state", "w_S=1"], "come from its run"),
     (["worm-drive-startup", "--time", "5"], "outside the scenario"),
     (["WormDrive", "--set", "J_S=-1"], "J_S = -1 is out of range"),
+    (["WormDrive", "--steady", "w_X"], "no state 'w_X'"),
+    (["WormDrive", "--set", "tau_worm=1", "--steady", "w_S"], "no steady state of w_S"),
 ])
 def test_cli_bad_input_says_what_to_do(capsys, tmp_path, native_fmu_dir, argv, message):
     code, out, err = run(capsys, "linearize", *argv, "--fmu-dir", native_fmu_dir, "--out", tmp_path)
     assert code == 2 and message in err and "Traceback" not in err, err
+
+
+def test_steady_state_is_the_self_locking_creep(native_fmu_dir):
+    """--steady w_S finds the creep of a self-locking drive under a sun torque,
+    |w_S| = |p*|/|tau_0| with f(p*) = 0, and linearizes there: the creep is stable."""
+    params = {"eta_WG": 0.7, "eta_GW": -0.5, "p_th": 1.0}
+    lin = linearize(worm_drive(native_fmu_dir), params, {"w_S": 1e-3}, {"tau_sun": 100.0},
+                    steady=["w_S"])
+    s = lin.states.index("w_S")
+    q = oracle.GearParameters(eta_WG=0.7, eta_GW=-0.5, p_th=1.0)
+    assert abs(lin.x0[s]) == pytest.approx(oracle.creep_speed(q, 100.0), rel=1e-10)
+    assert abs(lin.dx0[s]) < 1e-9
+    assert lin.A[s, s] < 0.0 and "steady w_S" in lin.report()
+
+
+def test_fmu_without_directional_derivatives_is_differenced(native_fmu_dir, tmp_path):
+    """Another tool's FMU may provide no directional derivatives: central differences,
+    said in the report, agree with the exact matrices to 1e-6."""
+    import zipfile
+    unzipped = tmp_path / "plain"
+    with zipfile.ZipFile(worm_drive(native_fmu_dir)) as z:
+        z.extractall(unzipped)
+    xml = unzipped / "modelDescription.xml"
+    xml.write_text(xml.read_text().replace('providesDirectionalDerivative="true"',
+                                           'providesDirectionalDerivative="false"'))
+    point = ({"mu_SC": 0.05}, {"w_S": 2.0}, {"tau_worm": 2.0, "tau_sun": -10.0})
+    exact = linearize(worm_drive(native_fmu_dir), *point)
+    differenced = linearize(unzipped, *point)
+    assert exact.method == "exact" and differenced.method == "central differences"
+    assert "central differences" in differenced.report()
+    for a, b in [(exact.A, differenced.A), (exact.B, differenced.B), (exact.C, differenced.C),
+                 (exact.D, differenced.D)]:
+        assert np.max(np.abs(a - b)) <= 1e-6 * max(np.max(np.abs(a)), 1.0)
+
+
+def test_steady_slip_of_a_scenario(native_fmu_dir):
+    """The split-traction Torsen with sun-carrier damping: from its state at 1 s, the slip
+    that the damping holds steady (der(w_d) = 0), a decaying mode around it."""
+    from wormgear import scenarios
+    from wormgear.linearize import linearize_scenario
+    scenario = scenarios.load_scenario("torsen-split-traction")
+    model = scenarios.FmuModel.open(native_fmu_dir / "TorsenT1.fmu")
+    lin = linearize_scenario(model, scenario, 1.0, {"mu_SC": 0.5}, steady=["w_d"])
+    d = lin.states.index("w_d")
+    assert lin.x0[d] > 0.0 and abs(lin.dx0[d]) < 1e-8 * abs(lin.A[d, d] * lin.x0[d])
+    assert lin.A[d, d] < 0.0

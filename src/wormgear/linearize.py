@@ -39,6 +39,7 @@ class Linearization:
     D: np.ndarray
     time: float | None = None
     source: str = ""
+    method: str = "exact"   # or "central differences" (an FMU without directional derivatives)
 
     def eigenvalues(self) -> np.ndarray:
         return np.linalg.eigvals(self.A) if self.A.size else np.zeros(0)
@@ -86,7 +87,7 @@ class Linearization:
         where = f" at t = {self.time:g} s" if self.time is not None else ""
         lines = [f"{self.model}: linearization{where} ({self.source})" if self.source
                  else f"{self.model}: linearization{where}",
-                 "operating point:"]
+                 f"Jacobians: {self._method_text()}", "operating point:"]
         lines += [f"  {n} = {v:.6g} {self.unit_of(n)}" for n, v in zip(self.states, self.x0)]
         lines += [f"  {n} = {v:.6g} {self.unit_of(n)} (input)" for n, v in zip(self.inputs, self.u0)]
         for name, m, rows, cols in self.matrices():
@@ -104,6 +105,11 @@ class Linearization:
                                                       f"grows e-fold in {-tc:.6g} s")
             lines.append(f"  {complex(ev).real:.6g}{complex(ev).imag:+.6g}j  {text}")
         return "\n".join(lines)
+
+    def _method_text(self) -> str:
+        if self.method == "exact":
+            return "exact (the FMU's directional derivatives)"
+        return "central differences (the FMU provides no directional derivatives)"
 
     def write_csv(self, path: Path) -> list[Path]:
         """One CSV per matrix (<stem>_A.csv ...): a header row of column names, a row of
@@ -315,30 +321,116 @@ class ModelExchangePoint:
         return np.array(self.fmu.getDirectionalDerivative(
             [self.vr(n) for n in unknowns], [self.vr(n) for n in knowns], list(seed)), dtype=float)
 
+    @property
+    def exact(self) -> bool:
+        """True if the FMU declares directional derivatives for Model Exchange (read from
+        its model description: fmpy 0.3 does not keep the FMI 3.0 attribute)."""
+        if not hasattr(self, "_exact"):
+            import xml.etree.ElementTree as ET
+            root = ET.parse(Path(self._dir) / "modelDescription.xml").getroot()
+            me = root.find("ModelExchange")
+            attribute = "providesDirectionalDerivatives" if self.fmi3 else "providesDirectionalDerivative"
+            self._exact = me is not None and me.get(attribute) in ("true", "1")
+        return self._exact
+
     def jacobian(self, unknowns, knowns) -> np.ndarray:
-        """d(unknowns)/d(knowns), one exact directional derivative per column."""
+        """d(unknowns)/d(knowns): one exact directional derivative per column, or, for an
+        FMU that provides none, central differences of its derivatives and outputs."""
         J = np.zeros((len(unknowns), len(knowns)))
         if unknowns:
             for j, k in enumerate(knowns):
-                J[:, j] = self.directional(unknowns, [k], [1.0])
+                J[:, j] = (self.directional(unknowns, [k], [1.0]) if self.exact
+                           else self.central_difference(unknowns, k))
         return J
+
+    def central_difference(self, unknowns, known: str, step: float = 1e-6) -> np.ndarray:
+        """d(unknowns)/d(known) by central differences (relative step), the point kept."""
+        x0 = self.states()
+        if known in self.state_names:
+            i = self.state_names.index(known)
+            h = step * max(1.0, abs(x0[i]))
+
+            def move(d):
+                x = x0.copy()
+                x[i] += d
+                self.set_states(x)
+        else:
+            u0 = self.get([known])[0]
+            h = step * max(1.0, abs(u0))
+
+            def move(d):
+                self.set_inputs({known: u0 + d})
+        values = []
+        for d in (h, -h):
+            move(d)
+            values.append(self.get(unknowns))
+        move(0.0)
+        return (values[0] - values[1]) / (2.0 * h)
+
+    def steady(self, names, tol: float = 1e-12, max_iterations: int = 50) -> dict:
+        """Newton on the Jacobian, each step halved until the residual shrinks: the states
+        `names` that make their derivatives zero, the other states and the inputs held
+        (modes frozen). Returns the states found."""
+        ders = [self.derivative_names[self.state_names.index(n)] for n in names]
+        index = [self.state_names.index(n) for n in names]
+        x = self.states()
+        r = self.get(ders)
+        for _ in range(max_iterations):
+            J = self.jacobian(ders, names)
+            scale = np.max(np.abs(J), initial=0.0) * np.max(np.abs(x[index]), initial=1.0)
+            if np.max(np.abs(r), initial=0.0) <= tol * max(scale, 1.0):
+                return {n: float(x[i]) for n, i in zip(names, index)}
+            try:
+                dx = np.linalg.solve(J, -r)
+            except np.linalg.LinAlgError:
+                break
+            for _ in range(40):
+                trial = x.copy()
+                trial[index] += dx
+                self.set_states(trial)
+                r_trial = self.get(ders)
+                if np.linalg.norm(r_trial) < np.linalg.norm(r):
+                    break
+                dx = 0.5 * dx
+            else:
+                break
+            x, r = trial, r_trial
+        raise UserError(f"{self.md.modelName}: no steady state of {', '.join(names)} found from "
+                        f"this point (their derivatives stay at {self.get(ders)}); start nearer "
+                        "to one with --state, or linearize where the motion is")
 
 
 def linearize(fmu_path, parameters: dict | None = None, states: dict | None = None,
               inputs: dict | None = None, state_names=None, input_names=None,
-              output_names=None, time: float | None = None, source: str = "") -> Linearization:
+              output_names=None, time: float | None = None, source: str = "",
+              steady=None) -> Linearization:
     """A, B, C, D of an FMU at the operating point (states, inputs); every state, Real input
-    and Real output unless named."""
+    and Real output unless named. steady: states whose derivatives are first brought to
+    zero (Newton from the point given; the creep of a self-locking drive, the slip of a
+    Torsen under a constant split), the others held."""
+    if steady:
+        with ModelExchangePoint(fmu_path, parameters, states, inputs) as p:
+            _choose(steady, p.state_names, "state", p.md.modelName)
+            states = {**(states or {}), **p.steady(list(steady))}
+        source = f"{source}, steady {', '.join(steady)}" if source else f"steady {', '.join(steady)}"
     with ModelExchangePoint(fmu_path, parameters, states, inputs) as p:
         xs = _choose(state_names, p.state_names, "state", p.md.modelName)
         us = _choose(input_names, p.input_names, "input", p.md.modelName)
         ys = _choose(output_names, p.output_names, "output", p.md.modelName)
         ders = [p.derivative_names[p.state_names.index(s)] for s in xs]
         units = {v.name: v.unit or "" for v in p.md.modelVariables}
+        if steady:   # restarted there, the modes follow the point: still steady?
+            moving = p.get([p.derivative_names[p.state_names.index(s)] for s in steady])
+            rows = p.jacobian([p.derivative_names[p.state_names.index(s)] for s in steady], steady)
+            size = np.max(np.abs(rows), initial=1.0) * max(1.0, *np.abs(p.get(list(steady))))
+            if np.max(np.abs(moving)) > 1e-8 * size:
+                raise UserError(f"{p.md.modelName}: the steady state of {', '.join(steady)} "
+                                f"found does not hold in the mode it starts in (derivatives "
+                                f"{moving}); this motion has no steady state there")
         return Linearization(
             p.md.modelName, xs, us, ys, units, p.get(xs), p.get(us), p.get(ys), p.get(ders),
             p.jacobian(ders, xs), p.jacobian(ders, us), p.jacobian(ys, xs), p.jacobian(ys, us),
-            time=time, source=source)
+            time=time, source=source, method="exact" if p.exact else "central differences")
 
 
 def _choose(names, available, what, model) -> list:

@@ -14,11 +14,14 @@ examples:
       --set tau_left=-20 --set tau_right=-80 --bode tau_left,w_d
   wormgear linearize worm-drive-startup --time 1.5 --mat       # a scenario at t = 1.5 s
   wormgear linearize path/to/WormDrive.fmu --states w_S --inputs tau_worm --outputs w_P
+  wormgear linearize WormDrive --set eta_GW=-0.5 --set tau_sun=100 --state w_S=1e-3 --steady w_S
 
 The operating point: the states (--state; a state starts there through its start
 parameter, so a Torsen's lock or slip follows from it) and inputs (--set) given, the rest
 at their start values; or a scenario run to --time (default its stop time), its states and
-inputs there. Writes NAME_linear_A.csv ... _D.csv (rows and columns named, units in the
+inputs there; with --steady, the states named are first moved to where their derivatives
+vanish (the creep of a self-locking drive). An FMU without directional derivatives
+(another tool's) is linearized by central differences, and the report says so. Writes NAME_linear_A.csv ... _D.csv (rows and columns named, units in the
 second row and column), with --mat NAME_linear.mat (A, B, C, D, x0, u0, y0 and the names),
 with --bode NAME_bode.png.
 """
@@ -38,6 +41,9 @@ def add_command(sub, add_fmu_dir, add_set) -> None:
     add_set(g)
     g.add_argument("--time", type=float, metavar="T",
                    help="scenario: the time of the operating point [s] (default: its stop time)")
+    g.add_argument("--steady", metavar="STATE,...",
+                   help="first bring the derivatives of these states to zero (Newton from the "
+                        "point; e.g. the creep speed of a self-locking drive), the rest held")
     g = p.add_argument_group("linear model")
     for name, what in (("states", "states"), ("inputs", "Real inputs"), ("outputs", "Real outputs")):
         g.add_argument(f"--{name}", metavar="NAME,...", help=f"only these {what} (default: all)")
@@ -59,7 +65,7 @@ def cmd_linearize(args) -> int:
     from . import cli, fmubuild, linearize, scenarios
     overrides = cli._overrides(args.set)
     choice = {"state_names": _names(args.states), "input_names": _names(args.inputs),
-              "output_names": _names(args.outputs)}
+              "output_names": _names(args.outputs), "steady": _names(args.steady)}
     bode = _names(args.bode)
     if bode is not None and len(bode) != 2:
         raise UserError(f"--bode {args.bode!r}: give INPUT,OUTPUT, e.g. --bode tau_worm,w_S")
