@@ -128,6 +128,24 @@ def discontinuous(p: ModelExchangePoint, unknown: str, known: str) -> bool:
     return (unknown == "bias_ratio" and known == "w_d" and p.get(["w_d"])[0] == 0.0)
 
 
+def column_problems(p: ModelExchangePoint) -> list[str]:
+    """Every column of d(derivatives, outputs)/d(states, inputs) that the exact directional
+    derivatives and central differences disagree on (REL of the column's largest entry)."""
+    knowns = p.state_names + p.input_names
+    unknowns = p.derivative_names + p.output_names
+    J = p.jacobian(unknowns, knowns)
+    F = central_differences(p, unknowns, knowns)
+    problems = []
+    for j, k in enumerate(knowns):
+        rows = [i for i, u in enumerate(unknowns) if not discontinuous(p, u, k)]
+        scale = np.max(np.abs(F[rows, j]), initial=0.0)
+        err = np.abs(J[rows, j] - F[rows, j])
+        if np.max(err, initial=0.0) > REL * scale + 1e-9:
+            worst = unknowns[rows[int(np.argmax(err))]]
+            problems.append(f"d/d{k}: {worst} off by {np.max(err):.3g} (column scale {scale:.3g})")
+    return problems
+
+
 @pytest.mark.parametrize("case", CASES, ids=case_id)
 def test_columns_match_central_differences(fmu_paths, case):
     name, make_point, friction, thread, extra = case
@@ -139,18 +157,7 @@ def test_columns_match_central_differences(fmu_paths, case):
             assert p.exact, "the FMU must declare its directional derivatives"
             if name == "TorsenT1" and extra["formulation"] != "smooth":
                 assert p.fmu.getBoolean([p.vr("locked")])[0] == (extra["formulation"] == "locked")
-            knowns = p.state_names + p.input_names
-            unknowns = p.derivative_names + p.output_names
-            J = p.jacobian(unknowns, knowns)
-            F = central_differences(p, unknowns, knowns)
-            for j, k in enumerate(knowns):
-                rows = [i for i, u in enumerate(unknowns) if not discontinuous(p, u, k)]
-                scale = np.max(np.abs(F[rows, j]), initial=0.0)
-                err = np.max(np.abs(J[rows, j] - F[rows, j]), initial=0.0)
-                worst = unknowns[rows[int(np.argmax(np.abs(J[rows, j] - F[rows, j])))]]
-                assert err <= REL * scale + 1e-9, (
-                    f"d/d{k}: {worst} off by {err:.3g} (column scale {scale:.3g}) at "
-                    f"{parameters}, {states}, {inputs}")
+            assert column_problems(p) == [], (parameters, states, inputs)
 
 
 def declared(md):
@@ -166,6 +173,23 @@ def declared(md):
     return out
 
 
+def sparsity_problems(p: ModelExchangePoint, values: dict) -> list[str]:
+    """Nonzero Jacobian entries the ModelStructure does not declare, and unknowns without a
+    dependencies list; collects into values the entries declared constant or fixed."""
+    deps = declared(p.md)
+    knowns = p.state_names + p.input_names
+    unknowns = p.derivative_names + p.output_names
+    problems = [f"{u} declares no dependencies" for u in unknowns if deps[u] is None]
+    J = p.jacobian(unknowns, knowns)
+    for i, u in enumerate(unknowns):
+        for j, k in enumerate(knowns):
+            if J[i, j] != 0.0 and k not in (deps[u] or {}):
+                problems.append(f"d{u}/d{k} = {J[i, j]:g} is not declared")
+            if (deps[u] or {}).get(k) in ("constant", "fixed"):
+                values.setdefault((u, k), set()).add(J[i, j])
+    return problems
+
+
 @pytest.mark.parametrize("case", [c for c in CASES if c[3] == "right"], ids=case_id)
 def test_model_structure_holds_the_sparsity(fmu_paths, case):
     """Every nonzero Jacobian entry is a declared dependency; a dependency declared
@@ -178,20 +202,55 @@ def test_model_structure_holds_the_sparsity(fmu_paths, case):
     for _ in range(3):
         parameters, states, inputs = make_point(rng, friction, thread, **extra)
         with ModelExchangePoint(fmu_paths[name], parameters, states, inputs) as p:
-            deps = declared(p.md)
-            knowns = p.state_names + p.input_names
-            unknowns = p.derivative_names + p.output_names
-            for u in unknowns:
-                assert deps[u] is not None, f"{name}: {u} declares no dependencies"
-            J = p.jacobian(unknowns, knowns)
-            for i, u in enumerate(unknowns):
-                for j, k in enumerate(knowns):
-                    if J[i, j] != 0.0:
-                        assert k in deps[u], f"{name}: d{u}/d{k} = {J[i, j]:g} is not declared"
-                    if deps[u].get(k) in ("constant", "fixed"):
-                        values.setdefault((u, k), set()).add(J[i, j])
+            assert sparsity_problems(p, values) == [], name
     for (u, k), seen in values.items():
         assert len(seen) == 1, f"{name}: d{u}/d{k} declared constant/fixed takes {seen}"
+
+
+# a fault planted into model_tangent: the check must catch it
+TANGENT_FAULTS = {
+    "column": "dm->der_w_d *= 1.0 + 1e-5;",              # one entry 1e-5 off
+    "sparsity": "dm->der_E_heat += 1e-3 * dm->w_d;",      # an undeclared dependency
+}
+
+
+def planted_fault(unzipped, dest, fault: str):
+    """A copy of the unzipped FMU whose binary has `fault` after model_tangent."""
+    import shutil
+    import subprocess
+    from wormgear import reliability as rel
+    import re
+    shutil.copytree(unzipped, dest)
+    src = dest / "sources"
+    lines = []
+    for inc in re.findall(r'^#include "([^"]+)"', (src / "all.c").read_text(), re.M):
+        if inc != "model.c":
+            lines.append(f'#include "{inc}"')
+            continue
+        lines += ["#define model_tangent wg_unmutated_model_tangent", '#include "model.c"',
+                  "#undef model_tangent",
+                  "int model_tangent(ModelEnv *env, const ModelData *m, ModelData *dm)", "{",
+                  "    const int r = wg_unmutated_model_tangent(env, m, dm);", f"    {fault}",
+                  "    return r;", "}"]
+    (src / "mutant.c").write_text("\n".join(lines) + "\n")
+    cmd = [rel.compiler(), "-std=c99", "-shared", "-fPIC", "-O1", "-I", str(src),
+           str(src / "mutant.c"), "-o", str(rel.binary_path(dest)), "-lm"]
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    return dest
+
+
+@pytest.mark.parametrize("fault", TANGENT_FAULTS)
+def test_checks_fail_on_a_planted_tangent_fault(fmu2_paths, tmp_path, fault):
+    from wormgear import reliability as rel
+    require_native(fmu2_paths["TorsenT1"], "faults planted into our sources")
+    unzipped = rel.unzip_fmu(fmu2_paths["TorsenT1"], tmp_path / "TorsenT1")
+    fmu = planted_fault(unzipped, tmp_path / f"TorsenT1-{fault}", TANGENT_FAULTS[fault])
+    parameters, states, inputs = torsen_point(np.random.default_rng(5), "efficiencies", "right")
+    with ModelExchangePoint(fmu, parameters, states, inputs) as p:
+        problems = column_problems(p) if fault == "column" else sparsity_problems(p, {})
+    assert problems, f"the {fault} check passed a planted fault"
+    assert ("der(w_d)" if fault == "column" else "der(E_heat)/dw_d") in " ".join(problems)
 
 
 def test_adjoint_is_the_transpose(fmu3_paths):

@@ -177,6 +177,16 @@ static void me_scenario(Fmu *f, const Variant *variant, int seed)
         double z[MAX_NX];
         EXPECT_OK(f->api.GetEventIndicators(c, f->nz ? z : NULL, f->nz));
     }
+    {   /* exact Jacobian columns: every Real output along each input */
+        fmi2ValueReference outputs[MAX_VARS];
+        double column[MAX_VARS];
+        const double one = 1.0;
+        const size_t ny = fmu_host_select(f->vars, f->nvars, 'R', "output", outputs, MAX_VARS);
+        size_t j;
+        for (j = 0; j < f->n_inputs; j++) {
+            EXPECT_OK(f->api.GetDirectionalDerivative(c, outputs, ny, &f->inputs[j], 1, &one, column));
+        }
+    }
 
     me_run(f, c, &t, h, n, seed);
     EXPECT_OK(f->api.GetFMUstate(c, &s));
