@@ -84,7 +84,7 @@ coast; a near-locking one locks below its bias ratio and slips at it above.</li>
 <p>Every equation of the package is differentiable between events, so a Modelica tool
 linearizes a model built from it like any other: in OpenModelica
 <code>linearize(Model, stopTime=t)</code> simulates to <code>t</code> and writes
-<code>linear_Model.mo</code> with the matrices of</p>
+<code>linearized_model.mo</code> (OpenModelica 1.16 and later) with the matrices of</p>
 <pre>  der(dx) = A*dx + B*du,   dy = C*dx + D*du</pre>
 <p>(in Dymola: <code>linearizeModel</code>; the Modelica_LinearSystems2 library takes the
 result further). The operating point is where the simulation stands at <code>t</code>; with
@@ -517,7 +517,7 @@ turn. The sun speed, the worm and carrier torques and the loss follow in closed 
 <pre>  (J_S + eta_WG*R^2*J_P)*der(w_S) = eta_WG*R_WG*tau_worm + tau_sun - mu_SC*w_S</pre>
 <p>Linearized at the start (in OpenModelica:
 <code>linearize(WormGear.Examples.LinearizeWormDrive, stopTime=0)</code>, which writes
-<code>linear_WormGear_Examples_LinearizeWormDrive.mo</code> with A, B, C, D), the speed
+<code>linearized_model.mo</code> with A, B, C, D), the speed
 state has the eigenvalue <code>-mu_SC/(J_S + eta_WG*R^2*J_P)</code> = -0.05 1/s (time
 constant 20 s), and the sun angle integrates the speed. The same matrices of the FMU, with
 the inputs' columns: <code>wormgear linearize WormDrive --state w_S=2 --set tau_worm=2

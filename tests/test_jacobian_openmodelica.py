@@ -1,7 +1,7 @@
 """The FMUs' exact Jacobians against OpenModelica's own linearization (omc `linearize()`)
 of the twins in WormGear.FMU: A of the worm drive and of a slipping Torsen at the same
 operating point, entry by entry over the states both name alike. Skipped, with the
-reason, where omc is not installed."""
+reason, where omc is not installed; the reader of omc's linear model is tested anyway."""
 from __future__ import annotations
 
 import re
@@ -17,7 +17,6 @@ from fmu_helpers import require_native  # noqa: E402
 
 from wormgear.linearize import linearize  # noqa: E402
 
-pytestmark = omc.needs_omc
 
 # omc names its states after the components; the FMUs after the twin's outputs
 OMC_STATE_NAMES = {"sunInertia.w": "w_S", "sunInertia.phi": "phi_S", "caseInertia.w": "w_C",
@@ -35,7 +34,7 @@ CASES = {
 
 
 def omc_state_name(name: str) -> str:
-    short = name.strip("'").removeprefix("_D_outputAlias_")
+    short = name.strip("'").removeprefix("$outputAlias_").removeprefix("_D_outputAlias_")
     if short in OMC_STATE_NAMES:
         return OMC_STATE_NAMES[short]
     short = short.rsplit(".", 1)[-1]
@@ -43,16 +42,17 @@ def omc_state_name(name: str) -> str:
 
 
 def read_linear_model(path: Path) -> tuple[list, np.ndarray, np.ndarray]:
-    """(state names, x0, A) of the linear model omc writes (linear_<Model>.mo)."""
+    """(state names, x0, A) of the linear model omc writes (linearized_model.mo since
+    OpenModelica 1.16, linear_<Model>.mo before: both layouts)."""
     text = path.read_text()
     n = int(re.search(r"parameter Integer n\s*=\s*(\d+)", text).group(1))
     names = [""] * n
     for name, i in re.findall(r"Real\s+('?x_[^'=\s]+'?)\s*=\s*x\[(\d+)\]", text):
         names[int(i) - 1] = omc_state_name(name.strip("'")[2:])
-    x0 = re.search(r"parameter Real x0\[n\]\s*=\s*\{([^}]*)\}", text).group(1)
+    x0 = re.search(r"parameter Real x0\[[^\]]*\]\s*=\s*\{([^}]*)\}", text).group(1)
     x0 = np.array([float(v) for v in x0.split(",")]) if x0.strip() else np.zeros(0)
-    body = re.search(r"parameter Real A\[n,\s*n\]\s*=\s*(.*?);\s*\n\s*parameter", text, re.S).group(1)
-    if "zeros" in body:
+    body = re.search(r"parameter Real A\[[^\]]*\]\s*=\s*(zeros\([^)]*\)|\[[^\]]*\])", text).group(1)
+    if body.startswith("zeros"):
         return names, x0, np.zeros((n, n))
     rows = body.strip().lstrip("[").rstrip("]").split(";")
     A = np.array([[float(v) for v in row.split(",")] for row in rows]).reshape(n, n)
@@ -69,11 +69,13 @@ def omc_linearize(name: str, parameters: dict, inputs: dict, cwd: Path):
                           'loadFile("point.mo"); getErrorString();',
                           "setCommandLineOptions(\"--generateSymbolicLinearization\");",
                           "linearize(LinearizationPoint, stopTime=1e-9); getErrorString();"], cwd)
-    path = cwd / "linear_LinearizationPoint.mo"
-    assert path.exists(), out
+    written = [cwd / "linearized_model.mo", cwd / "linear_LinearizationPoint.mo"]
+    path = next((p for p in written if p.exists()), None)
+    assert path is not None, out
     return read_linear_model(path)
 
 
+@omc.needs_omc
 @pytest.mark.parametrize("name", list(CASES))
 def test_state_matrix_matches_omc_linearize(name, fmu_paths, tmp_path):
     require_native(fmu_paths[name], "the exact directional derivative")
@@ -94,3 +96,51 @@ def test_state_matrix_matches_omc_linearize(name, fmu_paths, tmp_path):
     # the slip or speed mode's eigenvalue, which no choice of states changes
     k = lin.states.index(key_state)
     assert np.min(np.abs(np.linalg.eigvals(A_omc) - lin.A[k, k])) <= 1e-6 * scale
+
+
+NEW_LAYOUT = """model linearized_model "LinearizationPoint"
+  parameter Integer n = 2 "number of states";
+  parameter Integer m = 0 "number of inputs";
+  parameter Integer p = 0 "number of outputs";
+  parameter Real x0[n] = {0.5, 2};
+  parameter Real u0[m] = {};
+
+  parameter Real A[n, n] =
+\t[0, 1;
+\t0, -0.05];
+
+  parameter Real B[n, m] = zeros(n, m);
+  Real x[n](start=x0);
+  Real 'x_sunInertia.phi' = x[1];
+  Real 'x_$outputAlias_w_S' = x[2];
+equation
+  der(x) = A * x + B * u;
+end linearized_model;
+"""
+
+OLD_LAYOUT = """model linear_LinearizationPoint
+  parameter Integer n = 2; // states
+  parameter Integer k = 0; // top-level inputs
+  parameter Real x0[2] = {0, 1.5};
+  parameter Real A[2,2] = [0, 2.5e-1; -1e-3, -0.25];
+  parameter Real B[2,0] = zeros(2,0);
+  Real x[2](start=x0);
+  Real 'x_caseInertia.w' = x[1];
+  Real 'x_differential.w_d' = x[2];
+equation
+  der(x) = A * x + B * u;
+end linear_LinearizationPoint;
+"""
+
+
+@pytest.mark.parametrize("text, names, x0, A", [
+    (NEW_LAYOUT, ["phi_S", "w_S"], [0.5, 2.0], [[0.0, 1.0], [0.0, -0.05]]),
+    (OLD_LAYOUT, ["w_C", "w_d"], [0.0, 1.5], [[0.0, 0.25], [-1e-3, -0.25]]),
+])
+def test_reads_both_layouts_of_omcs_linear_model(tmp_path, text, names, x0, A):
+    path = tmp_path / "linear.mo"
+    path.write_text(text)
+    got_names, got_x0, got_A = read_linear_model(path)
+    assert got_names == names
+    np.testing.assert_array_equal(got_x0, x0)
+    np.testing.assert_array_equal(got_A, A)
