@@ -68,7 +68,7 @@ def omc_linearize(name: str, parameters: dict, inputs: dict, cwd: Path):
     out = omc.run_script([f'loadFile("{omc.PACKAGE}"); getErrorString();',
                           'loadFile("point.mo"); getErrorString();',
                           "setCommandLineOptions(\"--generateSymbolicLinearization\");",
-                          "linearize(LinearizationPoint, stopTime=1e-9); getErrorString();"], cwd)
+                          "linearize(LinearizationPoint, stopTime=0); getErrorString();"], cwd)
     written = [cwd / "linearized_model.mo", cwd / "linear_LinearizationPoint.mo"]
     path = next((p for p in written if p.exists()), None)
     assert path is not None, out
