@@ -71,16 +71,6 @@ int model_evaluate_trial(ModelEnv *env, ModelData *m);
 int model_derivatives_state_free(const ModelData *m);
 
 /*
- * Exact directional derivative of model_evaluate at the point m (evaluated, its modes
- * frozen): on entry the state and input fields of dm hold a direction (the seed) and its
- * other fields are zero; on return every output and state-derivative field of dm holds
- * the derivative of that variable along the direction (a state output keeps its seed).
- * Analytic, forward mode: implicit solves are differentiated through their residuals.
- * Returns 0, or nonzero after model_error.
- */
-int model_tangent(ModelEnv *env, const ModelData *m, ModelData *dm);
-
-/*
  * Hybrid models (NZ > 0 event indicators, declared in model.toml). Between events the
  * discrete fields of ModelData (modes) are frozen; the indicators are continuous there
  * and an event is due where one of them changes sign.
@@ -95,5 +85,15 @@ int model_tangent(ModelEnv *env, const ModelData *m, ModelData *dm);
 void model_event_indicators(const ModelData *m, double z[]);
 int model_event_update(ModelEnv *env, ModelData *m);
 int model_begin_step(ModelData *m);
+
+/*
+ * Exact directional derivative of model_evaluate at the point m (evaluated, its modes
+ * frozen): on entry the state and input fields of dm hold a direction (the seed) and its
+ * other fields are zero; on return every output and state-derivative field of dm holds
+ * the derivative of that variable along the direction (a state output keeps its seed).
+ * Analytic, forward mode: implicit solves are differentiated through their residuals.
+ * Returns 0, or nonzero after model_error.
+ */
+int model_tangent(ModelEnv *env, const ModelData *m, ModelData *dm);
 
 #endif

@@ -140,14 +140,16 @@ class Declaration:
     fields: list          # (c_type, field declarator, comment) of the ModelData struct
     states: list          # Scalar of each continuous state, in order
     derivatives: list     # matching der() Scalars
-    # [dependencies]: unknown name -> [(known name, kind)], the states and inputs an output
-    # or derivative may depend on; [initial_dependencies]: state -> what initializes it
-    dependencies: dict = dataclasses.field(default_factory=dict)
-    initial_dependencies: dict = dataclasses.field(default_factory=dict)
 
     @property
     def nx(self) -> int:
         return len(self.states)
+
+    # the ModelStructure: [dependencies], unknown name -> [(known name, kind)], the states
+    # and inputs an output or derivative may depend on; [initial_dependencies], state ->
+    # what initializes it (filled by load_declaration)
+    dependencies: dict = dataclasses.field(default_factory=dict)
+    initial_dependencies: dict = dataclasses.field(default_factory=dict)
 
 
 def _read_toml(path: Path) -> dict:
@@ -156,7 +158,16 @@ def _read_toml(path: Path) -> dict:
 
 
 def load_declaration(name: str, models_dir: Path = MODELS_DIR) -> Declaration:
-    """Read fmu/models/<name>/model.toml with its includes and expand it to scalars."""
+    """Read fmu/models/<name>/model.toml with its includes and expand it to scalars, with
+    the dependencies of its ModelStructure."""
+    d = _expand_declaration(name, models_dir)
+    top = _read_toml(models_dir / name / "model.toml")
+    d.dependencies, d.initial_dependencies = _read_dependencies(name, top, d.scalars)
+    return d
+
+
+def _expand_declaration(name: str, models_dir: Path = MODELS_DIR) -> Declaration:
+    """The declaration's variables expanded to scalars, fields, states and derivatives."""
     path = models_dir / name / "model.toml"
     top = _read_toml(path)
     model = top["model"]
@@ -242,8 +253,7 @@ def load_declaration(name: str, models_dir: Path = MODELS_DIR) -> Declaration:
                        float(model.get("stop_time", 1.0)), float(model.get("step_size", 1e-3)),
                        float(model.get("tolerance", 1e-8)),
                        sum(1 for s in scalars if s.event_indicator),
-                       enums, scalars, fields, states, derivatives,
-                       *_read_dependencies(name, top, scalars))
+                       enums, scalars, fields, states, derivatives)
 
 
 DEPENDENCY_KINDS = ("dependent", "constant", "fixed", "tunable", "discrete")
