@@ -11,6 +11,7 @@ import pytest
 
 from conftest import fmi_versions_fixture
 from fmu_helpers import Instance, require_native
+from wormgear.errors import UserError
 from wormgear.linearize import ModelExchangePoint
 
 fmu_paths = fmi_versions_fixture()
@@ -395,3 +396,40 @@ def test_benchmark_script_reports_every_fmu(native_fmu_dir, tmp_path):
     for name, row in data.items():
         assert row["exact"] > 0 and row["differences"] > 0, (name, row)
         assert f"| {name} |" in out.read_text()
+
+
+def initial_unknowns(md):
+    """{state name: [parameter and input names]} of the InitialUnknowns that are states."""
+    states = {d.variable.derivative.name for d in md.derivatives}
+    return {u.variable.name: [k.name for k in u.dependencies]
+            for u in md.initialUnknowns if u.variable.name in states}
+
+
+@pytest.mark.parametrize("name", ["SunPlanetWormGear", "WormDrive", "TorsenT1"])
+def test_initial_states_depend_on_what_the_structure_says(fmu2_paths, name):
+    """The initial value of a state moves with the knowns its InitialUnknown lists, and with
+    no other Real parameter or input (each moved by 10 %, where still valid)."""
+    from fmpy.fmi1 import FMICallException
+    path = fmu2_paths[name]
+    require_native(path, "the declared ModelStructure")
+    with ModelExchangePoint(path) as p:
+        listed = initial_unknowns(p.md)
+        base = dict(zip(p.state_names, p.states()))
+        reals = [v for v in p.md.modelVariables if v.type == "Real"
+                 and v.causality in ("parameter", "input") and v.variability != "constant"]
+    assert set(listed) == set(base)
+    for v in reals:
+        start = float(v.start)
+        value = start * 1.1 if start != 0.0 else 0.1
+        try:
+            point = ModelExchangePoint(path, {v.name: value})
+        except Exception as e:  # a moved parameter may be out of range: then nothing to see
+            assert isinstance(e, (FMICallException, UserError)), e
+            continue
+        with point:
+            moved = dict(zip(point.state_names, point.states()))
+        for state, knowns in listed.items():
+            if v.name not in knowns:
+                assert moved[state] == base[state], f"{state} moves with {v.name}, not listed"
+            elif v.causality == "parameter" and v.name.endswith("_start"):
+                assert moved[state] != base[state], f"{state} does not move with {v.name}"
