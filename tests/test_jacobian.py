@@ -274,14 +274,19 @@ def test_adjoint_is_the_transpose(fmu3_paths):
             np.testing.assert_allclose(adjoint, seed @ J, rtol=1e-13, atol=1e-13 * np.abs(J).max())
 
 
-@pytest.mark.parametrize("name", ["SunPlanetWormGear", "WormDrive", "TorsenT1"])
-def test_co_simulation_output_input_derivatives(fmu_paths, name):
+@pytest.mark.parametrize("name, extra", [
+    ("SunPlanetWormGear", {}), ("WormDrive", {}), ("TorsenT1", {}),
+    ("TorsenT1", {"formulation": "slipping", "case_drive": 2})],
+    ids=["SunPlanetWormGear", "WormDrive", "TorsenT1", "TorsenT1-stick-slip-speed-drive"])
+def test_co_simulation_output_input_derivatives(fmu_paths, name, extra):
     """In Co-Simulation, between steps: d(outputs)/d(inputs) against differences of the
     outputs with the inputs moved (the states held)."""
     require_native(fmu_paths[name], "the exact directional derivative")
     make = {"SunPlanetWormGear": worm_gear_point, "WormDrive": worm_drive_point,
             "TorsenT1": torsen_point}[name]
-    parameters, _, inputs = make(np.random.default_rng(11), "efficiencies", "right")
+    parameters, states, inputs = make(np.random.default_rng(11), "efficiencies", "right", **extra)
+    if "w_d" in states:   # a Torsen starts slipping
+        parameters["w_d_start"] = states["w_d"]
     with Instance(fmu_paths[name], "CS", parameters) as inst:
         inst.set(inputs)
         inst.initialize()
