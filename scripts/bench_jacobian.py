@@ -8,7 +8,8 @@ the Real inputs (n + m columns), at a fresh point each time:
     one analytic tangent per column);
   - differences: n + m + 1 model evaluations (fmi2SetContinuousStates / fmi2SetReal,
     fmi2GetReal of the unknowns), what a host without directional derivatives pays.
-Medians over repetitions; writes a Markdown table (default docs/jacobian-benchmark.md).
+The two alternate repetition by repetition in one process; medians over repetitions, the
+ratio the median of neighbouring pairs; writes a Markdown table (default docs/jacobian-benchmark.md).
 
 Examples:
   python scripts/bench_jacobian.py                   # builds the FMUs, about 20 s
@@ -57,6 +58,22 @@ def compile_driver(work: Path) -> Path:
     return exe
 
 
+def run_both(cmd: list) -> dict:
+    """The driver's alternating repetitions: {mode: [(wall, cpu)]} in ns per Jacobian."""
+    r = subprocess.run([str(c) for c in cmd], capture_output=True, text=True)
+    if r.returncode != 0:
+        raise RuntimeError(f"bench_jacobian failed ({r.returncode}):\n{' '.join(map(str, cmd))}\n"
+                           f"{r.stdout}{r.stderr}")
+    reps = {"exact": [], "differences": []}
+    for line in r.stdout.splitlines():
+        parts = line.split()
+        if len(parts) == 4 and parts[0] in reps and parts[1] == "rep":
+            reps[parts[0]].append((float(parts[2]), float(parts[3])))
+    if not reps["exact"] or len(reps["exact"]) != len(reps["differences"]):
+        raise RuntimeError(f"no paired timings from {' '.join(map(str, cmd))}:\n{r.stdout}")
+    return reps
+
+
 def measure(exe: Path, unzipped: dict, n: int, reps: int) -> dict:
     results = {}
     for name, (params, starts, inputs) in POINTS.items():
@@ -67,9 +84,14 @@ def measure(exe: Path, unzipped: dict, n: int, reps: int) -> dict:
         args += [a for y in ders + info.outputs for a in ("-o", y)]
         args += ["-x", str(info.nx), "-n", str(n), "-r", str(reps)]
         row = {"n": info.nx, "m": len(inputs), "unknowns": len(ders) + len(info.outputs)}
+        timings = run_both([exe, "both", unzipped[name], name, *args])
+        pairs = list(zip(timings["exact"], timings["differences"]))
         for mode in ("exact", "differences"):
-            row[mode] = bench.run_driver([exe, mode, unzipped[name], name, *args])["wall"]
-        row["ratio"] = row["exact"] / row["differences"]
+            row[mode] = bench.median([w for w, _ in timings[mode]])
+            row[f"{mode}_cpu"] = bench.median([c for _, c in timings[mode]])
+        # the ratio of each pair of neighbouring repetitions, then the median
+        row["ratio"] = bench.median([e[0] / d[0] for e, d in pairs])
+        row["ratio_cpu"] = bench.median([e[1] / d[1] for e, d in pairs])
         results[name] = row
     return results
 
@@ -85,9 +107,12 @@ def render(results: dict, machine: dict) -> str:
              "|---|---|---|---|---|---|"]
     for name, r in results.items():
         lines.append(f"| {name} | {r['n']} + {r['m']} | {r['unknowns']} | "
-                     f"{bench.fmt_ns(r['exact'])} | {bench.fmt_ns(r['differences'])} | "
-                     f"{r['ratio']:.2f} |")
-    lines += ["", "The exact columns are also exact: tests/test_jacobian.py holds them to central "
+                     f"{bench.fmt_ns(r['exact'])} (CPU {bench.fmt_ns(r['exact_cpu'])}) | "
+                     f"{bench.fmt_ns(r['differences'])} (CPU {bench.fmt_ns(r['differences_cpu'])}) | "
+                     f"{r['ratio']:.2f} (CPU {r['ratio_cpu']:.2f}) |")
+    lines += ["", "Wall time, and in brackets the process CPU time, which a machine shared with "
+              "other work disturbs less; the two alternate repetition by repetition, and the "
+              "ratio is the median over neighbouring pairs.", "", "The exact columns are also exact: tests/test_jacobian.py holds them to central "
               "differences (1e-6) and to closed forms (1e-12).", ""]
     return "\n".join(lines)
 

@@ -10,10 +10,14 @@
  *                                                unknowns, move it back (forward
  *                                                differences: n + m + 1 evaluations)
  *
+ *   bench_jacobian both        DIR ID [options]  the two alternately, repetition by
+ *                                                repetition (a ratio that the load of a
+ *                                                shared machine disturbs less)
+ *
  * The unknowns are the -o names; those written der(X) make X a known state; the -u inputs
  * (their offsets set at initialization) are the other knowns. Options as in
  * bench_common.h; -n Jacobians per repetition; each repetition prints "rep <wall> <cpu>"
- * in ns per Jacobian.
+ * in ns per Jacobian (mode both: "exact <wall> <cpu>" and "differences <wall> <cpu>").
  */
 #include "bench_common.h"
 
@@ -153,28 +157,43 @@ static double differences_loop(JacobianBench *b, long n)
     return sum;
 }
 
+/* One repetition of a loop, reported as "<label> <wall> <cpu>" (ns per Jacobian). */
+static double timed(JacobianBench *b, double (*loop)(JacobianBench *, long), long n,
+                    const char *label)
+{
+    const BenchClock t0 = bench_start();
+    const double sum = loop(b, n);
+    printf("%s ", label);
+    bench_report(t0, (double)n);
+    return sum;
+}
+
 int main(int argc, char **argv)
 {
     BenchOptions o;
     JacobianBench b;
-    double (*loop)(JacobianBench *, long) = NULL;
+    const int both = argc >= 2 && strcmp(argv[1], "both") == 0;
+    double (*loop)(JacobianBench *, long) = differences_loop;
     volatile double sink = 0.0;
     int r;
     if (argc < 4) {
-        fprintf(stderr, "usage: bench_jacobian exact|differences DIR ID [options]\n");
+        fprintf(stderr, "usage: bench_jacobian exact|differences|both DIR ID [options]\n");
         return 2;
     }
     if (strcmp(argv[1], "exact") == 0) loop = exact_loop;
-    else if (strcmp(argv[1], "differences") == 0) loop = differences_loop;
-    else bench_die("unknown mode", argv[1]);
+    else if (strcmp(argv[1], "differences") != 0 && !both) bench_die("unknown mode", argv[1]);
     bench_parse(argc, argv, 4, &o);
     if (o.nx < 1 || o.nx > BENCH_MAX_VARS) bench_die("needs -x (number of states)", NULL);
     open_bench(&b, argv[2], argv[3], &o);
     sink += loop(&b, o.steps / 10 + 1);   /* warm up */
+    if (both) sink += exact_loop(&b, o.steps / 10 + 1);
     for (r = 0; r < o.reps; r++) {
-        const BenchClock t0 = bench_start();
-        sink += loop(&b, o.steps);
-        bench_report(t0, (double)o.steps);
+        if (both) {
+            sink += timed(&b, exact_loop, o.steps, "exact");
+            sink += timed(&b, differences_loop, o.steps, "differences");
+        } else {
+            sink += timed(&b, loop, o.steps, "rep");
+        }
     }
     printf("knowns %lu unknowns %lu\n", (unsigned long)b.nk, (unsigned long)b.ny);
     b.api.FreeInstance(b.c);
