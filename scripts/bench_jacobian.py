@@ -59,19 +59,11 @@ def compile_driver(work: Path) -> Path:
 
 
 def run_both(cmd: list) -> dict:
-    """The driver's alternating repetitions: {mode: [(wall, cpu)]} in ns per Jacobian."""
-    r = subprocess.run([str(c) for c in cmd], capture_output=True, text=True)
-    if r.returncode != 0:
-        raise RuntimeError(f"bench_jacobian failed ({r.returncode}):\n{' '.join(map(str, cmd))}\n"
-                           f"{r.stdout}{r.stderr}")
-    reps = {"exact": [], "differences": []}
-    for line in r.stdout.splitlines():
-        parts = line.split()
-        if len(parts) == 4 and parts[0] in reps and parts[1] == "rep":
-            reps[parts[0]].append((float(parts[2]), float(parts[3])))
-    if not reps["exact"] or len(reps["exact"]) != len(reps["differences"]):
-        raise RuntimeError(f"no paired timings from {' '.join(map(str, cmd))}:\n{r.stdout}")
-    return reps
+    """The driver's alternating repetitions (exact first): {mode: [(wall, cpu)]} in ns per
+    Jacobian."""
+    out = bench.run_driver(cmd)
+    pairs = list(zip(out["reps"], out["cpu_reps"]))
+    return {"exact": pairs[0::2], "differences": pairs[1::2]}
 
 
 def measure(exe: Path, unzipped: dict, n: int, reps: int) -> dict:

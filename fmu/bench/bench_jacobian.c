@@ -17,7 +17,7 @@
  * The unknowns are the -o names; those written der(X) make X a known state; the -u inputs
  * (their offsets set at initialization) are the other knowns. Options as in
  * bench_common.h; -n Jacobians per repetition; each repetition prints "rep <wall> <cpu>"
- * in ns per Jacobian (mode both: "exact <wall> <cpu>" and "differences <wall> <cpu>").
+ * in ns per Jacobian (mode both: exact and differences alternately, exact first).
  */
 #include "bench_common.h"
 
@@ -157,13 +157,11 @@ static double differences_loop(JacobianBench *b, long n)
     return sum;
 }
 
-/* One repetition of a loop, reported as "<label> <wall> <cpu>" (ns per Jacobian). */
-static double timed(JacobianBench *b, double (*loop)(JacobianBench *, long), long n,
-                    const char *label)
+/* One repetition of a loop, reported as "rep <wall> <cpu>" (ns per Jacobian). */
+static double timed(JacobianBench *b, double (*loop)(JacobianBench *, long), long n)
 {
     const BenchClock t0 = bench_start();
     const double sum = loop(b, n);
-    printf("%s ", label);
     bench_report(t0, (double)n);
     return sum;
 }
@@ -189,10 +187,10 @@ int main(int argc, char **argv)
     if (both) sink += exact_loop(&b, o.steps / 10 + 1);
     for (r = 0; r < o.reps; r++) {
         if (both) {
-            sink += timed(&b, exact_loop, o.steps, "exact");
-            sink += timed(&b, differences_loop, o.steps, "differences");
+            sink += timed(&b, exact_loop, o.steps);
+            sink += timed(&b, differences_loop, o.steps);
         } else {
-            sink += timed(&b, loop, o.steps, "rep");
+            sink += timed(&b, loop, o.steps);
         }
     }
     printf("knowns %lu unknowns %lu\n", (unsigned long)b.nk, (unsigned long)b.ny);

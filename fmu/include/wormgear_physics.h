@@ -31,6 +31,24 @@ typedef struct {
       (m)->T_table, (m)->eta_WG_table, (m)->eta_GW_table,                              \
       (m)->p_th, (m)->mu_WC, (m)->mu_SC, (m)->C_th, (m)->T_start }
 
+/* The outputs and derivatives a one-gear model (SunPlanetWormGear, WormDrive) names
+ * alike: linear in the gear's results, the mesh's efficiencies and the input Q_flow, so the
+ * same statement stores the values (out = m, gear and mesh at the point) and their
+ * tangents (out = the tangent, gear and mesh the tangents). */
+#define WG_STORE_GEAR(m, thermal, out, gear, mesh)                                        \
+    do {                                                                                  \
+        (out)->tau_P = (gear)->tau_P;                                                     \
+        (out)->tau_C = (gear)->tau_C;                                                     \
+        (out)->P_loss = (gear)->P_loss;                                                   \
+        (out)->p_mesh = (gear)->p;                                                        \
+        (out)->f_mesh = (gear)->f;                                                        \
+        (out)->eta_WG_eff = (mesh)->eta_WG;                                               \
+        (out)->eta_GW_eff = (mesh)->eta_GW;                                               \
+        (out)->der_T = (thermal) ? ((gear)->P_loss + (out)->Q_flow) / (m)->C_th : 0.0;    \
+        (out)->der_E_loss = (gear)->P_loss;                                               \
+        (out)->der_E_heat = (thermal) ? (out)->Q_flow : 0.0;                              \
+    } while (0)
+
 /* What the mesh law needs at one temperature. */
 typedef struct {
     double R_WG;    /* signed ratio: +R right-hand, -R left-hand */

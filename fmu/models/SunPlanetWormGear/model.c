@@ -23,16 +23,7 @@ static void store(const ModelData *m, int thermal, ModelData *out, const WgGear 
                   const WgMesh *mesh)
 {
     out->w_S = out->w_C + gear->w_rel;
-    out->tau_P = gear->tau_P;
-    out->tau_C = gear->tau_C;
-    out->P_loss = gear->P_loss;
-    out->p_mesh = gear->p;
-    out->f_mesh = gear->f;
-    out->eta_WG_eff = mesh->eta_WG;
-    out->eta_GW_eff = mesh->eta_GW;
-    out->der_T = thermal ? (gear->P_loss + out->Q_flow) / m->C_th : 0.0;
-    out->der_E_loss = gear->P_loss;
-    out->der_E_heat = thermal ? out->Q_flow : 0.0;
+    WG_STORE_GEAR(m, thermal, out, gear, mesh);
 }
 
 int model_evaluate(ModelEnv *env, ModelData *m)

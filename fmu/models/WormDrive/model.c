@@ -73,20 +73,11 @@ int model_initialize(ModelEnv *env, ModelData *m)
 static void store_linear(const ModelData *m, int thermal, ModelData *out, const WgGear *gear,
                          const WgMesh *mesh)
 {
+    WG_STORE_GEAR(m, thermal, out, gear, mesh);
     out->tau_S = gear->tau_S;
-    out->tau_P = gear->tau_P;
-    out->tau_C = gear->tau_C;
     out->a_S = (out->tau_sun - gear->tau_S) / m->J_S;
-    out->P_loss = gear->P_loss;
-    out->p_mesh = gear->p;
-    out->f_mesh = gear->f;
-    out->eta_WG_eff = mesh->eta_WG;
-    out->eta_GW_eff = mesh->eta_GW;
     out->der_phi_S = out->w_S;
     out->der_w_S = out->a_S;
-    out->der_T = thermal ? (gear->P_loss + out->Q_flow) / m->C_th : 0.0;
-    out->der_E_loss = gear->P_loss;
-    out->der_E_heat = thermal ? out->Q_flow : 0.0;
 }
 
 static int evaluate(ModelEnv *env, ModelData *m, int warm)
