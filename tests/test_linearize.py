@@ -170,3 +170,18 @@ def test_steady_slip_of_a_scenario(native_fmu_dir):
     d = lin.states.index("w_d")
     assert lin.x0[d] > 0.0 and abs(lin.dx0[d]) < 1e-8 * abs(lin.A[d, d] * lin.x0[d])
     assert lin.A[d, d] < 0.0
+
+
+def test_report_of_an_oscillating_mode():
+    """A complex pair is reported with its time constant, natural frequency and damping."""
+    from wormgear.linearize import Linearization
+    w, zeta = 3.0, 0.2
+    A = np.array([[0.0, 1.0], [-w * w, -2.0 * zeta * w]])
+    lin = Linearization("Oscillator", ["x", "v"], ["u"], ["x_out"], {"x": "rad", "v": "rad/s"},
+                        np.zeros(2), np.zeros(1), np.zeros(1), np.zeros(2), A,
+                        np.array([[0.0], [1.0]]), np.array([[1.0, 0.0]]), np.zeros((1, 1)))
+    text = lin.report()
+    assert "3 rad/s, damping 0.2" in text
+    assert f"{1.0 / (zeta * w):.6g} s" in text
+    # the static gain of x over u: 1/w^2
+    assert lin.frequency_response("u", "x_out", [0.0])[0] == pytest.approx(1.0 / (w * w))

@@ -98,11 +98,14 @@ class Linearization:
             lines.append(" " * 16 + "".join(f"{c:>{width}}" for c in cols))
             for r, row in zip(rows, m):
                 lines.append(f"  {r:<14}" + "".join(f"{v + 0.0:>{width}.5g}" for v in row))
-        lines.append("eigenvalues of A (time constant -1/Re):")
+        lines.append("eigenvalues of A (time constant -1/Re; oscillating: natural frequency "
+                     "and damping ratio):")
         for ev in sorted(self.eigenvalues(), key=lambda e: (np.real(e), np.imag(e))):
             tc = self.time_constant(ev)
             text = "integrator" if np.isinf(tc) else (f"{tc:.6g} s" if tc > 0 else f"unstable, "
                                                       f"grows e-fold in {-tc:.6g} s")
+            if np.imag(ev) != 0.0:
+                text += f", {abs(ev):.6g} rad/s, damping {-np.real(ev) / abs(ev):.4g}"
             lines.append(f"  {complex(ev).real:.6g}{complex(ev).imag:+.6g}j  {text}")
         return "\n".join(lines)
 
