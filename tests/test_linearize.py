@@ -185,3 +185,18 @@ def test_report_of_an_oscillating_mode():
     assert f"{1.0 / (zeta * w):.6g} s" in text
     # the static gain of x over u: 1/w^2
     assert lin.frequency_response("u", "x_out", [0.0])[0] == pytest.approx(1.0 / (w * w))
+
+
+def test_help_has_examples_that_parse(capsys):
+    with pytest.raises(SystemExit) as e:
+        cli.main(["linearize", "--help"])
+    assert e.value.code == 0
+    text = capsys.readouterr().out
+    examples = [ln.split("  #")[0].strip() for ln in text.splitlines()
+                if ln.strip().startswith("wormgear linearize") and not ln.rstrip().endswith("\\")]
+    assert len(examples) >= 4
+    import shlex
+    for line in examples:
+        args = cli.build_parser().parse_args(shlex.split(line)[1:])
+        assert args.command == "linearize", line
+    assert "linearize" in cli.MAIN_HELP
