@@ -78,6 +78,39 @@ coast; a near-locking one locks below its bias ratio and slips at it above.</li>
 </html>"));
     end WellPosedness;
 
+    class Linearization "Linearization: A, B, C, D at an operating point"
+      extends WormGear.Icons.Information;
+      annotation (Documentation(info="<html>
+<p>Every equation of the package is differentiable between events, so a Modelica tool
+linearizes a model built from it like any other: in OpenModelica
+<code>linearize(Model, stopTime=t)</code> simulates to <code>t</code> and writes
+<code>linearized_model.mo</code> (OpenModelica 1.16 and later) with the matrices of</p>
+<pre>  der(dx) = A*dx + B*du,   dy = C*dx + D*du</pre>
+<p>(in Dymola: <code>linearizeModel</code>; the Modelica_LinearSystems2 library takes the
+result further). The operating point is where the simulation stands at <code>t</code>; with
+<code>stopTime=0</code> it is the start values, as in
+<a href=\"modelica://WormGear.Examples.LinearizeWormDrive\">Examples.LinearizeWormDrive</a>.
+The inputs of the linear model are the top-level inputs: linearize a
+<code>WormGear.FMU</code> twin directly for the columns of its inputs, or bind them in a
+model of your own (as the example does) for the state matrix alone.</p>
+<p>Two things to know of the gear's physics:</p>
+<ul>
+<li>The smooth mesh law changes its slope within a few <code>p_th</code> of zero mesh
+power: a linearization there is valid only for deviations small against <code>p_th</code>.
+Far from it (the worm or the sun clearly drives) the gear acts with the constant efficiency
+<code>eta_WG</code> or <code>eta_GW</code>.</li>
+<li>A stick/slip Torsen (see <a href=\"modelica://WormGear.UsersGuide.WellPosedness\">Well-posedness</a>)
+is linearized in the mode it is in: locked, the slip state is frozen (its row of A is
+zero); slipping, the slip decays with <code>-(mu_SC + 2*mu_WC*R^2/(f_L + f_R))/J</code>
+for equal axle inertias <code>J</code>.</li>
+</ul>
+<p>The FMUs provide the exact Jacobians of their derivatives and outputs to an FMI host
+(<code>fmi2GetDirectionalDerivative</code>, <code>fmi3GetDirectionalDerivative</code>,
+<code>fmi3GetAdjointDerivative</code>), and <code>wormgear linearize</code> builds A, B, C, D
+from them, at given states and inputs or at a time of a scenario.</p>
+</html>"));
+    end Linearization;
+
     class ReleaseNotes "Release notes"
       extends WormGear.Icons.Information;
       annotation (Documentation(info="<html>
@@ -131,6 +164,7 @@ and thermal components of <code>Modelica.Mechanics.Rotational</code> and
 <li><a href=\"modelica://WormGear.UsersGuide.SignConventions\">Sign conventions</a></li>
 <li><a href=\"modelica://WormGear.UsersGuide.SeedCorrections\">Corrections to the seed description</a></li>
 <li><a href=\"modelica://WormGear.UsersGuide.WellPosedness\">Self-locking and unique mesh torques</a></li>
+<li><a href=\"modelica://WormGear.UsersGuide.Linearization\">Linearization</a></li>
 <li><a href=\"modelica://WormGear.Components.SunPlanetWormGear\">The gear: equations and parameters</a></li>
 <li><a href=\"modelica://WormGear.UsersGuide.ReleaseNotes\">Release notes</a></li>
 <li><a href=\"modelica://WormGear.UsersGuide.License\">License</a></li>
@@ -499,6 +533,31 @@ turn. The sun speed, the worm and carrier torques and the loss follow in closed 
 <code>powerError</code> and <code>kinematicError</code> stay at round-off.</p>
 </html>"));
     end PowerFlowRegimes;
+
+    model LinearizeWormDrive "The worm drive at an operating point, to linearize: the worm drives a load at w_S0"
+      extends WormGear.Icons.Example;
+      parameter Types.Torque tau_worm0 = 2 "Worm torque at the operating point";
+      parameter Types.Torque tau_load = -10 "Load torque on the sun";
+      parameter Types.AngularVelocity w_S0 = 2 "Sun speed at the operating point";
+      FMU.WormDrive drive(ratio=25, eta_WG=0.8, eta_GW=0.5, J_P=0.001, J_S=0.5, mu_SC=0.05,
+        w_S_start=w_S0, tau_worm=tau_worm0, tau_sun=tau_load, Q_flow=0)
+        annotation (Placement(transformation(extent={{-10,-10},{10,10}})));
+      Types.AngularAcceleration a_S = drive.a_S "Sun acceleration";
+      annotation (experiment(StopTime=1, Interval=0.01, Tolerance=1e-8), Documentation(info="<html>
+<p>The operating point of a linearization: the worm drives (mesh power far above
+<code>p_th</code>), so the efficiency is <code>eta_WG</code> and the sun obeys</p>
+<pre>  (J_S + eta_WG*R^2*J_P)*der(w_S) = eta_WG*R_WG*tau_worm + tau_sun - mu_SC*w_S</pre>
+<p>Linearized at the start (in OpenModelica:
+<code>linearize(WormGear.Examples.LinearizeWormDrive, stopTime=0)</code>, which writes
+<code>linearized_model.mo</code> with A, B, C, D), the speed
+state has the eigenvalue <code>-mu_SC/(J_S + eta_WG*R^2*J_P)</code> = -0.05 1/s (time
+constant 20 s), and the sun angle integrates the speed. The same matrices of the FMU, with
+the inputs' columns: <code>wormgear linearize WormDrive --state w_S=2 --set tau_worm=2
+--set tau_sun=-10 --set mu_SC=0.05 --set eta_WG=0.8</code>. For input columns in a Modelica
+tool, linearize the twin <code>WormGear.FMU.WormDrive</code>, whose inputs are
+top-level.</p>
+</html>"));
+    end LinearizeWormDrive;
   end Examples;
 
   package Components "The gear, a Torsen T-1 differential, and the few mechanical parts the examples need"

@@ -32,6 +32,24 @@ typedef struct {
       (m)->T_table, (m)->eta_WG_table, (m)->eta_GW_table,                              \
       (m)->p_th, (m)->mu_WC, (m)->mu_SC, (m)->C_th, (m)->T_start }
 
+/* The outputs and derivatives a one-gear model (SunPlanetWormGear, WormDrive) names
+ * alike: linear in the gear's results, the mesh's efficiencies and the input Q_flow, so the
+ * same statement stores the values (out = m, gear and mesh at the point) and their
+ * tangents (out = the tangent, gear and mesh the tangents). */
+#define WG_STORE_GEAR(m, thermal, out, gear, mesh)                                        \
+    do {                                                                                  \
+        (out)->tau_P = (gear)->tau_P;                                                     \
+        (out)->tau_C = (gear)->tau_C;                                                     \
+        (out)->P_loss = (gear)->P_loss;                                                   \
+        (out)->p_mesh = (gear)->p;                                                        \
+        (out)->f_mesh = (gear)->f;                                                        \
+        (out)->eta_WG_eff = (mesh)->eta_WG;                                               \
+        (out)->eta_GW_eff = (mesh)->eta_GW;                                               \
+        (out)->der_T = (thermal) ? ((gear)->P_loss + (out)->Q_flow) / (m)->C_th : 0.0;    \
+        (out)->der_E_loss = (gear)->P_loss;                                               \
+        (out)->der_E_heat = (thermal) ? (out)->Q_flow : 0.0;                              \
+    } while (0)
+
 /* What the mesh law needs at one temperature. */
 typedef struct {
     double R_WG;    /* signed ratio: +R right-hand, -R left-hand */
@@ -77,6 +95,22 @@ void wg_gear_from_sun_torque(const WgMesh *mesh, double w_P, double w_C, double 
 void wg_gear_from_mesh_torque(const WgMesh *mesh, double w_rel, double tau_Sm, WgGear *out);
 /* The same with the mesh factor f given (the stick/slip limit of the law). */
 void wg_gear_with_factor(const WgMesh *mesh, double w_rel, double tau_Sm, double f, WgGear *out);
+
+/*
+ * Tangents (forward-mode derivatives) of the functions above, for the exact Jacobians of
+ * model_tangent: each takes the point's values and a direction of its arguments and
+ * returns the directional derivative of its results. A tangent WgMesh or WgGear holds in
+ * every field the derivative of that field.
+ */
+double wg_interpolate_held_slope(const double *x, const double *y, int n, double xq);
+WgMesh wg_mesh_tangent(const WgParameters *g, double T, double dT);
+double wg_mesh_factor_tangent(const WgMesh *mesh, const WgMesh *dmesh, double p, double dp);
+void wg_gear_with_factor_tangent(const WgMesh *mesh, const WgGear *gear, double dw_rel,
+                                 double dtau_Sm, double df, WgGear *dgear);
+void wg_gear_from_mesh_torque_tangent(const WgMesh *mesh, const WgMesh *dmesh, const WgGear *gear,
+                                      double dw_rel, double dtau_Sm, WgGear *dgear);
+void wg_gear_from_sun_torque_tangent(const WgMesh *mesh, const WgMesh *dmesh, const WgGear *gear,
+                                     double dw_P, double dtau_S, WgGear *dgear);
 
 /* 0 if every Real output is finite; otherwise logs the first that is not, returns 1.
  * The models end model_evaluate with it, so an overflow is an error, never a result. */

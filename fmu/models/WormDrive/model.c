@@ -80,6 +80,19 @@ int model_initialize(ModelEnv *env, ModelData *m)
     return 0;
 }
 
+/* The outputs and derivatives linear in the gear's results (gear, and of mesh the
+ * efficiencies), the speed w_S and the inputs: one assignment serves the values
+ * (out = m) and their tangents (out = the tangent). */
+static void store_linear(const ModelData *m, int thermal, ModelData *out, const WgGear *gear,
+                         const WgMesh *mesh)
+{
+    WG_STORE_GEAR(m, thermal, out, gear, mesh);
+    out->tau_S = gear->tau_S;
+    out->a_S = (out->tau_sun - gear->tau_S) / m->J_S;
+    out->der_phi_S = out->w_S;
+    out->der_w_S = out->a_S;
+}
+
 static int evaluate(ModelEnv *env, ModelData *m, int warm)
 {
     const WgParameters g = WG_PARAMETERS_OF(m);
@@ -105,23 +118,10 @@ static int evaluate(ModelEnv *env, ModelData *m, int warm)
     }
     m->last_root = x;
     wg_gear_from_mesh_torque(&mesh, m->w_S, x, &gear);
+    store_linear(m, thermal, m, &gear, &mesh);
     m->w_P = w_P;
     m->phi_P = R * (m->phi_S - m->phi_S_start);
-    m->tau_S = gear.tau_S;
-    m->tau_P = gear.tau_P;
-    m->tau_C = gear.tau_C;
-    m->a_S = (m->tau_sun - gear.tau_S) / m->J_S;
-    m->P_loss = gear.P_loss;
-    m->p_mesh = gear.p;
-    m->f_mesh = gear.f;
-    m->eta_WG_eff = mesh.eta_WG;
-    m->eta_GW_eff = mesh.eta_GW;
     m->E_kin = 0.5 * (m->J_S * m->w_S * m->w_S + m->J_P * w_P * w_P);
-    m->der_phi_S = m->w_S;
-    m->der_w_S = m->a_S;
-    m->der_T = thermal ? (gear.P_loss + m->Q_flow) / m->C_th : 0.0;
-    m->der_E_loss = gear.P_loss;
-    m->der_E_heat = thermal ? m->Q_flow : 0.0;
     m->der_W_in = m->tau_worm * w_P + m->tau_sun * m->w_S;
     return wg_outputs_finite(env, m);
 }
@@ -134,6 +134,36 @@ int model_evaluate(ModelEnv *env, ModelData *m)
 int model_evaluate_trial(ModelEnv *env, ModelData *m)
 {
     return evaluate(env, m, 1);
+}
+
+/* The tangent of evaluate. The mesh torque x is implicit, r(x, w_S, T, inputs) = 0 with
+ * r = x*(J_S*f + J_P*R^2) - b: by the implicit function theorem dx = -(dr at fixed x)/r_x,
+ * where r_x = J_S*g(p) + J_P*R^2 > 0 is the slope the validation guarantees. */
+int model_tangent(ModelEnv *env, const ModelData *m, ModelData *dm)
+{
+    const WgParameters g = WG_PARAMETERS_OF(m);
+    const int thermal = wg_thermal(&g);
+    const WgMesh mesh = wg_mesh(&g, m->T), dmesh = wg_mesh_tangent(&g, m->T, dm->T);
+    const double R = mesh.R_WG, w_P = R * m->w_S, dw_S = dm->w_S, dw_P = R * dw_S;
+    const double JR2 = m->J_P * R * R;
+    const double x = m->tau_S - mesh.mu_SC * m->w_S;  /* the sun mesh torque evaluate solved */
+    const double db = JR2 * (dm->tau_sun - mesh.mu_SC * dw_S)
+                    - m->J_S * R * (dm->tau_worm - mesh.mu_WC * dw_P);
+    double df_fixed_x, r_x, dx;
+    WgGear gear, dgear;
+    (void)env;
+    wg_gear_from_mesh_torque(&mesh, m->w_S, x, &gear);
+    df_fixed_x = wg_mesh_factor_tangent(&mesh, &dmesh, gear.p, -x * dw_S);
+    wg_mesh_factor(&mesh, gear.p, &r_x);
+    r_x = m->J_S * (gear.f + gear.p * r_x) + JR2;
+    dx = (db - x * m->J_S * df_fixed_x) / r_x;
+    wg_gear_from_mesh_torque_tangent(&mesh, &dmesh, &gear, dw_S, dx, &dgear);
+    store_linear(m, thermal, dm, &dgear, &dmesh);
+    dm->w_P = dw_P;
+    dm->phi_P = R * dm->phi_S;
+    dm->E_kin = m->J_S * m->w_S * dw_S + m->J_P * w_P * dw_P;
+    dm->der_W_in = dm->tau_worm * w_P + m->tau_worm * dw_P + dm->tau_sun * m->w_S + m->tau_sun * dw_S;
+    return 0;
 }
 
 int model_derivatives_state_free(const ModelData *m)
