@@ -223,10 +223,9 @@ def test_the_exported_fmus_pass_the_physics_parameter_and_crosscheck_suites(expo
 
 
 # omc 1.17's FMUs return stale values from fmi2GetReal after fmi2SetContinuousStates
-# (outputs the derivatives do not need, such as E_kin): their finding, which the energy
-# check of the near-locking run sees too
+# (outputs the derivatives do not need, such as E_kin): their finding (the near-locking
+# run's energy check, at rtol 1e-10 now, no longer sees it)
 OMC_STALE_OUTPUTS = {
-    "test_near_locking_torsen_locks_below_and_slips_at_its_bias[fmi2-ModelExchange]",
     "test_outputs_follow_the_states_after_the_derivatives[fmi2-WormDrive]",
     "test_outputs_follow_the_states_after_the_derivatives[fmi2-TorsenT1]",
 }
