@@ -661,7 +661,8 @@ def test_step_size_and_communication_point(model):
         expect(log, lambda: f.doStep(-STEP, STEP), match="differs")
         expect(log, lambda: f.doStep(math.nan, STEP), match="differs")
         f.doStep(0.0, STEP)
-        expect(log, lambda: f.doStep(STEP, 1e-300), match="too small to advance")
+        f.doStep(STEP, 1e-300)             # below the time's resolution: still a step
+        assert f.getRealStatus(fmi2LastSuccessfulTime) == STEP
         expect(log, lambda: f.doStep(0.0, STEP), match="differs")   # no repeat of a step
         f.doStep(STEP + 1e-15, STEP)        # round-off in the host's clock is tolerated
         assert f.getRealStatus(fmi2LastSuccessfulTime) == pytest.approx(2 * STEP, abs=1e-14)

@@ -66,6 +66,7 @@ static const double sdirk_e[5] = {
 #define COSIM_EASY_STEPS  20
 #define COSIM_NEWTON_MAX  10
 #define COSIM_EVENT_RTOL  1.0e-12
+#define COSIM_TINY_SPAN   (16.0 * DBL_EPSILON)  /* relative to max(1, |t|): the Euler step */
 
 enum { STEP_OK = 0, STEP_MODEL_FAILED = 1, STEP_NOT_FINITE = 2, STEP_NO_CONVERGENCE = 3 };
 
@@ -350,12 +351,14 @@ static int cosim_locate(ModelEnv *env, ModelData *m, int implicit, double t, dou
 
 /* ------------------------------------------------------------------ the integrator */
 
-CosimResult cosim_integrate(ModelEnv *env, ModelData *m, double t0, double t_end,
+CosimResult cosim_integrate(ModelEnv *env, ModelData *m, double t0, double span,
                             double *h_hint, int *stiff, CosimWork *w, CosimReport *report,
                             int *consistent)
 {
-    const double span = t_end - t0;
-    double t = t0, h, h_asked, err_prev = COSIM_ERR_FLOOR;
+    /* tau: the time elapsed in this call. The model is autonomous over the step, so the
+     * states are integrated in tau, whose resolution is the span's, not the absolute time's:
+     * a step far below one ulp of t0 is taken like any other. */
+    double tau = 0.0, h, h_asked, err_prev = COSIM_ERR_FLOOR;
     int rejected_before = 0, model_failed_last = 0, have_jacobian = 0, i;
     int implicit = (*stiff != 0), streak = 0;
     long n_steps = 0;
@@ -385,19 +388,47 @@ CosimResult cosim_integrate(ModelEnv *env, ModelData *m, double t0, double t_end
         if (cosim_all_finite(w->y1, NX, &report->bad_state)) {
             model_set_states(m, w->y1);
             report->n_accepted = 1;
-            report->t_reached = t_end;
+            report->t_reached = t0 + span;
             report->h_last = span;
             return COSIM_OK;
         }
         report->bad_state = -1;  /* overflow: let the adaptive steps find how far it gets */
     }
 
+    if (span <= COSIM_TINY_SPAN * fmax(1.0, fabs(t0))) {
+        /* below the resolution of the time: one Euler step, exact to round-off (its error,
+         * span^2/2*|f'|, is far below an ulp of the states); the step proposal is kept for
+         * the steps that follow */
+        for (i = 0; i < NX; i++) w->y1[i] = w->y0[i] + span * w->k[0][i];
+        if (cosim_eval(env, m, w->y1, w->k[6], EVAL_COLD) == STEP_OK) {
+            report->n_accepted = 1;
+            report->t_reached = t0 + span;
+            report->h_last = span;
+            if (NZ > 0) {
+                model_event_indicators(m, w->z1);
+                if (cosim_domain_changed(w->z0, w->z1)) {
+                    report->n_events = 1;
+                    if (model_event_update(env, m) < 0 || model_evaluate(env, m) != 0) {
+                        *consistent = 0;
+                        return COSIM_MODEL_FAILED;
+                    }
+                }
+            }
+            return COSIM_OK;
+        }
+        model_set_states(m, w->y0);    /* overflow: the adaptive steps find how far it gets */
+        if (model_evaluate(env, m) != 0) {
+            *consistent = 0;
+            return COSIM_MODEL_FAILED;
+        }
+    }
+
     h = (isfinite(*h_hint) && *h_hint > 0.0 && *h_hint < span) ? *h_hint : span;
 
     for (;;) {
-        /* below 16 ulps of t the step cannot advance time reliably; the second floor
-         * bounds the work on a communication step that starts at t = 0 */
-        double h_min = 16.0 * DBL_EPSILON * fabs(t);
+        /* below 16 ulps of tau the step cannot advance tau reliably; the second floor
+         * bounds the work at the start (tau = 0) */
+        double h_min = 16.0 * DBL_EPSILON * tau;
         double err = 0.0, fac;
         int last = 0, step_result, slow = 0;
 
@@ -413,8 +444,8 @@ CosimResult cosim_integrate(ModelEnv *env, ModelData *m, double t0, double t_end
         n_steps++;
 
         h_asked = h;
-        if (t + 1.01 * h >= t_end) {    /* land on t_end, stretching by at most 1 % */
-            h = t_end - t;
+        if (tau + 1.01 * h >= span) {    /* land on the end, stretching by at most 1 % */
+            h = span - tau;
             last = 1;
         }
         report->h_last = h;
@@ -451,18 +482,18 @@ CosimResult cosim_integrate(ModelEnv *env, ModelData *m, double t0, double t_end
             model_event_indicators(m, w->z1);
             if (cosim_domain_changed(w->z0, w->z1)) {
                 int changed;
-                if (cosim_locate(env, m, implicit, t, &h, w) != STEP_OK) {
+                if (cosim_locate(env, m, implicit, t0 + tau, &h, w) != STEP_OK) {
                     model_failed_last = 1;
                     rejected_before = 1;
                     report->n_rejected++;
                     h *= COSIM_FAC_FAIL;
                     continue;
                 }
-                t += h;
-                if (t > t_end) t = t_end;
+                tau += h;
+                if (tau > span) tau = span;
                 report->n_accepted++;
                 report->n_events++;
-                report->t_reached = t;
+                report->t_reached = t0 + tau;
                 changed = model_event_update(env, m);
                 if (changed < 0 || model_evaluate(env, m) != 0) {
                     memcpy(w->y0, w->y1, sizeof(w->y0));
@@ -475,22 +506,22 @@ CosimResult cosim_integrate(ModelEnv *env, ModelData *m, double t0, double t_end
                 have_jacobian = 0;
                 err_prev = COSIM_ERR_FLOOR;
                 rejected_before = 0;
-                if (t_end - t <= 16.0 * DBL_EPSILON * fmax(1.0, fabs(t_end))) {
+                if (span - tau <= 16.0 * DBL_EPSILON * fmax(1.0, fabs(t0 + span))) {
                     *h_hint = h_asked;
                     return COSIM_OK;
                 }
-                h = fmin(h_asked, t_end - t);
+                h = fmin(h_asked, span - tau);
                 continue;
             }
             memcpy(w->z0, w->z1, sizeof(w->z0));
         }
 
         /* accepted: m is evaluated at the new point */
-        t = last ? t_end : t + h;
+        tau = last ? span : tau + h;
         memcpy(w->y0, w->y1, sizeof(w->y0));
         memcpy(w->k[0], w->k[6], sizeof(w->k[0]));
         report->n_accepted++;
-        report->t_reached = t;
+        report->t_reached = t0 + tau;
 
         /* which method for the next step */
         if (!implicit) {
@@ -515,7 +546,7 @@ CosimResult cosim_integrate(ModelEnv *env, ModelData *m, double t0, double t_end
         rejected_before = 0;
 
         if (last) {
-            /* a step cut short to land on t_end says little about the next one */
+            /* a step cut short to land on the end says little about the next one */
             *h_hint = fmax(h * fac, h_asked);
             *stiff = implicit;
             return COSIM_OK;

@@ -64,11 +64,12 @@ typedef struct {
 } CosimReport;
 
 /*
- * Advance the states of m from t0 to t_end (> t0).
+ * Advance the states of m from t0 over span (> 0) to t0 + span. Any positive span is taken,
+ * however small against t0 (then t0 + span may round to t0: the states still advance).
  *
  * Precondition: m has been evaluated (model_evaluate) at its current states and its
- * parameters are valid. On COSIM_OK, m holds the states at t_end and has been evaluated
- * there. On failure m holds the states at report->t_reached, evaluated there when possible
+ * parameters are valid. On COSIM_OK, m holds the states at t0 + span and has been
+ * evaluated there. On failure m holds the states at report->t_reached, evaluated there when possible
  * (then *consistent is set to 1, else 0).
  *
  * *h_hint: on entry the step size proposed by the previous call (<= 0: none, the first
@@ -76,7 +77,7 @@ typedef struct {
  * *stiff: on entry the method to start with (0 explicit, 1 implicit); on return the one
  * in use at the end. Both belong to the FMU state, so a step depends on nothing else.
  */
-CosimResult cosim_integrate(ModelEnv *env, ModelData *m, double t0, double t_end,
+CosimResult cosim_integrate(ModelEnv *env, ModelData *m, double t0, double span,
                             double *h_hint, int *stiff, CosimWork *w, CosimReport *report,
                             int *consistent);
 

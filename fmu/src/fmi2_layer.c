@@ -1332,10 +1332,9 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
                              "time of the FMU, %.17g (the previous step ended there).", fn,
                              tc, inst->v.time);
         }
-        t_end = tc + h;
-        if (!isfinite(t_end) || !(t_end > tc)) {
-            return wgl_error(inst, "%s: h = %g is too small to advance the time %.17g.", fn,
-                             h, tc);
+        t_end = tc + h;   /* rounds to tc for h below half an ulp of tc: still a step */
+        if (!isfinite(t_end)) {
+            return wgl_error(inst, "%s: t + h = %g + %g overflows.", fn, tc, h);
         }
         status = wgl_update(inst, fn);   /* validates the parameters if they changed */
         if (status != fmi2OK) return status;
@@ -1354,7 +1353,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
 
         inst->capture = 1;
         inst->captured = 0;
-        result = cosim_integrate(inst, &inst->v.data, tc, t_end, &inst->v.h_hint,
+        result = cosim_integrate(inst, &inst->v.data, tc, h, &inst->v.h_hint,
                                  &inst->v.stiff, &inst->work, &report, &consistent);
         inst->capture = 0;
 
