@@ -24,23 +24,95 @@ typedef struct {
     fmi2Component c2;                 /* the FMI 2.0 instance that does the work */
     fmi3InstanceEnvironment env;
     fmi3LogMessageCallback log;
+    const char *call;                 /* the fmi3 function in progress, for the log */
     char name[128];
 } Wg3Instance;
 
+/* FMI 2.0 words in the FMI 2.0 layer's messages and what an FMI 3.0 user knows them as.
+ * A NULL replacement drops the word with the ", " before it (a state FMI 3.0 lacks, in a
+ * list of states). Any other fmi2 name becomes its fmi3 namesake. */
+static const char *const wg3_terms[][2] = {
+    {"fmi2SetupExperiment", "fmi3EnterInitializationMode"},
+    {"fmi2GetReal", "fmi3GetFloat64"}, {"fmi2SetReal", "fmi3SetFloat64"},
+    {"fmi2GetInteger", "fmi3GetInt32"}, {"fmi2SetInteger", "fmi3SetInt32"},
+    {"fmi2GetFMUstate", "fmi3GetFMUState"}, {"fmi2SetFMUstate", "fmi3SetFMUState"},
+    {"fmi2FreeFMUstate", "fmi3FreeFMUState"},
+    {"fmi2SerializedFMUstateSize", "fmi3SerializedFMUStateSize"},
+    {"fmi2SerializeFMUstate", "fmi3SerializeFMUState"},
+    {"fmi2DeSerializeFMUstate", "fmi3DeserializeFMUState"},
+    {"fmi2NewDiscreteStates", "fmi3UpdateDiscreteStates"},
+    {"fmi2GetDerivatives", "fmi3GetContinuousStateDerivatives"},
+    {"fmi2GetRealOutputDerivatives", "fmi3GetOutputDerivatives"},
+    {"fmi2Instantiate", "fmi3Instantiate"},
+    {"GUID", "instantiation token"},
+    {"StepComplete", "StepMode"}, {"StepFailed", "StepDiscarded"},
+    {"StepInProgress", NULL}, {"StepCanceled", NULL},
+};
+
+static int wg3_word_char(char c)
+{
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_';
+}
+
+/* Rewrites one message of the FMI 2.0 layer in FMI 3.0 terms into out. The name before
+ * the first ':' is the reporting function: that is the fmi3 call in progress. */
+static void wg3_translate(const Wg3Instance *w, const char *in, char *out, size_t size)
+{
+    size_t i = 0, j = 0;
+    if (size == 0) return;
+    while (in[i] != '\0' && j + 1 < size) {
+        size_t len = 0, k;
+        const char *with = NULL;
+        int known = 0;
+        if ((i > 0 && wg3_word_char(in[i - 1])) || !wg3_word_char(in[i])) {
+            out[j++] = in[i++];
+            continue;
+        }
+        while (wg3_word_char(in[i + len])) len++;
+        for (k = 0; k < sizeof(wg3_terms) / sizeof(wg3_terms[0]); k++) {
+            if (strlen(wg3_terms[k][0]) == len && strncmp(in + i, wg3_terms[k][0], len) == 0) {
+                with = wg3_terms[k][1];
+                known = 1;
+                break;
+            }
+        }
+        if (i == 0 && in[len] == ':' && strncmp(in, "fmi2", 4) == 0 && w->call) {
+            with = w->call, known = 1;
+        }
+        if (known && with == NULL) {            /* drop ", Word" */
+            if (j >= 2 && out[j - 2] == ',' && out[j - 1] == ' ') j -= 2;
+            i += len;
+        } else if (known) {
+            j += (size_t)snprintf(out + j, size - j, "%s", with);
+            i += len;
+        } else if (len > 4 && strncmp(in + i, "fmi2", 4) == 0) {
+            j += (size_t)snprintf(out + j, size - j, "fmi3%.*s", (int)(len - 4), in + i + 4);
+            i += len;
+        } else {
+            for (k = 0; k < len && j + 1 < size; k++) out[j++] = in[i++];
+            i += len - k;
+        }
+        if (j >= size) j = size - 1;
+    }
+    out[j] = '\0';
+}
+
 /* The FMI 2.0 layer formats its messages (and doubles '%', since FMI 2.0 loggers treat the
- * message as a format): undo that and hand the text to the FMI 3.0 logger. */
+ * message as a format): undo that, put it in FMI 3.0 terms, and hand it to the FMI 3.0
+ * logger. */
 static void wg3_logger(fmi2ComponentEnvironment env, fmi2String instanceName, fmi2Status status,
                        fmi2String category, fmi2String message, ...)
 {
     const Wg3Instance *w = (const Wg3Instance *)env;
-    char text[2 * WGL_MSG_LEN];
+    char text[2 * WGL_MSG_LEN], text3[2 * WGL_MSG_LEN];
     va_list args;
     (void)instanceName;
     if (w == NULL || w->log == NULL) return;
     va_start(args, message);
     vsnprintf(text, sizeof(text), message, args);
     va_end(args);
-    w->log(w->env, (fmi3Status)status, category, text);
+    wg3_translate(w, text, text3, sizeof(text3));
+    w->log(w->env, (fmi3Status)status, category, text3);
 }
 
 static void *wg3_calloc(size_t n, size_t size) { return calloc(n ? n : 1, size ? size : 1); }
@@ -67,8 +139,8 @@ static fmi3Status wg3_error(const Wg3Instance *w, const char *format, ...)
 /* Common prologue: the instance, or fmi3Error for a handle this layer did not create. */
 #define WG3_BEGIN(fn)                                                           \
     Wg3Instance *w = wg3(instance);                                             \
-    (void)(fn);                                                                 \
-    if (w == NULL) return fmi3Error
+    if (w == NULL) return fmi3Error;                                            \
+    w->call = (fn)
 
 static fmi3Status wg3_status(fmi2Status s)
 {
@@ -90,7 +162,7 @@ fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, siz
                                               nCategories, categories));
 }
 
-static fmi3Instance wg3_instantiate(fmi2Type type, fmi3String instanceName,
+static fmi3Instance wg3_instantiate(const char *fn, fmi2Type type, fmi3String instanceName,
                                     fmi3String instantiationToken, fmi3Boolean visible,
                                     fmi3Boolean loggingOn, fmi3InstanceEnvironment env,
                                     fmi3LogMessageCallback logMessage)
@@ -101,6 +173,7 @@ static fmi3Instance wg3_instantiate(fmi2Type type, fmi3String instanceName,
     w->magic = WG3_MAGIC;
     w->env = env;
     w->log = logMessage;
+    w->call = fn;
     snprintf(w->name, sizeof(w->name), "%s", instanceName ? instanceName : "?");
     cb.logger = wg3_logger;
     cb.allocateMemory = wg3_calloc;
@@ -122,8 +195,8 @@ fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName, fmi3String in
                                           fmi3LogMessageCallback logMessage)
 {
     (void)resourcePath;
-    return wg3_instantiate(fmi2ModelExchange, instanceName, instantiationToken, visible, loggingOn,
-                           instanceEnvironment, logMessage);
+    return wg3_instantiate("fmi3InstantiateModelExchange", fmi2ModelExchange, instanceName,
+                           instantiationToken, visible, loggingOn, instanceEnvironment, logMessage);
 }
 
 fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String instantiationToken,
@@ -147,8 +220,8 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
         }
         return NULL;
     }
-    return wg3_instantiate(fmi2CoSimulation, instanceName, instantiationToken, visible, loggingOn,
-                           instanceEnvironment, logMessage);
+    return wg3_instantiate("fmi3InstantiateCoSimulation", fmi2CoSimulation, instanceName,
+                           instantiationToken, visible, loggingOn, instanceEnvironment, logMessage);
 }
 
 fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3String instantiationToken,
@@ -173,6 +246,7 @@ void fmi3FreeInstance(fmi3Instance instance)
 {
     Wg3Instance *w = wg3(instance);
     if (w == NULL) return;
+    w->call = "fmi3FreeInstance";
     wg2_fmi2FreeInstance(w->c2);
     w->magic = 0;
     free(w);
@@ -216,21 +290,43 @@ fmi3Status fmi3Reset(fmi3Instance instance)
 
 /* ------------------------------------------------------------------ variables */
 
-/* 1 if every value reference names a variable of the FMI 3.0 type asked for. */
+static const char *wg3_type_name(VariableType type)
+{
+    switch (type) {
+    case VT_REAL: return "Float64";
+    case VT_INTEGER: return "Int32";
+    case VT_ENUMERATION: return "Int64 (an enumeration)";
+    case VT_BOOLEAN: return "Boolean";
+    }
+    return "(unknown)";
+}
+
+/* 1 if the arrays are there, nValues fits and every value reference names a variable of
+ * the FMI 3.0 type asked for (Float64 also: the independent variable time). */
 static int wg3_types_match(Wg3Instance *w, const char *fn, const fmi3ValueReference vr[], size_t n,
-                           VariableType type, size_t nValues)
+                           VariableType type, const void *values, size_t nValues)
 {
     size_t i;
     if (n > 0 && vr == NULL) return wg3_error(w, "%s: valueReferences must not be NULL.", fn), 0;
+    if (n > 0 && values == NULL) return wg3_error(w, "%s: values must not be NULL.", fn), 0;
     if (nValues != n) {
         wg3_error(w, "%s: nValues = %lu differs from nValueReferences = %lu (the FMU has "
                   "scalar variables only).", fn, (unsigned long)nValues, (unsigned long)n);
         return 0;
     }
     for (i = 0; i < n; i++) {
-        if (vr[i] >= (fmi3ValueReference)N_VARIABLES || MODEL_VARIABLES[vr[i]].type != type) {
-            wg3_error(w, "%s: value reference %u is not a variable of this type.", fn,
-                      (unsigned)vr[i]);
+        if (type == VT_REAL && vr[i] == WG3_TIME_VR) continue;
+        if (vr[i] > WG3_TIME_VR) {
+            wg3_error(w, "%s: value reference %u is out of range (the model has 0..%u).", fn,
+                      (unsigned)vr[i], (unsigned)WG3_TIME_VR);
+            return 0;
+        }
+        if (vr[i] == WG3_TIME_VR || MODEL_VARIABLES[vr[i]].type != type) {
+            wg3_error(w, "%s: variable '%s' (value reference %u) is of type %s, not %s.", fn,
+                      vr[i] == WG3_TIME_VR ? "time" : MODEL_VARIABLES[vr[i]].name,
+                      (unsigned)vr[i], vr[i] == WG3_TIME_VR ? "Float64"
+                                                           : wg3_type_name(MODEL_VARIABLES[vr[i]].type),
+                      wg3_type_name(type));
             return 0;
         }
     }
@@ -242,10 +338,9 @@ fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
 {
     size_t i;
     WG3_BEGIN("fmi3GetFloat64");
-    if (nValueReferences > 0 && values == NULL) return wg3_error(w, "fmi3GetFloat64: values must not be NULL.");
-    if (nValues != nValueReferences) {
-        return wg3_error(w, "fmi3GetFloat64: nValues = %lu differs from nValueReferences = %lu.",
-                         (unsigned long)nValues, (unsigned long)nValueReferences);
+    if (!wg3_types_match(w, "fmi3GetFloat64", valueReferences, nValueReferences, VT_REAL, values,
+                         nValues)) {
+        return fmi3Error;
     }
     for (i = 0; i < nValueReferences; i++) {
         fmi2Status s;
@@ -264,12 +359,12 @@ fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
 {
     size_t i;
     WG3_BEGIN("fmi3SetFloat64");
-    if (nValues != nValueReferences) {
-        return wg3_error(w, "fmi3SetFloat64: nValues = %lu differs from nValueReferences = %lu.",
-                         (unsigned long)nValues, (unsigned long)nValueReferences);
+    if (!wg3_types_match(w, "fmi3SetFloat64", valueReferences, nValueReferences, VT_REAL, values,
+                         nValues)) {
+        return fmi3Error;
     }
     for (i = 0; i < nValueReferences; i++) {
-        if (valueReferences != NULL && valueReferences[i] == WG3_TIME_VR) {
+        if (valueReferences[i] == WG3_TIME_VR) {
             return wg3_error(w, "fmi3SetFloat64: the independent variable time cannot be set "
                              "(Model Exchange: fmi3SetTime).");
         }
@@ -281,7 +376,8 @@ fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference valueRef
                         size_t nValueReferences, fmi3Int32 values[], size_t nValues)
 {
     WG3_BEGIN("fmi3GetInt32");
-    if (!wg3_types_match(w, "fmi3GetInt32", valueReferences, nValueReferences, VT_INTEGER, nValues)) {
+    if (!wg3_types_match(w, "fmi3GetInt32", valueReferences, nValueReferences, VT_INTEGER, values,
+                         nValues)) {
         return fmi3Error;
     }
     return wg3_status(wg2_fmi2GetInteger(w->c2, valueReferences, nValueReferences, values));
@@ -291,7 +387,8 @@ fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference valueRef
                         size_t nValueReferences, const fmi3Int32 values[], size_t nValues)
 {
     WG3_BEGIN("fmi3SetInt32");
-    if (!wg3_types_match(w, "fmi3SetInt32", valueReferences, nValueReferences, VT_INTEGER, nValues)) {
+    if (!wg3_types_match(w, "fmi3SetInt32", valueReferences, nValueReferences, VT_INTEGER, values,
+                         nValues)) {
         return fmi3Error;
     }
     return wg3_status(wg2_fmi2SetInteger(w->c2, valueReferences, nValueReferences, values));
@@ -303,7 +400,8 @@ fmi3Status fmi3GetInt64(fmi3Instance instance, const fmi3ValueReference valueRef
 {
     size_t i;
     WG3_BEGIN("fmi3GetInt64");
-    if (!wg3_types_match(w, "fmi3GetInt64", valueReferences, nValueReferences, VT_ENUMERATION, nValues)) {
+    if (!wg3_types_match(w, "fmi3GetInt64", valueReferences, nValueReferences, VT_ENUMERATION, values,
+                         nValues)) {
         return fmi3Error;
     }
     for (i = 0; i < nValueReferences; i++) {
@@ -320,7 +418,8 @@ fmi3Status fmi3SetInt64(fmi3Instance instance, const fmi3ValueReference valueRef
 {
     size_t i;
     WG3_BEGIN("fmi3SetInt64");
-    if (!wg3_types_match(w, "fmi3SetInt64", valueReferences, nValueReferences, VT_ENUMERATION, nValues)) {
+    if (!wg3_types_match(w, "fmi3SetInt64", valueReferences, nValueReferences, VT_ENUMERATION, values,
+                         nValues)) {
         return fmi3Error;
     }
     for (i = 0; i < nValueReferences; i++) {
@@ -342,7 +441,8 @@ fmi3Status fmi3GetBoolean(fmi3Instance instance, const fmi3ValueReference valueR
 {
     size_t i;
     WG3_BEGIN("fmi3GetBoolean");
-    if (!wg3_types_match(w, "fmi3GetBoolean", valueReferences, nValueReferences, VT_BOOLEAN, nValues)) {
+    if (!wg3_types_match(w, "fmi3GetBoolean", valueReferences, nValueReferences, VT_BOOLEAN, values,
+                         nValues)) {
         return fmi3Error;
     }
     for (i = 0; i < nValueReferences; i++) {
@@ -359,7 +459,8 @@ fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference valueR
 {
     size_t i;
     WG3_BEGIN("fmi3SetBoolean");
-    if (!wg3_types_match(w, "fmi3SetBoolean", valueReferences, nValueReferences, VT_BOOLEAN, nValues)) {
+    if (!wg3_types_match(w, "fmi3SetBoolean", valueReferences, nValueReferences, VT_BOOLEAN, values,
+                         nValues)) {
         return fmi3Error;
     }
     for (i = 0; i < nValueReferences; i++) {

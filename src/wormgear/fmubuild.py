@@ -390,7 +390,7 @@ def model_description_xml3(d: Declaration) -> str:
     out.append("  </TypeDefinitions>")
     out.append("  <LogCategories>")
     for cat, desc in LOG_CATEGORIES:
-        out.append(f'    <Category name="{cat}" description="{desc}"/>')
+        out.append(f'    <Category name="{cat}" description="{desc.replace("fmi2", "fmi3")}"/>')
     out.append("  </LogCategories>")
     out.append(f'  <DefaultExperiment startTime="0.0" stopTime="{d.stop_time!r}"'
                f' tolerance="{d.tolerance!r}" stepSize="{d.step_size!r}"/>')
