@@ -1,6 +1,7 @@
 """Reliability of the FMUs under hostile hosts, through the C drivers of fmu/host:
 valgrind memcheck, the sanitizers, 64 instances on 8 threads, a long co-simulation with
-its energy balances, and bounded fuzzing.
+its energy balances, and bounded fuzzing. The drivers run on the FMI 2.0 and the FMI 3.0
+FMUs (--fmi 3: the same scenarios through fmu/host/fmu3_host.h, plus FMI 3.0 misuse).
 
 Budgets come from the environment (scripts/reliability.sh sets the CI values):
   WORMGEAR_RELIABILITY_STRICT=1   a missing tool (valgrind, clang/libFuzzer) fails instead
@@ -58,6 +59,22 @@ def unzipped(fmu_paths, tmp_path_factory) -> dict:
     return {n: rel.unzip_fmu(fmu_paths[n], root / n) for n in NAMES}
 
 
+FMI_VERSIONS = ["2", "3"]
+versions = pytest.mark.parametrize("fmi", FMI_VERSIONS, ids=["fmi2", "fmi3"])
+
+
+@pytest.fixture(scope="module")
+def unzipped3(fmu3_paths, tmp_path_factory) -> dict:
+    root = tmp_path_factory.mktemp("unzipped3")
+    return {n: rel.unzip_fmu(fmu3_paths[n], root / n) for n in NAMES}
+
+
+@pytest.fixture
+def of_version(request):
+    """The unzipped FMUs of one FMI version: of_version("2") or of_version("3")."""
+    return lambda fmi: request.getfixturevalue("unzipped" if fmi == "2" else "unzipped3")
+
+
 @pytest.fixture(scope="module")
 def drivers(tmp_path_factory) -> dict:
     out = tmp_path_factory.mktemp("drivers")
@@ -65,67 +82,74 @@ def drivers(tmp_path_factory) -> dict:
             for name in ("memcheck_driver", "threads_driver", "longrun_driver")}
 
 
-@pytest.fixture(scope="module")
-def sanitized(unzipped, tmp_path_factory) -> dict:
-    """The FMUs rebuilt from their own sources with the sanitize variant's flags."""
-    root = tmp_path_factory.mktemp("sanitized")
-    return {n: rel.rebuild_fmu_binary(unzipped[n], root / n, rel.SANITIZE_FLAGS) for n in NAMES}
+@pytest.fixture
+def sanitized(of_version, tmp_path):
+    """The FMUs of one FMI version rebuilt from their own sources with the sanitize
+    variant's flags."""
+    return lambda fmi: {n: rel.rebuild_fmu_binary(of_version(fmi)[n], tmp_path / fmi / n,
+                                                  rel.SANITIZE_FLAGS) for n in NAMES}
 
 
 # ------------------------------------------------------------------------ memcheck
 
-def test_memcheck_driver_passes(unzipped, drivers):
-    r = rel.run([drivers["memcheck_driver"], *unzipped.values()], timeout=300)
+@versions
+def test_memcheck_driver_passes(of_version, drivers, fmi):
+    r = rel.run([drivers["memcheck_driver"], "--fmi", fmi, *of_version(fmi).values()], timeout=300)
     assert r.returncode == 0, show(r)
-    assert "memcheck: all checks passed" in r.stdout
+    assert f"memcheck: all checks passed (FMI {fmi})" in r.stdout
     for n in NAMES:
         assert re.search(rf"memcheck: {n}: \d+ instances, .* 0 failed checks", r.stdout), r.stdout
+    print(r.stdout.strip())
 
 
-def test_valgrind_memcheck_zero_errors_zero_leaks(unzipped, tmp_path):
+@versions
+def test_valgrind_memcheck_zero_errors_zero_leaks(of_version, tmp_path, fmi):
     """Every FMU in ME and CS, states, serialization, bad parameters, bad calls, reset and
     many instances under valgrind: no error of any kind, no byte leaked or left reachable."""
     valgrind = need("valgrind")
     driver = rel.compile_driver("memcheck_driver", tmp_path / "memcheck", ["-O0"])
     r = rel.run([valgrind, "--error-exitcode=1", "--leak-check=full", "--show-leak-kinds=all",
-                 "--errors-for-leak-kinds=all", "--track-origins=yes", driver, *unzipped.values()],
-                timeout=1200)
+                 "--errors-for-leak-kinds=all", "--track-origins=yes", driver, "--fmi", fmi,
+                 *of_version(fmi).values()], timeout=1200)
     assert r.returncode == 0, show(r)
-    assert "memcheck: all checks passed" in r.stdout
+    assert f"memcheck: all checks passed (FMI {fmi})" in r.stdout
     assert "ERROR SUMMARY: 0 errors from 0 contexts" in r.stderr, show(r)
     assert "All heap blocks were freed -- no leaks are possible" in r.stderr, show(r)
 
 
-def test_memcheck_driver_under_asan_ubsan_with_leak_detection(sanitized, tmp_path):
+@versions
+def test_memcheck_driver_under_asan_ubsan_with_leak_detection(sanitized, tmp_path, fmi):
     """The same driver, compiled with ASan+UBSan, on the sanitized FMUs, LeakSanitizer on."""
     driver = rel.compile_driver("memcheck_driver", tmp_path / "memcheck_asan",
                                 ["-O1", "-fno-omit-frame-pointer", "-fsanitize=address,undefined",
                                  "-fno-sanitize-recover=all"])
     env = rel.sanitizer_env(leaks=True)
     env.pop("LD_PRELOAD")  # the driver links the runtime itself
-    r = rel.run([driver, *sanitized.values()], timeout=600, env=env)
+    r = rel.run([driver, "--fmi", fmi, *sanitized(fmi).values()], timeout=600, env=env)
     assert r.returncode == 0, show(r)
-    assert "memcheck: all checks passed" in r.stdout
+    assert f"memcheck: all checks passed (FMI {fmi})" in r.stdout
     assert "Sanitizer" not in r.stderr, show(r)
 
 
 # ------------------------------------------------------------------------ threads
 
-def test_64_instances_on_8_threads_bit_identical_to_sequential(unzipped, drivers):
-    r = rel.run([drivers["threads_driver"], "--instances", 64, "--threads", 8, "--steps", 2000,
-                 *unzipped.values()], timeout=600)
+@versions
+def test_64_instances_on_8_threads_bit_identical_to_sequential(of_version, drivers, fmi):
+    r = rel.run([drivers["threads_driver"], "--fmi", fmi, "--instances", 64, "--threads", 8,
+                 "--steps", 2000, *of_version(fmi).values()], timeout=600)
     assert r.returncode == 0, show(r)
     assert "64 instances of 3 FMU(s), 2000 steps each, 8 threads: 0 mismatches" in r.stdout
     print(r.stdout.strip())
 
 
-def test_threads_clean_under_thread_sanitizer(unzipped, tmp_path):
+@versions
+def test_threads_clean_under_thread_sanitizer(of_version, tmp_path, fmi):
     """The threaded run again with ThreadSanitizer on FMU and driver: no data race."""
     tsan = ["-fsanitize=thread"]
-    fmus = [rel.rebuild_fmu_binary(unzipped[n], tmp_path / n, tsan) for n in NAMES]
+    fmus = [rel.rebuild_fmu_binary(of_version(fmi)[n], tmp_path / n, tsan) for n in NAMES]
     driver = rel.compile_driver("threads_driver", tmp_path / "threads_tsan", ["-O1", *tsan])
     env = dict(os.environ, TSAN_OPTIONS="halt_on_error=1:exitcode=66")
-    r = rel.run([driver, "--instances", 64, "--threads", 8, "--steps", 200, *fmus], timeout=600,
+    r = rel.run([driver, "--fmi", fmi, "--instances", 64, "--threads", 8, "--steps", 200, *fmus], timeout=600,
                 env=env)
     assert r.returncode == 0, show(r)
     assert "ThreadSanitizer" not in r.stderr, show(r)
@@ -134,8 +158,8 @@ def test_threads_clean_under_thread_sanitizer(unzipped, tmp_path):
 
 # ------------------------------------------------------------------------ long run
 
-def run_long(driver, unzipped_torsen, steps: int, extra=()):
-    r = rel.run([driver, unzipped_torsen, "--steps", steps, *extra], timeout=3600)
+def run_long(driver, unzipped_torsen, steps: int, extra=(), fmi="2"):
+    r = rel.run([driver, "--fmi", fmi, unzipped_torsen, "--steps", steps, *extra], timeout=3600)
     try:
         result = json.loads(r.stdout)
     except json.JSONDecodeError:
@@ -143,11 +167,12 @@ def run_long(driver, unzipped_torsen, steps: int, extra=()):
     return r, result
 
 
-def test_long_run_energy_balances_do_not_drift(unzipped, drivers):
+@versions
+def test_long_run_energy_balances_do_not_drift(of_version, drivers, fmi):
     """TorsenT1, temperature-dependent friction, drive and overrun, slipping axles, cooled
     heat port: C_th*(T - T_start) = E_loss + E_heat and W_in = dE_kin + E_loss within 1e-9
     relative after WORMGEAR_LONGRUN_STEPS co-simulation steps of 1 ms."""
-    r, res = run_long(drivers["longrun_driver"], unzipped["TorsenT1"], LONGRUN_STEPS)
+    r, res = run_long(drivers["longrun_driver"], of_version(fmi)["TorsenT1"], LONGRUN_STEPS, fmi=fmi)
     print(json.dumps(res))
     assert r.returncode == 0, show(r)
     assert res["steps"] == LONGRUN_STEPS and res["failed_steps"] == 0

@@ -3,6 +3,8 @@
  * references sorted by type and causality, and the few things every driver does with it
  * (instantiate with the counting callbacks, set parameters by name, feed smooth inputs,
  * read every value, run co-simulation steps while hashing the outputs).
+ * FMI 2.0 by default; FMI 3.0 (driver_fmi = 3, a driver's --fmi 3) through the FMI 2.0
+ * face of fmu3_host.h, so the same scenarios reach the FMI 3.0 entry points.
  * Header-only, C11; include after fmu_host.h and driver_util.h.
  */
 #ifndef WORMGEAR_DRIVER_FMU_H
@@ -11,6 +13,7 @@
 #include <math.h>
 
 #include "fmu_host.h"
+#include "fmu3_host.h"
 #include "driver_util.h"
 
 #define MAX_VARS 512
@@ -27,15 +30,40 @@ typedef struct {
     size_t n_reals, n_ints, n_bools, n_inputs;
     size_t nx;
     size_t nz;            /* numberOfEventIndicators */
+    int slot3;            /* FMI 3.0: the library's place in fmu3_loaded, else -1 */
     atomic_long instances;
 } Fmu;
+
+static int driver_fmi = 2;   /* the FMI version the drivers run */
+
+/* "--fmi 2" or "--fmi 3" at argv[*a] (advanced past it): 1 if it was that option. */
+static inline int driver_fmi_option(int argc, char **argv, int *a)
+{
+    if (strcmp(argv[*a], "--fmi") != 0 || *a + 1 >= argc) return 0;
+    driver_fmi = atoi(argv[++*a]);
+    if (driver_fmi != 2 && driver_fmi != 3) {
+        fprintf(stderr, "driver: --fmi %s: the FMI version is 2 or 3\n", argv[*a]);
+        exit(2);
+    }
+    return 1;
+}
 
 static inline int fmu_open(Fmu *f, const char *dir)
 {
     size_t i;
     memset(f, 0, sizeof(*f));
     f->dir = dir;
-    if (fmu_host_attribute(dir, "modelIdentifier", f->id, sizeof(f->id))
+    f->slot3 = -1;
+    if (driver_fmi == 3) {
+        if (fmu_host_attribute(dir, "modelIdentifier", f->id, sizeof(f->id))
+            || fmu_host_attribute(dir, "instantiationToken", f->guid, sizeof(f->guid))
+            || fmu_host_variables3(dir, &f->vars, &f->nvars)) {
+            fprintf(stderr, "driver: cannot read the FMI 3.0 model description in %s\n", dir);
+            return 1;
+        }
+        f->slot3 = fmu3_n_loaded;
+        if (fmu_api_load3(&f->api, dir, f->id, f->guid, f->vars, f->nvars)) return 1;
+    } else if (fmu_host_attribute(dir, "modelIdentifier", f->id, sizeof(f->id))
         || fmu_host_guid(dir, f->guid, sizeof(f->guid))
         || fmu_host_variables(dir, &f->vars, &f->nvars) || fmu_api_load(&f->api, dir, f->id)) {
         fprintf(stderr, "driver: cannot open the FMU in %s\n", dir);
@@ -46,7 +74,9 @@ static inline int fmu_open(Fmu *f, const char *dir)
     f->n_bools = fmu_host_select(f->vars, f->nvars, 'B', NULL, f->bools, MAX_VARS);
     f->n_inputs = fmu_host_select(f->vars, f->nvars, 'R', "input", f->inputs, MAX_VARS);
     for (i = 0; i < f->nvars; i++) f->nx += f->vars[i].is_state ? 1u : 0u;
-    {
+    if (driver_fmi == 3) {
+        f->nz = fmu_host_event_indicators3(dir);
+    } else {
         char nz[32];
         f->nz = fmu_host_attribute(dir, "numberOfEventIndicators", nz, sizeof(nz)) == 0
               ? (size_t)strtoul(nz, NULL, 10) : 0u;
@@ -61,6 +91,10 @@ static inline int fmu_open(Fmu *f, const char *dir)
 static inline void fmu_close(Fmu *f)
 {
     fmu_api_unload(&f->api);
+    if (f->slot3 >= 0 && fmu3_loaded[f->slot3].library) {
+        fmu_host_close(fmu3_loaded[f->slot3].library);
+        fmu3_loaded[f->slot3].library = NULL;
+    }
     free(f->vars);
 }
 
@@ -68,7 +102,7 @@ static inline fmi2Component instantiate(Fmu *f, fmi2Type type, const char *name,
 {
     fmi2Component c = f->api.Instantiate(name, type, f->guid, "file:///nonexistent", &DU_CALLBACKS,
                                          fmi2False, logging ? fmi2True : fmi2False);
-    CHECK(c != NULL, "%s: fmi2Instantiate(%s) returned NULL", f->id, name);
+    CHECK(c != NULL, "%s: instantiation (FMI %d) of %s returned NULL", f->id, driver_fmi, name);
     atomic_fetch_add(&f->instances, 1);
     return c;
 }

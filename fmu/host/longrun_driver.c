@@ -67,6 +67,7 @@ int main(int argc, char **argv)
 
     du_init();
     for (a = 1; a < argc; a++) {
+        if (driver_fmi_option(argc, argv, &a)) continue;
         if (!strcmp(argv[a], "--steps") && a + 1 < argc) steps = atol(argv[++a]);
         else if (!strcmp(argv[a], "--h") && a + 1 < argc) h = atof(argv[++a]);
         else if (!strcmp(argv[a], "--checkpoints") && a + 1 < argc) checkpoints = atol(argv[++a]);

@@ -11,7 +11,10 @@
  * It counts the FMU's allocations through the callbacks and fails if any block is left,
  * and fails on every broken expectation (exit code 1).
  *
- * Usage: memcheck_driver [--quick] UNZIPPED_FMU_DIR...
+ * With --fmi 3 the same scenarios run on the FMUs' FMI 3.0 binaries (through fmu3_host.h),
+ * and the bad calls are those of FMI 3.0 (bad_call3_scenario).
+ *
+ * Usage: memcheck_driver [--quick] [--fmi 2|3] UNZIPPED_FMU_DIR...
  * Build: cc -std=c11 -g -O1 -I<fmi2 headers> memcheck_driver.c -ldl -lm
  */
 #include <math.h>
@@ -468,6 +471,186 @@ static void bad_call_scenario(Fmu *f)
     f->api.FreeInstance(me);
 }
 
+#define EXPECT3_ERROR(call)                                                               \
+    do {                                                                                  \
+        fmi3Status du_s3_ = (call);                                                       \
+        CHECK(du_s3_ == fmi3Error, "%s returned %d, expected fmi3Error", #call, (int)du_s3_); \
+    } while (0)
+#define EXPECT3_OK(call)                                                                  \
+    do {                                                                                  \
+        fmi3Status du_s3_ = (call);                                                       \
+        CHECK(du_s3_ == fmi3OK, "%s returned %d, expected fmi3OK", #call, (int)du_s3_);   \
+    } while (0)
+
+/* FMI 3.0 misuse, straight at the FMI 3.0 functions: every refusal must be fmi3Error
+ * (with a message: counted by the logger), never a crash and never a silent fmi3OK. */
+static void bad_call3_scenario(Fmu *f)
+{
+    fmi2Component cs2 = instantiate(f, fmi2CoSimulation, "bad calls 3 CS", 1);
+    fmi2Component me2 = instantiate(f, fmi2ModelExchange, "bad calls 3 ME", 1);
+    const Fmu3Api *a;
+    fmi3Instance cs, me;
+    fmi3ValueReference vr_bad[2] = {0, 1u << 30}, vr_param = 0, vr_int = f->n_ints ? f->ints[0] : 0;
+    fmi3Float64 r[8] = {0}, nan = NAN, last = 0.0;
+    fmi3Int32 i32[4] = {0};
+    fmi3Int64 i64[4] = {0};
+    fmi3Boolean b[4] = {0}, e1, e2, e3;
+    fmi3String sv[2] = {"noSuchCategory", NULL};
+    fmi3Byte *buffer, garbage[64];
+    fmi3FMUState s = NULL, s_me = NULL, junk = NULL;
+    size_t size = 0, sizes[1] = {4};
+    fmi3Binary bins[1] = {garbage};
+    fmi3Clock clocks[1] = {fmi3False};
+    double x[MAX_NX];
+    long errors_before = atomic_load(&du_log_count[3]);
+    int refusals = 0;
+    if (!cs2 || !me2) return;
+    a = fmu3_api_of(cs2);
+    cs = fmu3_instance_of(cs2), me = fmu3_instance_of(me2);
+
+    CHECK(a->InstantiateCoSimulation("x", "{wrong-token}", NULL, fmi3False, fmi3False, fmi3False,
+                                     fmi3False, NULL, 0, NULL, NULL, NULL) == NULL,
+          "%s: accepted a wrong instantiation token", f->id);
+    CHECK(a->InstantiateCoSimulation("x", f->guid, NULL, fmi3False, fmi3False, fmi3True, fmi3False,
+                                     NULL, 0, NULL, NULL, NULL) == NULL,
+          "%s: accepted eventModeUsed without event mode", f->id);
+    CHECK(a->InstantiateScheduledExecution("x", f->guid, NULL, fmi3False, fmi3False, NULL, NULL,
+                                           NULL, NULL, NULL) == NULL,
+          "%s: instantiated Scheduled Execution", f->id);
+    a->FreeInstance(NULL);
+
+    /* before initialization */
+#define REFUSE(call) do { EXPECT3_ERROR(call); refusals++; } while (0)
+    REFUSE(a->DoStep(cs, 0.0, 1e-3, fmi3True, &e1, &e2, &e3, &last));
+    REFUSE(a->GetFloat64(cs, &vr_param, 1, r, 1));
+    REFUSE(a->ExitInitializationMode(cs));
+    REFUSE(a->Terminate(cs));
+    REFUSE(a->SetFloat64(cs, vr_bad, 2, r, 2));
+    REFUSE(a->SetFloat64(cs, NULL, 1, r, 1));
+    REFUSE(a->SetFloat64(cs, &vr_param, 1, NULL, 1));
+    REFUSE(a->SetFloat64(cs, &vr_param, 1, r, 2));                 /* nValues mismatch */
+    REFUSE(a->SetFloat64(cs, &vr_param, 1, &nan, 1));
+    EXPECT3_OK(a->SetFloat64(cs, NULL, 0, NULL, 0));
+    REFUSE(a->SetInt32(cs, &vr_param, 1, i32, 1));                 /* wrong type */
+    REFUSE(a->SetInt64(cs, &vr_param, 1, i64, 1));
+    REFUSE(a->SetBoolean(cs, &vr_param, 1, b, 1));
+    REFUSE(a->SetInt32(cs, &vr_int, 1, i32, 3));
+    REFUSE(a->SetString(cs, &vr_param, 1, sv, 1));
+    REFUSE(a->SetBinary(cs, &vr_param, 1, sizes, bins, 1));
+    REFUSE(a->SetClock(cs, &vr_param, 1, clocks));
+    REFUSE(a->SetUInt8(cs, &vr_param, 1, (const fmi3UInt8 *)garbage, 1));
+    REFUSE(a->SetDebugLogging(cs, fmi3True, 1, sv));
+    REFUSE(a->SetDebugLogging(cs, fmi3True, 1, sv + 1));
+    REFUSE(a->SetDebugLogging(cs, fmi3True, 3, NULL));
+    REFUSE(a->EnterConfigurationMode(cs));
+    REFUSE(a->ExitConfigurationMode(cs));
+    REFUSE(a->EnterStepMode(cs));
+    REFUSE(a->EnterEventMode(cs));
+    REFUSE(a->EnterInitializationMode(cs, fmi3False, 0.0, 0.0, fmi3True, -1.0)); /* stop < start */
+    REFUSE(a->EnterInitializationMode(cs, fmi3False, 0.0, nan, fmi3False, 0.0));
+
+    EXPECT3_OK(a->EnterInitializationMode(cs, fmi3False, 0.0, 0.0, fmi3False, 0.0));
+    REFUSE(a->EnterInitializationMode(cs, fmi3False, 0.0, 0.0, fmi3False, 0.0));
+    EXPECT3_OK(a->ExitInitializationMode(cs));
+    EXPECT3_OK(a->EnterInitializationMode(me, fmi3False, 0.0, 0.0, fmi3False, 0.0));
+    EXPECT3_OK(a->ExitInitializationMode(me));
+
+    /* Co-Simulation in step mode */
+    REFUSE(a->SetFloat64(cs, &vr_param, 1, r, 1));                 /* fixed parameter */
+    REFUSE(a->DoStep(cs, 0.0, 0.0, fmi3True, &e1, &e2, &e3, &last));
+    REFUSE(a->DoStep(cs, 0.0, -1.0, fmi3True, &e1, &e2, &e3, &last));
+    REFUSE(a->DoStep(cs, 0.0, NAN, fmi3True, &e1, &e2, &e3, &last));
+    REFUSE(a->DoStep(cs, 0.0, INFINITY, fmi3True, &e1, &e2, &e3, &last));
+    REFUSE(a->DoStep(cs, 5.0, 1e-3, fmi3True, &e1, &e2, &e3, &last));
+    REFUSE(a->GetFloat64(cs, vr_bad, 2, r, 2));
+    REFUSE(a->GetFloat64(cs, NULL, 1, r, 1));
+    REFUSE(a->GetFloat64(cs, &vr_param, 1, NULL, 1));
+    REFUSE(a->GetFloat64(cs, &vr_param, 1, r, 0));
+    REFUSE(a->GetInt32(cs, &vr_param, 1, i32, 1));
+    REFUSE(a->GetInt64(cs, &vr_param, 1, NULL, 1));
+    REFUSE(a->GetBoolean(cs, &vr_param, 1, b, 1));
+    REFUSE(a->GetString(cs, &vr_param, 1, sv, 1));
+    REFUSE(a->GetBinary(cs, &vr_param, 1, sizes, bins, 1));
+    REFUSE(a->GetFloat32(cs, &vr_param, 1, (fmi3Float32 *)r, 1));
+    REFUSE(a->GetClock(cs, &vr_param, 1, clocks));
+    REFUSE(a->GetIntervalDecimal(cs, &vr_param, 1, r, NULL));
+    REFUSE(a->EvaluateDiscreteStates(cs));
+    REFUSE(a->UpdateDiscreteStates(cs, &e1, &e2, &e3, &e1, &e2, r));
+    REFUSE(a->GetContinuousStateDerivatives(cs, x, f->nx));
+    REFUSE(a->SetTime(cs, 1.0));
+    REFUSE(a->GetAdjointDerivative(cs, &vr_param, 1, &vr_param, 1, r, 1, r, 1));
+    REFUSE(a->GetOutputDerivatives(cs, &vr_param, 1, i32, r, 1));
+    REFUSE(a->ActivateModelPartition(cs, 0, 0.0));
+    EXPECT3_OK(a->DoStep(cs, 0.0, 1e-3, fmi3True, NULL, NULL, NULL, NULL));
+    EXPECT3_OK(a->DoStep(cs, 1e-3, 1e-300, fmi3True, &e1, &e2, &e3, &last)); /* a tiny step */
+
+    /* Model Exchange */
+    REFUSE(a->DoStep(me, 0.0, 1e-3, fmi3True, &e1, &e2, &e3, &last));
+    REFUSE(a->SetContinuousStates(me, x, f->nx + 1));
+    REFUSE(a->GetContinuousStates(me, NULL, f->nx));
+    REFUSE(a->GetNumberOfContinuousStates(me, NULL));
+    REFUSE(a->CompletedIntegratorStep(me, fmi3True, NULL, &e2));
+    EXPECT3_OK(a->EnterContinuousTimeMode(me));
+    REFUSE(a->EnterContinuousTimeMode(me));
+    REFUSE(a->UpdateDiscreteStates(me, &e1, &e2, &e3, &e1, &e2, r));
+    REFUSE(a->SetTime(me, NAN));
+    for (size = 0; size < f->nx; size++) x[size] = NAN;
+    REFUSE(a->SetContinuousStates(me, x, f->nx));
+    REFUSE(a->GetContinuousStateDerivatives(me, x, f->nx + 3));
+    REFUSE(a->GetEventIndicators(me, x, f->nz + 1));
+    REFUSE(a->GetNominalsOfContinuousStates(me, x, f->nx + 1));
+
+    /* FMU states that are not, or not of this instance's kind, or truncated */
+    REFUSE(a->SetFMUState(cs, NULL));
+    REFUSE(a->GetFMUState(cs, NULL));
+    EXPECT3_OK(a->GetFMUState(cs, &s));
+    EXPECT3_OK(a->GetFMUState(me, &s_me));
+    REFUSE(a->SetFMUState(cs, s_me));
+    REFUSE(a->SetFMUState(me, s));
+    memset(garbage, 0x5a, sizeof(garbage));
+    REFUSE(a->SetFMUState(cs, (fmi3FMUState)garbage));
+    REFUSE(a->SerializedFMUStateSize(cs, s, NULL));
+    EXPECT3_OK(a->SerializedFMUStateSize(cs, s, &size));
+    buffer = (fmi3Byte *)malloc(size + 16);
+    REFUSE(a->SerializeFMUState(cs, s, buffer, size - 1));
+    REFUSE(a->SerializeFMUState(cs, s, NULL, size));
+    EXPECT3_OK(a->SerializeFMUState(cs, s, buffer, size));
+    REFUSE(a->DeserializeFMUState(me, buffer, size, &junk));       /* CS state into ME */
+    CHECK(junk == NULL, "%s: a refused deserialization returned a state", f->id);
+    REFUSE(a->DeserializeFMUState(cs, buffer, size - 1, &junk));
+    REFUSE(a->DeserializeFMUState(cs, buffer, size / 2, &junk));
+    REFUSE(a->DeserializeFMUState(cs, buffer, size + 16, &junk));
+    REFUSE(a->DeserializeFMUState(cs, buffer, 3, &junk));
+    REFUSE(a->DeserializeFMUState(cs, NULL, size, &junk));
+    REFUSE(a->DeserializeFMUState(cs, buffer, size, NULL));
+    REFUSE(a->DeserializeFMUState(cs, garbage, sizeof(garbage), &junk));
+    memset(buffer + size / 2, 0xff, size - size / 2);              /* NaN payloads */
+    REFUSE(a->DeserializeFMUState(cs, buffer, size, &junk));
+    CHECK(junk == NULL, "%s: a corrupt deserialization returned a state", f->id);
+    EXPECT3_OK(a->SetFMUState(cs, s));
+    EXPECT3_OK(a->DoStep(cs, 1e-3, 1e-3, fmi3True, &e1, &e2, &e3, &last));
+    free(buffer);
+    EXPECT3_OK(a->FreeFMUState(cs, &s));
+    EXPECT3_OK(a->FreeFMUState(me, &s_me));
+    EXPECT3_OK(a->FreeFMUState(cs, &s));                            /* NULL: nothing to do */
+
+    /* after fmi3Terminate; fmi3Reset from there and a whole run again */
+    EXPECT3_OK(a->Terminate(cs));
+    REFUSE(a->DoStep(cs, 1e-3, 1e-3, fmi3True, &e1, &e2, &e3, &last));
+    REFUSE(a->Terminate(cs));
+    if (f->n_inputs) REFUSE(a->SetFloat64(cs, f->inputs, 1, r, 1));
+    EXPECT3_OK(a->Reset(cs));
+    EXPECT3_OK(a->EnterInitializationMode(cs, fmi3False, 0.0, 0.0, fmi3False, 0.0));
+    EXPECT3_OK(a->ExitInitializationMode(cs));
+    EXPECT3_OK(a->DoStep(cs, 0.0, 1e-3, fmi3True, &e1, &e2, &e3, &last));
+#undef REFUSE
+    CHECK(atomic_load(&du_log_count[3]) - errors_before >= refusals,
+          "%s: %d refusals but only %ld error messages", f->id, refusals,
+          atomic_load(&du_log_count[3]) - errors_before);
+    f->api.FreeInstance(cs2);
+    f->api.FreeInstance(me2);
+}
+
 /* Many instances alive together (both interfaces), stepped interleaved, freed scrambled. */
 static void many_instances_scenario(Fmu *f)
 {
@@ -510,12 +693,12 @@ int main(int argc, char **argv)
 {
     int a, first = 1, rc = 0;
     du_init();
-    if (argc > 1 && !strcmp(argv[1], "--quick")) {
-        quick = 1;
-        first = 2;
+    for (; first < argc; first++) {
+        if (!strcmp(argv[first], "--quick")) quick = 1;
+        else if (!driver_fmi_option(argc, argv, &first)) break;
     }
     if (argc <= first) {
-        fprintf(stderr, "usage: %s [--quick] UNZIPPED_FMU_DIR...\n", argv[0]);
+        fprintf(stderr, "usage: %s [--quick] [--fmi 2|3] UNZIPPED_FMU_DIR...\n", argv[0]);
         return 2;
     }
     for (a = first; a < argc; a++) {
@@ -535,7 +718,8 @@ int main(int argc, char **argv)
             me_scenario(&f, &VARIANTS[v], (int)v);
         }
         bad_parameter_scenario(&f);
-        bad_call_scenario(&f);
+        if (driver_fmi == 3) bad_call3_scenario(&f);
+        else bad_call_scenario(&f);
         many_instances_scenario(&f);
         CHECK(atomic_load(&du_live_blocks) == 0, "%s: %ld blocks allocated through the "
               "callbacks were never freed", f.id, atomic_load(&du_live_blocks));
@@ -551,6 +735,6 @@ int main(int argc, char **argv)
         fmu_close(&f);
     }
     if (atomic_load(&du_failures)) rc = 1;
-    printf("memcheck: %s\n", rc ? "FAILED" : "all checks passed");
+    printf("memcheck: %s (FMI %d)\n", rc ? "FAILED" : "all checks passed", driver_fmi);
     return rc;
 }

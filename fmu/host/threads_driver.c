@@ -117,6 +117,7 @@ int main(int argc, char **argv)
     double t0, t_seq, t_par;
     du_init();
     for (a = 1; a < argc; a++) {
+        if (driver_fmi_option(argc, argv, &a)) continue;
         if (!strcmp(argv[a], "--instances") && a + 1 < argc) n_instances = atoi(argv[++a]);
         else if (!strcmp(argv[a], "--threads") && a + 1 < argc) n_threads = atoi(argv[++a]);
         else if (!strcmp(argv[a], "--steps") && a + 1 < argc) n_steps = atoi(argv[++a]);

@@ -74,10 +74,14 @@ def model_identifier(unzipped: Path) -> str:
     return re.search(r'modelIdentifier="([^"]+)"', text).group(1)
 
 
+def is_fmi3(unzipped: Path) -> bool:
+    return 'fmiVersion="3.0"' in (unzipped / "modelDescription.xml").read_text()
+
+
 def binary_path(unzipped: Path) -> Path:
     ident = model_identifier(unzipped)
-    return (unzipped / "binaries" / fmubuild.platform_dir()
-            / (ident + fmubuild.shared_library_suffix()))
+    folder = fmubuild.native_platform().folder3 if is_fmi3(unzipped) else fmubuild.platform_dir()
+    return unzipped / "binaries" / folder / (ident + fmubuild.shared_library_suffix())
 
 
 def run(cmd, timeout: float, **kwargs) -> subprocess.CompletedProcess:
@@ -114,15 +118,16 @@ MUTATIONS = {
 }
 
 
-def write_mutant_source(src_dir: Path, mutation: str) -> Path:
-    """Write src_dir/mutant.c: all.c's translation unit with model_evaluate wrapped."""
-    includes = re.findall(r'^#include "([^"]+)"', (src_dir / "all.c").read_text(), re.M)
-    if "model.c" not in includes:
-        raise RuntimeError("all.c does not include model.c: cannot plant a fault")
-    lines = ["/* all.c with a planted fault in model_evaluate (reliability self-test) */",
+def write_mutant_source(src_dir: Path, mutation: str, unit: str = "all.c") -> Path:
+    """Write src_dir/mutant.c: the translation unit `unit` (all.c, or all3.c of an FMI 3.0
+    FMU) with model_evaluate wrapped."""
+    unit_lines = (src_dir / unit).read_text().splitlines()
+    if '#include "model.c"' not in unit_lines:
+        raise RuntimeError(f"{unit} does not include model.c: cannot plant a fault")
+    lines = [f"/* {unit} with a planted fault in model_evaluate (reliability self-test) */",
              "#include <stdlib.h>"]
-    for inc in includes:
-        if inc == "model.c":
+    for line in unit_lines:
+        if line == '#include "model.c"':
             lines += ["#define model_evaluate wg_unmutated_model_evaluate",
                       "#define model_evaluate_trial wg_unmutated_model_evaluate_trial",
                       '#include "model.c"', "#undef model_evaluate", "#undef model_evaluate_trial"]
@@ -132,7 +137,7 @@ def write_mutant_source(src_dir: Path, mutation: str) -> Path:
                           f"    const int r = wg_unmutated_{fn}(env, m);",
                           f"    {MUTATIONS[mutation]}", "    return r;", "}"]
         else:
-            lines.append(f'#include "{inc}"')
+            lines.append(line)
     path = src_dir / "mutant.c"
     path.write_text("\n".join(lines) + "\n")
     return path
@@ -146,7 +151,8 @@ def rebuild_fmu_binary(unzipped: Path, dest: Path, flags=(), mutation: str | Non
         shutil.rmtree(dest)
     shutil.copytree(unzipped, dest)
     src = dest / "sources"
-    entry = write_mutant_source(src, mutation) if mutation else src / "all.c"
+    unit = "all3.c" if is_fmi3(dest) else "all.c"
+    entry = write_mutant_source(src, mutation, unit) if mutation else src / unit
     out = binary_path(dest)
     cmd = [cc or compiler(), "-std=c99", "-shared", "-fPIC", "-fvisibility=hidden", "-O1", "-g",
            *flags, "-I", src, entry, "-o", out, "-lm"]
