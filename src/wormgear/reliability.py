@@ -118,6 +118,24 @@ MUTATIONS = {
 }
 
 
+# A fault planted into a layer's source instead: (file, text, replacement).
+LAYER_MUTATIONS = {
+    # FMI 3.0: what the FMU does not provide answers a silent fmi3OK
+    "fmi3_silent_ok": ("fmi3_layer.c",
+                       'return wg3_error(w, "%s: not provided by this FMU (%s).", fn, why);',
+                       "(void)why; return fmi3OK;"),
+}
+
+
+def plant_layer_fault(src_dir: Path, mutation: str) -> None:
+    """Edit the copied layer source in src_dir (an FMU's sources/) to plant the fault."""
+    name, text, replacement = LAYER_MUTATIONS[mutation]
+    source = (src_dir / name).read_text()
+    if text not in source:
+        raise RuntimeError(f"{name} no longer has the text the {mutation} fault replaces")
+    (src_dir / name).write_text(source.replace(text, replacement))
+
+
 def write_mutant_source(src_dir: Path, mutation: str, unit: str = "all.c") -> Path:
     """Write src_dir/mutant.c: the translation unit `unit` (all.c, or all3.c of an FMI 3.0
     FMU) with model_evaluate wrapped."""
@@ -152,7 +170,11 @@ def rebuild_fmu_binary(unzipped: Path, dest: Path, flags=(), mutation: str | Non
     shutil.copytree(unzipped, dest)
     src = dest / "sources"
     unit = "all3.c" if is_fmi3(dest) else "all.c"
-    entry = write_mutant_source(src, mutation, unit) if mutation else src / unit
+    if mutation in LAYER_MUTATIONS:
+        plant_layer_fault(src, mutation)
+        entry = src / unit
+    else:
+        entry = write_mutant_source(src, mutation, unit) if mutation else src / unit
     out = binary_path(dest)
     cmd = [cc or compiler(), "-std=c99", "-shared", "-fPIC", "-fvisibility=hidden", "-O1", "-g",
            *flags, "-I", src, entry, "-o", out, "-lm"]
