@@ -8,6 +8,7 @@ Budgets come from the environment (scripts/reliability.sh sets the CI values):
                                   of skipping
   WORMGEAR_LONGRUN_STEPS          co-simulation steps of the long run (default 10^6)
   WORMGEAR_FUZZ_SECONDS           fuzzing time per FMU (default 5)
+  WORMGEAR_FUZZ3_SECONDS          the same for the FMI 3.0 FMUs (default: half of it)
 """
 import json
 import os
@@ -23,6 +24,7 @@ from fmu_helpers import require_native
 STRICT = os.environ.get("WORMGEAR_RELIABILITY_STRICT") == "1"
 LONGRUN_STEPS = int(float(os.environ.get("WORMGEAR_LONGRUN_STEPS", "1e6")))
 FUZZ_SECONDS = int(os.environ.get("WORMGEAR_FUZZ_SECONDS", "5"))
+FUZZ3_SECONDS = int(os.environ.get("WORMGEAR_FUZZ3_SECONDS", str(max(1, FUZZ_SECONDS // 2))))
 NAMES = fmubuild.MODEL_NAMES
 
 @pytest.fixture(scope="module", autouse=True)
@@ -203,21 +205,24 @@ def clang_fuzzer_ok(tmp_path_factory):
     return cc
 
 
+@versions
 @pytest.mark.parametrize("name", NAMES)
-def test_bounded_fuzzing_finds_nothing(unzipped, clang_fuzzer_ok, tmp_path, name):
-    """Random FMI call sequences and values (fmu/host/fuzz_fmu.c) for WORMGEAR_FUZZ_SECONDS:
-    no crash, leak, undefined behaviour, silent failure or broken state round trip."""
-    fuzzer = rel.compile_fuzzer(unzipped[name] / "sources", tmp_path / f"fuzz_{name}",
+def test_bounded_fuzzing_finds_nothing(of_version, clang_fuzzer_ok, tmp_path, name, fmi):
+    """Random FMI call sequences and values (fmu/host/fuzz_fmu.c) for WORMGEAR_FUZZ_SECONDS
+    (FMI 3.0: WORMGEAR_FUZZ3_SECONDS): no crash, leak, undefined behaviour, silent failure,
+    broken state round trip, or (FMI 3.0) FMI 2.0 name in a message."""
+    seconds = FUZZ_SECONDS if fmi == "2" else FUZZ3_SECONDS
+    fuzzer = rel.compile_fuzzer(of_version(fmi)[name] / "sources", tmp_path / f"fuzz_{name}",
                                 cc=clang_fuzzer_ok)
     corpus = tmp_path / "corpus"
     corpus.mkdir()
-    r = rel.run([fuzzer, f"-max_total_time={FUZZ_SECONDS}", "-timeout=60", "-print_final_stats=1",
+    r = rel.run([fuzzer, f"-max_total_time={seconds}", "-timeout=60", "-print_final_stats=1",
                  "-seed=1", f"-artifact_prefix={tmp_path}/", corpus],
-                timeout=FUZZ_SECONDS + 300)
+                timeout=seconds + 300)
     stats = rel.parse_fuzz_stats(r.stderr)
-    print(f"fuzz {name}: {stats}")
+    print(f"fuzz FMI {fmi} {name}: {stats}")
     assert r.returncode == 0, show(r)
-    assert stats.get("runs", 0) > 100 * FUZZ_SECONDS, stats   # it really ran
+    assert stats.get("runs", 0) > 100 * seconds, stats   # it really ran
 
 
 # ------------------------------------------------------------------------ overflow

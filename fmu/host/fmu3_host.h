@@ -85,6 +85,16 @@ static inline void fmu3_log(fmi3InstanceEnvironment env, fmi3Status status, fmi3
     }
 }
 
+/* A call FMI 3.0 does not have: refused here, with a message as the FMU would give. */
+static inline fmi2Status fmu3_refuse(fmi2Component c, const char *what)
+{
+    if (c && F3(c)->cb.logger) {
+        F3(c)->cb.logger(F3(c)->cb.componentEnvironment, F3(c)->name, fmi2Error, "logStatusError",
+                         "%s is not a function of FMI 3.0 (refused by the test host)", what);
+    }
+    return fmi2Error;
+}
+
 static inline const char *fmu3_types_platform(void) { return "default"; }
 static inline const char *fmu3_version(void) { return "3.0"; }
 
@@ -236,7 +246,7 @@ static inline fmi2Status fmu3_get_boolean(fmi2Component c, const fmi2ValueRefere
     fmi3Boolean b[FMU3_MAX_BOOLS];
     fmi3Status s;
     size_t i;
-    if (n > FMU3_MAX_BOOLS) return fmi2Error;
+    if (n > FMU3_MAX_BOOLS) return fmu3_refuse(c, "GetBoolean of so many values");
     s = F3(c)->api->GetBoolean(F3(c)->inst, vr, n, v ? b : NULL, n);
     if (s == fmi3OK) for (i = 0; i < n; i++) v[i] = b[i] ? fmi2True : fmi2False;
     return (fmi2Status)s;
@@ -247,7 +257,7 @@ static inline fmi2Status fmu3_set_boolean(fmi2Component c, const fmi2ValueRefere
 {
     fmi3Boolean b[FMU3_MAX_BOOLS];
     size_t i;
-    if (n > FMU3_MAX_BOOLS) return fmi2Error;
+    if (n > FMU3_MAX_BOOLS) return fmu3_refuse(c, "SetBoolean of so many values");
     for (i = 0; v && i < n; i++) b[i] = B3(v[i]);
     return (fmi2Status)F3(c)->api->SetBoolean(F3(c)->inst, vr, n, v ? b : NULL, n);
 }
@@ -374,8 +384,8 @@ static inline fmi2Status fmu3_set_input_derivatives(fmi2Component c, const fmi2V
                                                     size_t n, const fmi2Integer order[],
                                                     const fmi2Real v[])
 {
-    (void)c, (void)vr, (void)n, (void)order, (void)v;
-    return fmi2Error;   /* FMI 3.0 has no fmi3SetInputDerivatives */
+    (void)vr, (void)n, (void)order, (void)v;
+    return fmu3_refuse(c, "SetRealInputDerivatives");
 }
 
 static inline fmi2Status fmu3_get_output_derivatives(fmi2Component c, const fmi2ValueReference vr[],
@@ -392,38 +402,42 @@ static inline fmi2Status fmu3_do_step(fmi2Component c, fmi2Real t, fmi2Real h, f
     return (fmi2Status)s;
 }
 
-static inline fmi2Status fmu3_cancel_step(fmi2Component c) { (void)c; return fmi2Error; }
+static inline fmi2Status fmu3_cancel_step(fmi2Component c) { return fmu3_refuse(c, "CancelStep"); }
 
 static inline fmi2Status fmu3_get_status(fmi2Component c, const fmi2StatusKind k, fmi2Status *v)
 {
-    (void)c, (void)k, (void)v;
-    return fmi2Error;
+    (void)k, (void)v;
+    return fmu3_refuse(c, "GetStatus");
 }
 
 static inline fmi2Status fmu3_get_real_status(fmi2Component c, const fmi2StatusKind k, fmi2Real *v)
 {
-    if (k != fmi2LastSuccessfulTime || v == NULL) return fmi2Error;
+    if (k != fmi2LastSuccessfulTime || v == NULL) {
+        return fmu3_refuse(c, "GetRealStatus (but the last successful time)");
+    }
     *v = F3(c)->last_successful_time;   /* what fmi3DoStep answered */
     return fmi2OK;
 }
 
 static inline fmi2Status fmu3_get_integer_status(fmi2Component c, const fmi2StatusKind k, fmi2Integer *v)
 {
-    (void)c, (void)k, (void)v;
-    return fmi2Error;
+    (void)k, (void)v;
+    return fmu3_refuse(c, "GetIntegerStatus");
 }
 
 static inline fmi2Status fmu3_get_boolean_status(fmi2Component c, const fmi2StatusKind k, fmi2Boolean *v)
 {
-    if (k != fmi2Terminated || v == NULL) return fmi2Error;
+    if (k != fmi2Terminated || v == NULL) {
+        return fmu3_refuse(c, "GetBooleanStatus (but terminated)");
+    }
     *v = F3(c)->terminate;
     return fmi2OK;
 }
 
 static inline fmi2Status fmu3_get_string_status(fmi2Component c, const fmi2StatusKind k, fmi2String *v)
 {
-    (void)c, (void)k, (void)v;
-    return fmi2Error;
+    (void)k, (void)v;
+    return fmu3_refuse(c, "GetStringStatus");
 }
 
 /* The raw FMI 3.0 functions and instance behind a component of the FMI 2.0 face. */

@@ -15,6 +15,11 @@
  *   - an FMU state that serializes does not deserialize, or a restored state does not
  *     serialize to the same bytes, or a replay from a restored state is not bit-identical;
  *   - after freeing everything, a block allocated through the callbacks is left.
+ *
+ * FMI 3.0 (-DFUZZ_FMI3, -I fmu/host, against sources/all3.c of an FMI 3.0 FMU): the same
+ * calls reach the fmi3 functions (fuzz_fmi3.h), a message naming FMI 2.0 is a finding, and
+ * one more kind of call (do_fmi3) feeds the fmi3 functions with nValues mismatches, the
+ * types the FMU lacks, clocks, configuration and event modes, and Co-Simulation misuse.
  */
 #ifdef FUZZ_TRACE
 #define _POSIX_C_SOURCE 200809L   /* clock_gettime */
@@ -26,7 +31,12 @@
 #include <stdlib.h>
 #include <string.h>
 
+#ifdef FUZZ_FMI3
+#include "all3.c"
+#include "fuzz_fmi3.h"
+#else
 #include "all.c"
+#endif
 
 #define N_SLOTS 4
 #define N_STATES 2
@@ -146,6 +156,9 @@ static void fz_logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Sta
     vsnprintf(text, sizeof(text), message, args);
     va_end(args);
     if (text[0] == '\0') __builtin_trap();
+#ifdef FUZZ_FMI3
+    if (strstr(text, "fmi2") || strstr(category, "fmi2")) __builtin_trap();
+#endif
     messages_in_call++;
     if (status >= fmi2Discard) failure_messages_in_call++;
 #ifdef FUZZ_TRACE
@@ -619,10 +632,69 @@ static void do_misc(Bytes *b, Slot *s)
     }
 }
 
+#ifdef FUZZ_FMI3
+#define CALL3(expr) ((fmi3Status)CALL((fmi2Status)(expr)))
+
+/* What only FMI 3.0 has, straight at the fmi3 functions of the slot's instance. */
+static void do_fmi3(Bytes *b, Slot *s)
+{
+    const fmi3Instance inst = fmu3_instance_of(s->c);
+    fmi3ValueReference vr[FUZZ_MAX_VR];
+    fmi3Float64 r[FUZZ_MAX_VR + 2];
+    fmi3Int32 i32[FUZZ_MAX_VR + 2];
+    fmi3Int64 i64[FUZZ_MAX_VR + 2];
+    fmi3Boolean bo[FUZZ_MAX_VR + 2], e1, e2, e3, e4, e5;
+    fmi3UInt8 u[FUZZ_MAX_VR + 2];
+    fmi3String str[FUZZ_MAX_VR + 2];
+    size_t sizes[FUZZ_MAX_VR + 2];
+    fmi3Binary bins[FUZZ_MAX_VR + 2];
+    const uint8_t op = u8(b);
+    const size_t n = u8(b) % (FUZZ_MAX_VR + 1);
+    const size_t nv = (op & 0x80) ? (size_t)(u8(b) % (FUZZ_MAX_VR + 3)) : n;  /* nValues */
+    const int null_args = (op & 0x40) != 0;
+    size_t i;
+    for (i = 0; i < FUZZ_MAX_VR + 2; i++) {
+        r[i] = real_value(b), i32[i] = int_value(b), i64[i] = int_value(b), bo[i] = u8(b) & 1;
+        u[i] = u8(b), str[i] = "x", sizes[i] = 1, bins[i] = u;
+    }
+    for (i = 0; i < n; i++) vr[i] = value_reference(b);
+    switch (op % 16) {
+    case 0: CALL3(fmi3GetFloat64(inst, null_args ? NULL : vr, n, r, nv)); break;
+    case 1: CALL3(fmi3SetFloat64(inst, vr, n, null_args ? NULL : r, nv)); break;
+    case 2: CALL3(fmi3GetInt32(inst, vr, n, null_args ? NULL : i32, nv)); break;
+    case 3: CALL3(fmi3SetInt64(inst, vr, n, i64, nv)); break;
+    case 4: CALL3(fmi3GetInt64(inst, vr, n, null_args ? NULL : i64, nv)); break;
+    case 5: CALL3(fmi3SetBoolean(inst, vr, n, bo, nv)); break;
+    case 6: CALL3(fmi3GetUInt8(inst, vr, n, u, nv)); break;
+    case 7: CALL3(fmi3SetString(inst, vr, n, str, nv)); break;
+    case 8: CALL3(fmi3GetBinary(inst, vr, n, sizes, bins, nv)); break;
+    case 9: CALL3(fmi3SetBinary(inst, vr, n, sizes, (const fmi3Binary *)bins, nv)); break;
+    case 10: CALL3(fmi3GetClock(inst, vr, n, bo)); break;
+    case 11: CALL3((op & 0x20) ? fmi3EnterConfigurationMode(inst) : fmi3ExitConfigurationMode(inst)); break;
+    case 12: CALL3((op & 0x20) ? fmi3EnterEventMode(inst) : fmi3EnterStepMode(inst)); break;
+    case 13: CALL3(fmi3UpdateDiscreteStates(inst, &e1, &e2, &e3, &e4, &e5, r)); break;
+    case 14: {
+        const double h = step_size(b);
+        fmi3Float64 last = 0.0;
+        if (CALL3(fmi3DoStep(inst, s->t, h, fmi3True, null_args ? NULL : &e1, &e2, &e3, &last))
+            == fmi3OK) {
+            s->t += h;
+            if (!null_args && (e1 || e3)) __builtin_trap();   /* no events, no early return */
+        }
+        break;
+    }
+    default: CALL3(fmi3Reset(inst)); s->t = 0.0; break;
+    }
+}
+#endif
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     Bytes b = {data, size, 0};
     int calls = 0, i;
+#ifdef FUZZ_FMI3
+    fz3_init();
+#endif
     memset(slots, 0, sizeof(slots));
     blob = NULL;
     blob_size = 0;
@@ -660,6 +732,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         case 17: do_replay(&b, s); break;
         case 18: case 19: case 20: case 21: do_me(&b, s); break;
         case 22: case 23: case 24: do_state(&b, s); break;
+#ifdef FUZZ_FMI3
+        case 25: case 26: do_fmi3(&b, s); break;
+#endif
         default: do_misc(&b, s); break;
         }
     }
@@ -672,6 +747,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (live_blocks != 0) __builtin_trap();
     /* calls without an instance must not crash either */
     fmi2FreeInstance(NULL);
+#ifdef FUZZ_FMI3
+    if (fmi3DoStep(NULL, 0.0, 1.0, fmi3True, NULL, NULL, NULL, NULL) != fmi3Error) __builtin_trap();
+#else
     if (fmi2DoStep(NULL, 0.0, 1.0, fmi2True) != fmi2Error) __builtin_trap();
+#endif
     return 0;
 }

@@ -200,7 +200,9 @@ FUZZ_KNOWN_BUG_OPTIONS: list = []
 
 def compile_fuzzer(src_dir: Path, out: Path, mutant: bool = False, cc: str | None = None,
                    options=tuple(FUZZ_KNOWN_BUG_OPTIONS)) -> Path:
-    """The libFuzzer harness fmu/host/fuzz_fmu.c with one FMU's sources compiled in."""
+    """The libFuzzer harness fmu/host/fuzz_fmu.c with one FMU's sources compiled in (an
+    FMI 3.0 FMU's: the harness in its FMI 3.0 build)."""
+    fmi3 = is_fmi3(src_dir.parent)
     cc = cc or clang()
     if cc is None:
         raise RuntimeError("clang is not installed")
@@ -209,10 +211,12 @@ def compile_fuzzer(src_dir: Path, out: Path, mutant: bool = False, cc: str | Non
         # the harness includes "all.c": point it at the mutant translation unit instead
         shim = out.parent / f"{out.name}_shim"
         shim.mkdir(parents=True, exist_ok=True)
-        (shim / "all.c").write_text('#include "mutant.c"\n')
+        (shim / ("all3.c" if fmi3 else "all.c")).write_text('#include "mutant.c"\n')
         include = ["-I", shim, "-I", src_dir]
     else:
         include = ["-I", src_dir]
+    if fmi3:
+        include += ["-DFUZZ_FMI3", "-I", HOST_DIR]
     cmd = [cc, "-g", "-O1", "-fsanitize=fuzzer,address,undefined,float-cast-overflow",
            "-fno-sanitize-recover=all", "-Wall", "-Wextra", *options, *include, harness, "-o",
            out, "-lm"]
