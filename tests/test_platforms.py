@@ -7,12 +7,17 @@ scenarios in Co-Simulation and in Model Exchange (explicit Euler). The outputs a
 1e-12 relative (the libm of each platform may round tanh and exp differently in the last
 bit; the integrator's error control does not amplify that beyond a few ulps).
 
+The C misuse driver (fmu/host/memcheck_driver.c: every function of the standard, the bad
+calls, bad parameters, FMU states, many instances) is cross-compiled the same way and run
+against each platform's binaries, FMI 2.0 and FMI 3.0.
+
 Needs gcc-mingw-w64-x86-64 + wine and gcc-aarch64-linux-gnu + qemu-user (.ci/run installs
 them); a platform whose tools are missing is skipped with that reason.
 """
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import subprocess
 import tempfile
@@ -97,9 +102,20 @@ def unzipped(fmu_paths):
 
 
 @pytest.fixture(scope="module")
-def drivers(tmp_path_factory):
-    """The driver compiled for every platform whose tools are here (else the reason)."""
-    work = tmp_path_factory.mktemp("drivers")
+def unzipped3(fmu3_paths):
+    root = Path(tempfile.mkdtemp(prefix="platforms3_"))
+    out = {}
+    for name, path in fmu3_paths.items():
+        with zipfile.ZipFile(path) as z:
+            z.extractall(root / name)
+        out[name] = root / name
+    yield out
+    shutil.rmtree(root, ignore_errors=True)
+
+
+def build_for_platforms(work, source, exe_suffix=""):
+    """fmu/host/<source>.c compiled for every platform whose tools are here (else the
+    reason why not)."""
     built = {}
     for folder, p in PLATFORMS.items():
         missing = [t for t in [p["cc"], *p["needs"]] if not _tool(t)]
@@ -110,10 +126,10 @@ def drivers(tmp_path_factory):
         if cross is not None and not cross.available():
             built[folder] = f"{p['cc']} cannot build with its C library headers"
             continue
-        exe = work / p["exe"]
-        cmd = [p["cc"], "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror",
+        exe = work / (p["exe"].replace("platform_driver", source) + exe_suffix)
+        cmd = [p["cc"], "-std=c11", "-O2", "-Wall", "-Wextra", "-Werror",
                f'-DFMU_HOST_PLATFORM="{folder}"', "-I", str(HOST),
-               "-I", str(fmubuild.fmi_headers_dir()), str(HOST / "platform_driver.c"),
+               "-I", str(fmubuild.fmi_headers_dir()), str(HOST / f"{source}.c"),
                "-o", str(exe), "-lm"]
         if folder != "win64":
             cmd.append("-ldl")
@@ -123,6 +139,17 @@ def drivers(tmp_path_factory):
         assert r.returncode == 0, r.stderr
         built[folder] = exe
     return built
+
+
+@pytest.fixture(scope="module")
+def drivers(tmp_path_factory):
+    """The driver compiled for every platform whose tools are here (else the reason)."""
+    return build_for_platforms(tmp_path_factory.mktemp("drivers"), "platform_driver")
+
+
+@pytest.fixture(scope="module")
+def misuse_drivers(tmp_path_factory):
+    return build_for_platforms(tmp_path_factory.mktemp("misuse"), "memcheck_driver")
 
 
 def run(drivers, folder, unzipped_dir, name, mode, h, n, sc):
@@ -168,3 +195,30 @@ def test_every_fmu_carries_the_platforms_it_was_built_for(fmu_paths):
                        if n.startswith("binaries/") and len(Path(n).parts) > 2}
         assert folders >= expected, (name, folders)
         assert Path(path).stat().st_size <= 200 * 1024, name
+
+
+@pytest.mark.parametrize("fmi", ["2", "3"], ids=["fmi2", "fmi3"])
+@pytest.mark.parametrize("folder", ["linux64", "win64", "aarch64-linux"])
+def test_misuse_driver_passes_on_every_platform(unzipped, unzipped3, misuse_drivers, folder, fmi):
+    """Every function in every state, bad arguments, bad parameters, foreign and truncated
+    FMU states, reset, 96 instances: all answered as on linux64, on this platform's
+    binaries (FMI 3.0: x86_64-windows, aarch64-linux), no crash, no failed check."""
+    exe = misuse_drivers[folder]
+    if isinstance(exe, str):
+        pytest.skip(f"{folder}: {exe}")
+    dirs = unzipped if fmi == "2" else unzipped3
+    fmi3_folders = {"linux64": "x86_64-linux", "win64": "x86_64-windows"}
+    folder_of_version = folder if fmi == "2" else fmi3_folders.get(folder, folder)
+    for d in dirs.values():
+        if not (d / "binaries" / folder_of_version).is_dir():
+            pytest.skip(f"the FMU has no {folder_of_version} binaries (its cross compiler, or "
+                        "the compiler's C library headers, were not installed when it was built)")
+    env = dict(os.environ, WINEDEBUG="-all")
+    r = subprocess.run([*PLATFORMS[folder]["runner"], str(exe), "--fmi", fmi,
+                        *[str(d) for d in dirs.values()]], capture_output=True, text=True,
+                       env=env, timeout=900)
+    print(f"\n{folder} FMI {fmi}:\n" + "\n".join(r.stdout.splitlines()[-4:]))
+    assert r.returncode == 0, f"{r.stdout[-3000:]}{r.stderr[-3000:]}"
+    assert f"memcheck: all checks passed (FMI {fmi})" in r.stdout
+    for name in dirs:
+        assert re.search(rf"memcheck: {name}: \d+ instances, .*, 0 failed checks", r.stdout), name
