@@ -113,19 +113,22 @@ def test_long_run_check_fails_on_an_energy_leak(torsen, tmp_path, fmi):
     assert res["drift_mechanical_final"] > 1e-9
 
 
-def test_fuzzer_finds_a_planted_crash(torsen_fmi2, tmp_path):
+def test_fuzzer_finds_a_planted_crash(torsen, tmp_path, fmi):
     cc = rel.clang()
     if cc is None:
         need("clang")
-    src = mutant(torsen_fmi2, tmp_path, "crash") / "sources"
+    src = mutant(torsen, tmp_path, "crash") / "sources"
     try:
         fuzzer = rel.compile_fuzzer(src, tmp_path / "fuzz_mutant", mutant=True, cc=cc)
     except RuntimeError as e:
         (pytest.fail if STRICT else pytest.skip)(str(e))
     corpus = tmp_path / "corpus"
     corpus.mkdir()
-    r = rel.run([fuzzer, "-max_total_time=60", "-seed=1", f"-artifact_prefix={tmp_path}/",
-                 corpus], timeout=400)
+    # it stops at the crash; FMI 3.0 (more kinds of call, one more layer) needs about
+    # twice the inputs (about 1e5) that FMI 2.0 does
+    budget = 60 if fmi == "2" else 240
+    r = rel.run([fuzzer, f"-max_total_time={budget}", "-seed=1", f"-artifact_prefix={tmp_path}/",
+                 corpus], timeout=budget + 340)
     assert r.returncode != 0, r.stderr[-3000:]
     assert "ERROR: libFuzzer: deadly signal" in r.stderr, r.stderr[-3000:]
     assert list(tmp_path.glob("crash-*")), "no crash input written"
