@@ -2,21 +2,24 @@
 # Reliability checks of the FMUs, for CI (.ci/run) and by hand:
 #   1. the whole FMU test suite against ASan+UBSan builds of the FMUs
 #      (scripts/sanitize_tests.py);
-#   2. tests/test_reliability*.py with CI budgets: valgrind memcheck through the C driver,
-#      the driver under ASan/UBSan with leak detection, 64 instances on 8 threads
-#      (bit-identical to sequential, and under ThreadSanitizer), the 10^7-step TorsenT1 run
-#      with its energy balances, 20 s of libFuzzer per FMU, and the planted-fault tests
-#      that prove each check fails when its property breaks.
+#   2. tests/test_reliability*.py with CI budgets, on the FMI 2.0 and the FMI 3.0 FMUs:
+#      valgrind memcheck through the C driver, the driver under ASan/UBSan with leak
+#      detection, 64 instances on 8 threads (bit-identical to sequential, and under
+#      ThreadSanitizer), the 10^7-step TorsenT1 run with its energy balances, libFuzzer
+#      (20 s per FMI 2.0 FMU, 10 s per FMI 3.0 FMU), and the planted-fault tests that prove
+#      each check fails when its property breaks.
 # Installs what it needs (clang with libFuzzer, valgrind) with apt-get when run as root.
 #
 # Usage: bash scripts/reliability.sh
-# Budgets (environment): RELIABILITY_FUZZ_SECONDS (per FMU, default 20),
-#                        RELIABILITY_LONGRUN_STEPS (default 10000000)
+# Budgets (environment): RELIABILITY_FUZZ_SECONDS (per FMI 2.0 FMU, default 20),
+#                        RELIABILITY_FUZZ3_SECONDS (per FMI 3.0 FMU, default 10),
+#                        RELIABILITY_LONGRUN_STEPS (default 10000000, each version)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 PY=${PY:-.venv/bin/python}
 FUZZ_SECONDS=${RELIABILITY_FUZZ_SECONDS:-20}
+FUZZ3_SECONDS=${RELIABILITY_FUZZ3_SECONDS:-10}
 LONGRUN_STEPS=${RELIABILITY_LONGRUN_STEPS:-10000000}
 start=$(date +%s)
 say() { echo "reliability: $* ($(( $(date +%s) - start )) s)"; }
@@ -92,11 +95,13 @@ say "FMU test suite under AddressSanitizer + UndefinedBehaviorSanitizer"
 "${RUN[@]}" "$PY" scripts/sanitize_tests.py --fmu-dir "$work/sanitize"
 
 # --- 2. drivers, long run, fuzzing, planted faults -------------------------------------
-say "valgrind, threads, long run ($LONGRUN_STEPS steps), fuzzing (${FUZZ_SECONDS} s per FMU)"
+say "FMI 2.0 and 3.0: valgrind, threads, long run ($LONGRUN_STEPS steps), fuzzing (${FUZZ_SECONDS} s / ${FUZZ3_SECONDS} s per FMU)"
 WORMGEAR_RELIABILITY_STRICT=1 \
 WORMGEAR_LONGRUN_STEPS="$LONGRUN_STEPS" \
 WORMGEAR_FUZZ_SECONDS="$FUZZ_SECONDS" \
+WORMGEAR_FUZZ3_SECONDS="$FUZZ3_SECONDS" \
     "${RUN[@]}" "$PY" -m pytest -q -s -p no:cacheprovider --durations=0 --fmu-dir "$work/release" \
+        --fmu3-dir "$work/release3" \
         tests/test_reliability.py tests/test_reliability_mutants.py \
     || { say "FAILED"; exit 1; }
 say "all reliability checks passed"

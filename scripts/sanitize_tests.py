@@ -24,7 +24,7 @@ from wormgear import fmubuild, reliability  # noqa: E402
 
 # The FMU test suite: every contract test that loads the FMUs.
 SUITE = ("tests/test_fmu_*.py", "tests/test_fmi_layer.py", "tests/test_fmi3_layer.py",
-         "tests/test_self_locking.py")
+         "tests/test_self_locking.py", "tests/test_tiny_steps.py")
 
 
 def suite_files() -> list[str]:
