@@ -185,17 +185,18 @@ static inline fmi2Status fmu3_reset(fmi2Component c)
     return (fmi2Status)k->api->Reset(k->inst);
 }
 
-static inline fmi2Status fmu3_get_real(fmi2Component c, const fmi2ValueReference vr[], size_t n,
-                                       fmi2Real v[])
-{
-    return (fmi2Status)F3(c)->api->GetFloat64(F3(c)->inst, vr, n, v, n);
-}
-
-static inline fmi2Status fmu3_set_real(fmi2Component c, const fmi2ValueReference vr[], size_t n,
-                                       const fmi2Real v[])
-{
-    return (fmi2Status)F3(c)->api->SetFloat64(F3(c)->inst, vr, n, v, n);
-}
+/* Real and String: the FMI 3.0 call of the same values, nValues = nValueReferences. */
+#define FMU3_VALUES(fn, T, constness, call)                                                   \
+    static inline fmi2Status fn(fmi2Component c, const fmi2ValueReference vr[], size_t n,    \
+                                constness T v[])                                             \
+    {                                                                                        \
+        return (fmi2Status)F3(c)->api->call(F3(c)->inst, vr, n, v, n);                       \
+    }
+FMU3_VALUES(fmu3_get_real, fmi2Real, , GetFloat64)
+FMU3_VALUES(fmu3_set_real, fmi2Real, const, SetFloat64)
+FMU3_VALUES(fmu3_get_string, fmi2String, , GetString)
+FMU3_VALUES(fmu3_set_string, fmi2String, const, SetString)
+#undef FMU3_VALUES
 
 /* FMI 2.0 Integer is FMI 3.0 Int32 or (an enumeration) Int64: one call per value. */
 static inline fmi2Status fmu3_get_integer(fmi2Component c, const fmi2ValueReference vr[], size_t n,
@@ -260,18 +261,6 @@ static inline fmi2Status fmu3_set_boolean(fmi2Component c, const fmi2ValueRefere
     if (n > FMU3_MAX_BOOLS) return fmu3_refuse(c, "SetBoolean of so many values");
     for (i = 0; v && i < n; i++) b[i] = B3(v[i]);
     return (fmi2Status)F3(c)->api->SetBoolean(F3(c)->inst, vr, n, v ? b : NULL, n);
-}
-
-static inline fmi2Status fmu3_get_string(fmi2Component c, const fmi2ValueReference vr[], size_t n,
-                                         fmi2String v[])
-{
-    return (fmi2Status)F3(c)->api->GetString(F3(c)->inst, vr, n, v, n);
-}
-
-static inline fmi2Status fmu3_set_string(fmi2Component c, const fmi2ValueReference vr[], size_t n,
-                                         const fmi2String v[])
-{
-    return (fmi2Status)F3(c)->api->SetString(F3(c)->inst, vr, n, v, n);
 }
 
 static inline fmi2Status fmu3_get_state(fmi2Component c, fmi2FMUstate *s)
@@ -404,41 +393,32 @@ static inline fmi2Status fmu3_do_step(fmi2Component c, fmi2Real t, fmi2Real h, f
 
 static inline fmi2Status fmu3_cancel_step(fmi2Component c) { return fmu3_refuse(c, "CancelStep"); }
 
-static inline fmi2Status fmu3_get_status(fmi2Component c, const fmi2StatusKind k, fmi2Status *v)
+/* The status of a step, of which FMI 3.0 keeps only two answers (those of fmi3DoStep):
+ * the last successful time and whether to terminate. */
+static inline fmi2Status fmu3_status(fmi2Component c, const fmi2StatusKind k, void *v, int kind)
 {
-    (void)k, (void)v;
-    return fmu3_refuse(c, "GetStatus");
-}
-
-static inline fmi2Status fmu3_get_real_status(fmi2Component c, const fmi2StatusKind k, fmi2Real *v)
-{
-    if (k != fmi2LastSuccessfulTime || v == NULL) {
-        return fmu3_refuse(c, "GetRealStatus (but the last successful time)");
+    if (v != NULL && kind == 'R' && k == fmi2LastSuccessfulTime) {
+        *(fmi2Real *)v = F3(c)->last_successful_time;
+        return fmi2OK;
     }
-    *v = F3(c)->last_successful_time;   /* what fmi3DoStep answered */
-    return fmi2OK;
-}
-
-static inline fmi2Status fmu3_get_integer_status(fmi2Component c, const fmi2StatusKind k, fmi2Integer *v)
-{
-    (void)k, (void)v;
-    return fmu3_refuse(c, "GetIntegerStatus");
-}
-
-static inline fmi2Status fmu3_get_boolean_status(fmi2Component c, const fmi2StatusKind k, fmi2Boolean *v)
-{
-    if (k != fmi2Terminated || v == NULL) {
-        return fmu3_refuse(c, "GetBooleanStatus (but terminated)");
+    if (v != NULL && kind == 'B' && k == fmi2Terminated) {
+        *(fmi2Boolean *)v = F3(c)->terminate;
+        return fmi2OK;
     }
-    *v = F3(c)->terminate;
-    return fmi2OK;
+    return fmu3_refuse(c, "GetStatus of this kind");
 }
 
-static inline fmi2Status fmu3_get_string_status(fmi2Component c, const fmi2StatusKind k, fmi2String *v)
-{
-    (void)k, (void)v;
-    return fmu3_refuse(c, "GetStringStatus");
-}
+#define FMU3_STATUS(fn, T, kind)                                                   \
+    static inline fmi2Status fn(fmi2Component c, const fmi2StatusKind k, T *v)     \
+    {                                                                              \
+        return fmu3_status(c, k, v, kind);                                         \
+    }
+FMU3_STATUS(fmu3_get_status, fmi2Status, 'S')
+FMU3_STATUS(fmu3_get_real_status, fmi2Real, 'R')
+FMU3_STATUS(fmu3_get_integer_status, fmi2Integer, 'I')
+FMU3_STATUS(fmu3_get_boolean_status, fmi2Boolean, 'B')
+FMU3_STATUS(fmu3_get_string_status, fmi2String, 'T')
+#undef FMU3_STATUS
 
 /* The raw FMI 3.0 functions and instance behind a component of the FMI 2.0 face. */
 static inline const Fmu3Api *fmu3_api_of(fmi2Component c) { return F3(c)->api; }
