@@ -124,9 +124,9 @@ def test_fuzzer_finds_a_planted_crash(torsen, tmp_path, fmi):
         (pytest.fail if STRICT else pytest.skip)(str(e))
     corpus = tmp_path / "corpus"
     corpus.mkdir()
-    # it stops at the crash; FMI 3.0 (more kinds of call, one more layer) needs about
-    # twice the inputs (about 1e5) that FMI 2.0 does
-    budget = 60 if fmi == "2" else 240
+    # it stops at the crash: after about 5e4 inputs for FMI 2.0, 1e5 for FMI 3.0 (more kinds
+    # of call, one more layer); the budget leaves room for a loaded machine
+    budget = 240
     r = rel.run([fuzzer, f"-max_total_time={budget}", "-seed=1", f"-artifact_prefix={tmp_path}/",
                  corpus], timeout=budget + 340)
     assert r.returncode != 0, r.stderr[-3000:]

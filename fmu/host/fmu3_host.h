@@ -198,46 +198,50 @@ FMU3_VALUES(fmu3_get_string, fmi2String, , GetString)
 FMU3_VALUES(fmu3_set_string, fmi2String, const, SetString)
 #undef FMU3_VALUES
 
-/* FMI 2.0 Integer is FMI 3.0 Int32 or (an enumeration) Int64: one call per value. */
+/* FMI 2.0 Integer is FMI 3.0 Int32 or (an enumeration) Int64: one call of each kind for
+ * the value references of that kind. */
+#define FMU3_MAX_INTS 512
+static inline fmi2Status fmu3_integers(fmi2Component c, const fmi2ValueReference vr[], size_t n,
+                                       fmi2Integer v[], int set)
+{
+    fmi3ValueReference r32[FMU3_MAX_INTS], r64[FMU3_MAX_INTS];
+    fmi3Int32 v32[FMU3_MAX_INTS];
+    fmi3Int64 v64[FMU3_MAX_INTS];
+    size_t i, n32 = 0, n64 = 0;
+    fmi3Status s = fmi3OK;
+    const Fmu3Api *a = F3(c)->api;
+    if (n > 0 && (vr == NULL || v == NULL)) {   /* the FMU's own answer to NULL arrays */
+        return (fmi2Status)(set ? a->SetInt32(F3(c)->inst, vr, n, v, n)
+                                : a->GetInt32(F3(c)->inst, vr, n, v, n));
+    }
+    if (n > FMU3_MAX_INTS) return fmu3_refuse(c, "an Integer call of so many values");
+    for (i = 0; i < n; i++) {
+        if (fmu3_type_of(a, vr[i]) == 'E') r64[n64] = vr[i], v64[n64++] = set ? v[i] : 0;
+        else r32[n32] = vr[i], v32[n32++] = set ? v[i] : 0;
+    }
+    if (set) {
+        if (n32) s = a->SetInt32(F3(c)->inst, r32, n32, v32, n32);
+        if (n64 && s == fmi3OK) s = a->SetInt64(F3(c)->inst, r64, n64, v64, n64);
+        return (fmi2Status)s;
+    }
+    if (n32) s = a->GetInt32(F3(c)->inst, r32, n32, v32, n32);
+    if (n64 && s == fmi3OK) s = a->GetInt64(F3(c)->inst, r64, n64, v64, n64);
+    for (i = n32 = n64 = 0; s == fmi3OK && i < n; i++) {
+        v[i] = fmu3_type_of(a, vr[i]) == 'E' ? (fmi2Integer)v64[n64++] : v32[n32++];
+    }
+    return (fmi2Status)s;
+}
+
 static inline fmi2Status fmu3_get_integer(fmi2Component c, const fmi2ValueReference vr[], size_t n,
                                           fmi2Integer v[])
 {
-    size_t i;
-    if (n > 0 && (vr == NULL || v == NULL)) {
-        return (fmi2Status)F3(c)->api->GetInt32(F3(c)->inst, vr, n, v, n);
-    }
-    for (i = 0; i < n; i++) {
-        fmi3Status s;
-        if (fmu3_type_of(F3(c)->api, vr[i]) == 'E') {
-            fmi3Int64 w = 0;
-            s = F3(c)->api->GetInt64(F3(c)->inst, &vr[i], 1, &w, 1);
-            v[i] = (fmi2Integer)w;
-        } else {
-            s = F3(c)->api->GetInt32(F3(c)->inst, &vr[i], 1, &v[i], 1);
-        }
-        if (s != fmi3OK) return (fmi2Status)s;
-    }
-    return fmi2OK;
+    return fmu3_integers(c, vr, n, v, 0);
 }
 
 static inline fmi2Status fmu3_set_integer(fmi2Component c, const fmi2ValueReference vr[], size_t n,
                                           const fmi2Integer v[])
 {
-    size_t i;
-    if (n > 0 && (vr == NULL || v == NULL)) {
-        return (fmi2Status)F3(c)->api->SetInt32(F3(c)->inst, vr, n, v, n);
-    }
-    for (i = 0; i < n; i++) {
-        fmi3Status s;
-        if (fmu3_type_of(F3(c)->api, vr[i]) == 'E') {
-            const fmi3Int64 w = v[i];
-            s = F3(c)->api->SetInt64(F3(c)->inst, &vr[i], 1, &w, 1);
-        } else {
-            s = F3(c)->api->SetInt32(F3(c)->inst, &vr[i], 1, &v[i], 1);
-        }
-        if (s != fmi3OK) return (fmi2Status)s;
-    }
-    return fmi2OK;
+    return fmu3_integers(c, vr, n, (fmi2Integer *)(uintptr_t)v, 1);   /* not written */
 }
 
 #define FMU3_MAX_BOOLS 512

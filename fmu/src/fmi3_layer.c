@@ -342,14 +342,18 @@ fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
                          nValues)) {
         return fmi3Error;
     }
-    for (i = 0; i < nValueReferences; i++) {
+    for (i = 0; i < nValueReferences;) {
+        size_t run = 0;
         fmi2Status s;
         if (valueReferences[i] == WG3_TIME_VR) {
-            values[i] = ((ModelEnv *)w->c2)->v.time;
+            values[i++] = ((ModelEnv *)w->c2)->v.time;
             continue;
         }
-        s = wg2_fmi2GetReal(w->c2, &valueReferences[i], 1, &values[i]);
+        /* a run of model variables in one call: one trace line in the log, not one each */
+        while (i + run < nValueReferences && valueReferences[i + run] != WG3_TIME_VR) run++;
+        s = wg2_fmi2GetReal(w->c2, &valueReferences[i], run, &values[i]);
         if (s != fmi2OK) return wg3_status(s);
+        i += run;
     }
     return fmi3OK;
 }
