@@ -82,7 +82,8 @@ int model_derivatives_state_free(const ModelData *m);
  * declared to the host: NZ_DECLARED is NZ or 0).
  *   model_event_indicators: the NZ indicators (valid after model_evaluate);
  *   model_event_update: at an event (and after initialization) make the discrete fields
- *     consistent with the states and inputs; may reset states. Returns 1 if it changed a
+ *     consistent with the states and inputs; may reset states. Called with the fields
+ *     evaluated at the current states and inputs (after model_evaluate). Returns 1 if it changed a
  *     mode or a state, 0 if nothing, -1 on failure (after model_error).
  *   model_begin_step: called at the start of every co-simulation step, after the host set
  *     the inputs (a hook for inputs that the step must follow, such as a prescribed

@@ -1225,6 +1225,8 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo)
         /* the modes follow from the states and inputs at once: one update settles them */
         double before[NX > 0 ? NX : 1], after[NX > 0 ? NX : 1];
         int changed, mode_changed, i;
+        fmi2Status status = wgl_update(inst, "fmi2NewDiscreteStates");   /* model.h */
+        if (status != fmi2OK) return status;
         model_get_states(&inst->v.data, before);
         mode_changed = model_event_update(inst, &inst->v.data);
         if (mode_changed < 0) {

@@ -266,12 +266,13 @@ int model_event_update(ModelEnv *env, ModelData *m)
     FrictionCone cone;
     double tau_SL, tau_SR;
     int changed = 0, dir;
+    (void)env;
     if (!m->stick_slip) {
-        /* the slipping flag follows the mesh power, switched at the indicator's events */
+        /* the slipping flag follows the mesh power of the evaluation at this point
+         * (model.h: m is evaluated when the update is called), switched at the
+         * indicator's events */
         const int before = m->slipping;
-        double power;
-        if (evaluate(env, m, 0) != 0) return -1;
-        power = smaller_mesh_power(m);
+        const double power = smaller_mesh_power(m);
         m->slipping = before ? !(power < slip_threshold(&g, 1) * (1.0 + SLIP_SLACK))
                              : power > slip_threshold(&g, 0) * (1.0 - SLIP_SLACK);
         return m->slipping != before;
@@ -310,6 +311,7 @@ int model_initialize(ModelEnv *env, ModelData *m)
     m->locked = 0;
     m->slipping = m->w_d != 0.0;   /* the start motion; the update lets the power decide */
     m->slip_dir = m->w_d_start < 0.0 ? -1 : 1;
+    if (!m->stick_slip && evaluate(env, m, 0) != 0) return 1;   /* the start's mesh powers */
     return model_event_update(env, m) < 0;
 }
 
