@@ -613,9 +613,9 @@ def cmd_map(args) -> int:
             path = scenarios.resolve_fmu("SunPlanetWormGear", _fmu_dir(args))
             engine = "fmu"
         except UserError:
-            if engine == "fmu" or _fmu_dir(args) is not None:
+            if engine == "fmu" or args.fmu_dir is not None:   # asked for an FMU: say so
                 raise
-            engine = "oracle"     # no FMU anywhere: the oracle computes the same map
+            engine = "oracle"     # no FMU found: the oracle computes the same map
     args.out = _writable_dir(args.out)
     t0 = time.perf_counter()
     m = maps.fmu_map(path, args.alpha, lam, k) if engine == "fmu" else maps.oracle_map(args.alpha, lam, k)
