@@ -631,7 +631,8 @@ def cmd_map(args) -> int:
              f"{k[0]:g}..{k[-1]:g} ({k.size}), alpha = {args.alpha:g} deg",
              f"  {n} points computed by {m.engine_label} in {seconds:.2f} s"
              + ("" if args.engine or engine == "fmu" else
-                f" ({path.name} is not built: `wormgear build` makes it; the closed form needs none)"),
+                " (SunPlanetWormGear.fmu is not built: `wormgear build` makes it; the closed "
+                "form needs none)"),
              f"  self-locking (eta_GW <= 0): {int(m.self_locking.sum())} points "
              f"({100 * m.self_locking.mean():.1f}%); boundary k = cos(alpha)*tan(lambda):"]
     picks = sorted({float(x) for x in lam[[0, lam.size // 4, lam.size // 2, -1]]})
