@@ -106,3 +106,20 @@ def test_targets_rows(bench):
     for t in res["targets"]:
         assert isinstance(t["met"], bool)
         assert f"| {t['target']} |" in text
+
+
+# the Jacobian benchmark (scripts/bench_jacobian.py) is a plain build's: not in the sanitized
+# suite, whose FMUs need the ASan runtime that its C driver does not preload
+def test_jacobian_benchmark_script_reports_every_fmu(native_fmu_dir, tmp_path):
+    """scripts/bench_jacobian.py --quick: a row per FMU with both costs measured."""
+    from wormgear import fmubuild
+    out, figures = tmp_path / "j.md", tmp_path / "j.json"
+    r = subprocess.run([sys.executable, str(fmubuild.REPO / "scripts" / "bench_jacobian.py"),
+                        "--quick", "--fmu-dir", str(native_fmu_dir), "--out", str(out),
+                        "--json", str(figures)], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    data = json.loads(figures.read_text())
+    assert set(data) == set(fmubuild.MODEL_NAMES)
+    for name, row in data.items():
+        assert row["exact"] > 0 and row["differences"] > 0, (name, row)
+        assert f"| {name} |" in out.read_text()

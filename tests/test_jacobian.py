@@ -385,24 +385,6 @@ def test_bad_requests_are_errors_that_change_nothing(fmu_paths):
         assert p.directional(["der(w_S)"], ["tau_worm"], [1.0]) == pytest.approx(good, rel=0)
 
 
-def test_benchmark_script_reports_every_fmu(native_fmu_dir, tmp_path):
-    """scripts/bench_jacobian.py --quick: a row per FMU with both costs measured."""
-    import json
-    import subprocess
-    import sys
-    from wormgear import fmubuild
-    out, figures = tmp_path / "j.md", tmp_path / "j.json"
-    r = subprocess.run([sys.executable, str(fmubuild.REPO / "scripts" / "bench_jacobian.py"),
-                        "--quick", "--fmu-dir", str(native_fmu_dir), "--out", str(out),
-                        "--json", str(figures)], capture_output=True, text=True, timeout=600)
-    assert r.returncode == 0, r.stderr
-    data = json.loads(figures.read_text())
-    assert set(data) == set(fmubuild.MODEL_NAMES)
-    for name, row in data.items():
-        assert row["exact"] > 0 and row["differences"] > 0, (name, row)
-        assert f"| {name} |" in out.read_text()
-
-
 def initial_unknowns(md):
     """{state name: [parameter and input names]} of the InitialUnknowns that are states."""
     states = {d.variable.derivative.name for d in md.derivatives}
