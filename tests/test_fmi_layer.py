@@ -1192,6 +1192,7 @@ void model_event_indicators(const ModelData *m, double z[]) { (void)m, (void)z; 
 int model_event_update(ModelEnv *env, ModelData *m) { (void)env, (void)m; return 0; }
 int model_begin_step(ModelData *m) { (void)m; return 0; }
 int model_evaluate_trial(ModelEnv *env, ModelData *m) { return model_evaluate(env, m); }
+int model_exact_step(ModelEnv *env, ModelData *m, double h) { (void)env, (void)m, (void)h; return 0; }
 int model_tangent(ModelEnv *env, const ModelData *m, ModelData *dm)
 {
     int i;

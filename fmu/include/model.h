@@ -72,6 +72,13 @@ int model_evaluate_trial(ModelEnv *env, ModelData *m);
 /* 1 if, with these parameters, no derivative depends on a state: a co-simulation step
  * with held inputs is then one exact Euler step (the co-simulation solver's fast path). */
 int model_derivatives_state_free(const ModelData *m);
+/* A closed-form co-simulation step of size h > 0 with the inputs held, where the model has
+ * one (the co-simulation solver tries it before integrating). On entry m is evaluated at
+ * its states. Returns 1 if the closed form holds over the whole step, proved for the whole
+ * step (its regime's conditions at both ends and at every interior extremum), and gives the
+ * exact solution to round-off: m then holds the states at the end, evaluated there (and,
+ * for a hybrid model, in the same mode). Returns 0 otherwise, m as on entry. */
+int model_exact_step(ModelEnv *env, ModelData *m, double h);
 
 /*
  * Hybrid models (NZ > 0 mode indicators, declared in model.toml). Between events the

@@ -88,6 +88,22 @@ double wg_mesh_factor(const WgMesh *mesh, double p, double *df_dp);
 double wg_mesh_slope_min(double eta_WG, double eta_GW);
 double wg_reachable_slope_min(const WgParameters *g);
 
+/*
+ * Saturation of the smooth law, for closed-form steps: 1 if f(p) equals f(p_ref) to the
+ * last bit because both lie on the same saturated branch (|4*p/p_th| >= 20, where tanh
+ * rounds to +-1, with one sign), or because f = 1 for every p (no meshing losses).
+ */
+int wg_mesh_same_limit(const WgMesh *mesh, double p_ref, double p);
+
+/*
+ * Integrals of the linear ODE d' = a + lambda*d, d(0) = 0 over [0, h], for z = lambda*h:
+ * d(h) = a*h*phi1, the integral of d is a*h^2*phi2 and that of d^2 is a^2*h^3*psi, where
+ * phi1 = (e^z - 1)/z, phi2 = (e^z - 1 - z)/z^2, psi = the mean of s^2*phi1(z*s)^2 over
+ * s in [0, 1] (1, 1/2, 1/3 at z = 0). Series near z = 0, so accurate to round-off for
+ * every z; overflow gives inf.
+ */
+void wg_linear_ode_integrals(double z, double *phi1, double *phi2, double *psi);
+
 /* The gear with worm speed, carrier speed and sun torque given (explicit). */
 void wg_gear_from_sun_torque(const WgMesh *mesh, double w_P, double w_C, double tau_S,
                              WgGear *out);

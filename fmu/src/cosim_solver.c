@@ -394,6 +394,12 @@ CosimResult cosim_integrate(ModelEnv *env, ModelData *m, double t0, double span,
         }
         report->bad_state = -1;  /* overflow: let the adaptive steps find how far it gets */
     }
+    if (model_exact_step(env, m, span)) {
+        report->n_accepted = 1;
+        report->t_reached = t0 + span;
+        report->h_last = span;
+        return COSIM_OK;
+    }
 
     if (span <= COSIM_TINY_SPAN * fmax(1.0, fabs(t0))) {
         /* below the resolution of the time: one Euler step, exact to round-off (its error,

@@ -101,6 +101,40 @@ double wg_mesh_factor_tangent(const WgMesh *mesh, const WgMesh *dmesh, double p,
     return 0.5 * ((dA + dB) * h + (dA - dB) * h * h) + 0.5 * ((A + B) + 2.0 * (A - B) * h) * dh;
 }
 
+/* tanh(u) rounds to +-1 from |u| = 19.06 on */
+#define WG_SATURATED_U 20.0
+
+int wg_mesh_same_limit(const WgMesh *mesh, double p_ref, double p)
+{
+    const double A = 1.0 / mesh->eta_WG - 1.0, B = 1.0 - mesh->eta_GW;
+    const double u_ref = 4.0 * p_ref / mesh->p_th, u = 4.0 * p / mesh->p_th;
+    if (A == 0.0 && B == 0.0) return 1;
+    return (u_ref >= WG_SATURATED_U && u >= WG_SATURATED_U)
+        || (u_ref <= -WG_SATURATED_U && u <= -WG_SATURATED_U);
+}
+
+void wg_linear_ode_integrals(double z, double *phi1, double *phi2, double *psi)
+{
+    if (fabs(z) < 1.0) {
+        /* phi1 = sum z^k/(k+1)!, phi2 = sum z^k/(k+2)!, psi = sum (2^(k+2) - 2) z^k/(k+3)! */
+        double t = 1.0, p1 = 0.0, p2 = 0.0, q = 0.0, two = 4.0;   /* t = z^k/k! */
+        int k;
+        for (k = 0; k < 40; k++) {
+            const double d1 = t / (k + 1), d2 = d1 / (k + 2), dq = (two - 2.0) * d2 / (k + 3);
+            p1 += d1, p2 += d2, q += dq;
+            if (fabs(d1) <= 1e-17 * fabs(p1) && fabs(dq) <= 1e-17 * fabs(q)) break;
+            t *= z / (k + 1);
+            two *= 2.0;
+        }
+        *phi1 = p1, *phi2 = p2, *psi = q;
+    } else {
+        const double e1 = expm1(z), e2 = expm1(2.0 * z);
+        *phi1 = e1 / z;
+        *phi2 = (e1 - z) / (z * z);
+        *psi = (0.5 * e2 - 2.0 * e1 + z) / (z * z * z);
+    }
+}
+
 /* g(u) = d(p*f)/dp at u = 4*p/p_th: the slope, with respect to the mesh torque, of the
  * torque the mesh passes on. p_th drops out, so g depends on the efficiencies only. */
 static double wg_mesh_slope_at(double A, double B, double u)

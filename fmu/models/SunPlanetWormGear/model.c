@@ -61,4 +61,10 @@ int model_derivatives_state_free(const ModelData *m)
     return m->frictionModel != FrictionModel_TemperatureDependentEfficiency;
 }
 
+int model_exact_step(ModelEnv *env, ModelData *m, double h)
+{
+    (void)env, (void)m, (void)h;
+    return 0;  /* the state-free path of the co-simulation solver is exact already */
+}
+
 #include "smooth_model_hooks.h"   /* no events, no modes */

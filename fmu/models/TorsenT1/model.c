@@ -568,3 +568,9 @@ int model_derivatives_state_free(const ModelData *m)
     (void)m;  /* the inertias' speeds are states */
     return 0;
 }
+
+int model_exact_step(ModelEnv *env, ModelData *m, double h)
+{
+    (void)env, (void)m, (void)h;
+    return 0;  /* no closed form yet: the integrator takes every step */
+}

@@ -172,4 +172,58 @@ int model_derivatives_state_free(const ModelData *m)
     return 0;
 }
 
+/*
+ * The exact step (model.h) of a saturated drive. With f held at its saturated value F the
+ * drive equation is linear: the sun mesh torque is x = x0 + s*d along the speed change
+ * d = w_S - w_S0, with s = (J_S*R^2*mu_WC - J_P*R^2*mu_SC)/D and D = J_S*F + J_P*R^2 > 0
+ * (the validation's bound, as F >= g_min), so d' = a0 + lambda*d with the start
+ * acceleration a0 and lambda = -(mu_SC*F + mu_WC*R^2)/D. Along it the mesh power
+ * p = -x*w_S and the loss P_loss = p*(F - 1) + (mu_SC + mu_WC*R^2)*w_S^2 are quadratics in
+ * d, and the input power is linear in it, so the angle, the work and the dissipated
+ * energy are integrals of d and d^2 (wg_linear_ode_integrals). The step is taken when p
+ * stays on F's branch at both ends and at its extremum in between (d runs monotonically
+ * from 0 to its end value), without the thermal model (T is then constant).
+ */
+int model_exact_step(ModelEnv *env, ModelData *m, double h)
+{
+    const WgParameters g = WG_PARAMETERS_OF(m);
+    const WgMesh mesh = wg_mesh(&g, m->T);
+    const double R = mesh.R_WG, JR2 = m->J_P * R * R, F = m->f_mesh, p0 = m->p_mesh;
+    const double D = m->J_S * F + JR2, w0 = m->w_S, a0 = m->der_w_S;
+    const double s = (m->J_S * R * R * mesh.mu_WC - JR2 * mesh.mu_SC) / D;
+    const double mu = mesh.mu_SC + mesh.mu_WC * R * R;
+    const double lambda = -(mesh.mu_SC * F + mesh.mu_WC * R * R) / D;
+    const double x0 = m->tau_S - mesh.mu_SC * w0;
+    /* p(d) = p0 + p1*d + p2*d^2 and P_loss(d) = P_loss0 + l1*d + l2*d^2 */
+    const double p1 = -(x0 + s * w0), p2 = -s;
+    const double l1 = (F - 1.0) * p1 + 2.0 * mu * w0, l2 = (F - 1.0) * p2 + mu;
+    double phi1, phi2, psi, d1, int_d, int_d2, x_start[NX];
+
+    if (wg_thermal(&g) || !wg_mesh_same_limit(&mesh, p0, p0)) return 0;
+    wg_linear_ode_integrals(lambda * h, &phi1, &phi2, &psi);
+    d1 = a0 * h * phi1;
+    int_d = a0 * h * h * phi2;
+    int_d2 = a0 * a0 * h * h * h * psi;
+    if (!isfinite(d1) || !isfinite(int_d) || !isfinite(int_d2)) return 0;
+    if (!wg_mesh_same_limit(&mesh, p0, p0 + d1 * (p1 + p2 * d1))) return 0;
+    if (p2 != 0.0) {
+        const double d_ext = -p1 / (2.0 * p2);
+        if ((d_ext > 0.0 && d_ext < d1) || (d_ext < 0.0 && d_ext > d1)) {
+            if (!wg_mesh_same_limit(&mesh, p0, p0 + d_ext * (p1 + p2 * d_ext))) return 0;
+        }
+    }
+
+    model_get_states(m, x_start);
+    m->w_S = w0 + d1;
+    m->phi_S += w0 * h + int_d;
+    m->W_in += m->der_W_in * h + (m->tau_worm * R + m->tau_sun) * int_d;
+    m->E_loss += m->P_loss * h + l1 * int_d + l2 * int_d2;
+    /* T and E_heat do not move without the thermal model */
+    if (model_evaluate(env, m) == 0 && m->f_mesh == F) return 1;
+    /* not on the branch after all (round-off at its edge) or no solution: leave m as it was */
+    model_set_states(m, x_start);
+    model_evaluate(env, m);
+    return 0;
+}
+
 #include "smooth_model_hooks.h"   /* no events, no modes */
