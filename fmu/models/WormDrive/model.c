@@ -93,37 +93,50 @@ static void store_linear(const ModelData *m, int thermal, ModelData *out, const 
     out->der_w_S = out->a_S;
 }
 
-static int evaluate(ModelEnv *env, ModelData *m, int warm)
+/* The mesh torque equation at the speed and inputs of m. */
+static DriveEquation drive_equation(const ModelData *m, const WgMesh *mesh)
 {
-    const WgParameters g = WG_PARAMETERS_OF(m);
-    const int thermal = wg_thermal(&g);
-    const WgMesh mesh = wg_mesh(&g, m->T);
-    const double R = mesh.R_WG, w_P = R * m->w_S;
+    const double R = mesh->R_WG, w_P = R * m->w_S;
     DriveEquation e;
-    WgGear gear;
-    double x;
-
-    e.mesh = &mesh;
+    e.mesh = mesh;
     e.w_S = m->w_S;
     e.J_S = m->J_S;
     e.JR2 = m->J_P * R * R;
-    e.b = e.JR2 * (m->tau_sun - mesh.mu_SC * m->w_S) - m->J_S * R * (m->tau_worm - mesh.mu_WC * w_P);
-    /* start: the lossless solution (f = 1) of the same state and inputs, or in a trial
-     * stage the previous solution */
-    if (wg_solve(drive_residual, &e, warm ? m->last_root : e.b / (e.J_S + e.JR2),
-                 fabs(m->tau_sun) + fabs(R * m->tau_worm) + 1.0, &x) != 0) {
-        model_error(env, "The mesh torque equation has no solution at w_S = %g rad/s, "
-                    "tau_worm = %g N.m, tau_sun = %g N.m.", m->w_S, m->tau_worm, m->tau_sun);
-        return 1;
-    }
+    e.b = e.JR2 * (m->tau_sun - mesh->mu_SC * m->w_S) - m->J_S * R * (m->tau_worm - mesh->mu_WC * w_P);
+    return e;
+}
+
+/* Every output and derivative, from the sun mesh torque x that solves the equation. */
+static int drive_outputs(ModelEnv *env, ModelData *m, const WgMesh *mesh, int thermal, double x)
+{
+    const double R = mesh->R_WG, w_P = R * m->w_S;
+    WgGear gear;
     m->last_root = x;
-    wg_gear_from_mesh_torque(&mesh, m->w_S, x, &gear);
-    store_linear(m, thermal, m, &gear, &mesh);
+    wg_gear_from_mesh_torque(mesh, m->w_S, x, &gear);
+    store_linear(m, thermal, m, &gear, mesh);
     m->w_P = w_P;
     m->phi_P = R * (m->phi_S - m->phi_S_start);
     m->E_kin = 0.5 * (m->J_S * m->w_S * m->w_S + m->J_P * w_P * w_P);
     m->der_W_in = m->tau_worm * w_P + m->tau_sun * m->w_S;
     return wg_outputs_finite(env, m);
+}
+
+static int evaluate(ModelEnv *env, ModelData *m, int warm)
+{
+    const WgParameters g = WG_PARAMETERS_OF(m);
+    const WgMesh mesh = wg_mesh(&g, m->T);
+    DriveEquation e = drive_equation(m, &mesh);
+    double x;
+
+    /* start: the lossless solution (f = 1) of the same state and inputs, or in a trial
+     * stage the previous solution */
+    if (wg_solve(drive_residual, &e, warm ? m->last_root : e.b / (e.J_S + e.JR2),
+                 fabs(m->tau_sun) + fabs(mesh.R_WG * m->tau_worm) + 1.0, &x) != 0) {
+        model_error(env, "The mesh torque equation has no solution at w_S = %g rad/s, "
+                    "tau_worm = %g N.m, tau_sun = %g N.m.", m->w_S, m->tau_worm, m->tau_sun);
+        return 1;
+    }
+    return drive_outputs(env, m, &mesh, wg_thermal(&g), x);
 }
 
 int model_evaluate(ModelEnv *env, ModelData *m)
@@ -198,6 +211,7 @@ int model_exact_step(ModelEnv *env, ModelData *m, double h)
     const double p1 = -(x0 + s * w0), p2 = -s;
     const double l1 = (F - 1.0) * p1 + 2.0 * mu * w0, l2 = (F - 1.0) * p2 + mu;
     double phi1, phi2, psi, d1, int_d, int_d2, x_start[NX];
+    DriveEquation e;
 
     if (wg_thermal(&g) || !wg_mesh_same_limit(&mesh, p0, p0)) return 0;
     wg_linear_ode_integrals(lambda * h, &phi1, &phi2, &psi);
@@ -218,8 +232,10 @@ int model_exact_step(ModelEnv *env, ModelData *m, double h)
     m->phi_S += w0 * h + int_d;
     m->W_in += m->der_W_in * h + (m->tau_worm * R + m->tau_sun) * int_d;
     m->E_loss += m->P_loss * h + l1 * int_d + l2 * int_d2;
-    /* T and E_heat do not move without the thermal model */
-    if (model_evaluate(env, m) == 0 && m->f_mesh == F) return 1;
+    /* T and E_heat do not move without the thermal model; on the branch the equation is
+     * linear, its root b/(J_S*F + J_P*R^2) */
+    e = drive_equation(m, &mesh);
+    if (drive_outputs(env, m, &mesh, 0, e.b / (m->J_S * F + JR2)) == 0 && m->f_mesh == F) return 1;
     /* not on the branch after all (round-off at its edge) or no solution: leave m as it was */
     model_set_states(m, x_start);
     model_evaluate(env, m);

@@ -1,0 +1,75 @@
+"""Instruction profile (callgrind) of one FMU's co-simulation step loop from C, as
+scripts/bench.py takes it for the gear: set inputs, fmi2DoStep, get all outputs, with the
+inputs and parameters of bench.STEP_SPECS (optionally overridden).
+
+  python scripts/profile_step.py NAME [--fmu-dir DIR] [--param name=value ...]
+"""
+import argparse
+import shutil
+import subprocess
+import sys
+import tempfile
+import zipfile
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import bench  # noqa: E402
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("name", choices=bench.fmubuild.MODEL_NAMES)
+    parser.add_argument("--fmu-dir", type=Path, default=bench.REPO / "fmu" / "build" / "fmus")
+    parser.add_argument("--param", action="append", default=[], help="name=value")
+    parser.add_argument("--steps", type=int, default=20000)
+    parser.add_argument("--top", type=int, default=15)
+    args = parser.parse_args(argv)
+    if not shutil.which("valgrind") or not shutil.which("callgrind_annotate"):
+        print("valgrind (callgrind) is not installed", file=sys.stderr)
+        return 1
+    work = Path(tempfile.mkdtemp(prefix="wormgear-profile-"))
+    unzipped = {}
+    for name in bench.fmubuild.MODEL_NAMES:
+        with zipfile.ZipFile(args.fmu_dir / f"{name}.fmu") as z:
+            z.extractall(work / name)
+        unzipped[name] = work / name
+    exe = bench.compile_drivers(work, unzipped)
+    m = bench.ModelInfo(args.name, unzipped[args.name])
+    spec = bench.STEP_SPECS[args.name]
+    params = dict(spec["params"])
+    for item in args.param:
+        key, value = item.split("=", 1)
+        params[key] = float(value)
+    out = work / "callgrind.out"
+    looped = args.steps + args.steps // 10 + 1   # the measured loop and its warm-up
+    subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}",
+                    "--toggle-collect=bench_step_loop*", str(exe["fmu"]), "step", str(m.dir),
+                    args.name, *m.value_args(params), *bench.step_inputs_args(spec),
+                    *sum((["-o", y] for y in m.outputs), []), "-h", repr(bench.STEP_H),
+                    "-n", str(args.steps), "-r", "1"], check=True, capture_output=True)
+    text = subprocess.run(["callgrind_annotate", "--inclusive=no", str(out)],
+                          capture_output=True, text=True, check=True).stdout
+    total = None
+    shown = 0
+    for line in text.splitlines():
+        parts = line.split()
+        if not parts or not parts[0][0].isdigit():
+            continue
+        count = int(parts[0].replace(",", ""))
+        if "PROGRAM TOTALS" in line:
+            total = count
+            print(f"{total / looped:.0f} instructions per step")
+            continue
+        if total and shown < args.top:
+            func = line.split(")", 1)[-1].strip() if "(" in parts[1] else " ".join(parts[1:])
+            print(f"{count / total * 100:5.1f} % {count / looped:7.0f}  {func.split(' [', 1)[0]}")
+            shown += 1
+    calls = bench.callgrind_calls(out)
+    print(f"model_evaluate calls per step: {calls.get('model_evaluate', 0) / looped:.2f}")
+    shutil.rmtree(work, ignore_errors=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
