@@ -49,6 +49,8 @@ void model_set_start_values(ModelData *m);
 
 /* Generated: the byte offsets inside ModelData of the N_REAL_INPUTS Real inputs. */
 extern const size_t MODEL_REAL_INPUTS[];
+/* Generated: the byte offsets inside ModelData of the N_REAL_OUTPUTS Real outputs. */
+extern const size_t MODEL_REAL_OUTPUTS[];
 
 /* Generated: the NX continuous states in declaration order. */
 void model_get_states(const ModelData *m, double x[]);

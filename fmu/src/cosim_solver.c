@@ -368,6 +368,12 @@ CosimResult cosim_integrate(ModelEnv *env, ModelData *m, double t0, double span,
     report->t_reached = t0;
     report->bad_state = -1;
     *consistent = 1;
+    if (model_exact_step(env, m, span)) {   /* a closed form, where the model has one */
+        report->n_accepted = 1;
+        report->t_reached = t0 + span;
+        report->h_last = span;
+        return COSIM_OK;
+    }
 
     model_get_states(m, w->y0);
     model_get_derivatives(m, w->k[0]);
@@ -393,12 +399,6 @@ CosimResult cosim_integrate(ModelEnv *env, ModelData *m, double t0, double span,
             return COSIM_OK;
         }
         report->bad_state = -1;  /* overflow: let the adaptive steps find how far it gets */
-    }
-    if (model_exact_step(env, m, span)) {
-        report->n_accepted = 1;
-        report->t_reached = t0 + span;
-        report->h_last = span;
-        return COSIM_OK;
     }
 
     if (span <= COSIM_TINY_SPAN * fmax(1.0, fabs(t0))) {

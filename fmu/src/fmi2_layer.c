@@ -446,6 +446,15 @@ static const VariableInfo *wgl_variable(ModelEnv *inst, const char *fn,
     return v;
 }
 
+/* The check of wgl_variable without its message, cheap enough for every element of a get
+ * or set: wgl_variable logs the error where this fails. */
+static int wgl_variable_ok(fmi2ValueReference vr, int kind)
+{
+    static const int kind_of_type[4] = {   /* indexed by VariableType */
+        WGL_KIND_REAL, WGL_KIND_INTEGER, WGL_KIND_BOOLEAN, WGL_KIND_INTEGER };
+    return vr < (fmi2ValueReference)N_VARIABLES && kind_of_type[MODEL_VARIABLES[vr].type] == kind;
+}
+
 /* Why the host may not set v now, or NULL if it may. */
 static const char *wgl_not_settable(const ModelEnv *inst, const VariableInfo *v)
 {
@@ -491,21 +500,25 @@ static fmi2Status wgl_get(ModelEnv *inst, const char *fn, const fmi2ValueReferen
                          fn, (unsigned long)nvr);
     }
     for (i = 0; i < nvr; i++) {
-        if (wgl_variable(inst, fn, vr[i], kind) == NULL) return fmi2Error;
+        if (!wgl_variable_ok(vr[i], kind)) {
+            wgl_variable(inst, fn, vr[i], kind);
+            return fmi2Error;
+        }
     }
     status = wgl_update(inst, fn);
     if (status != fmi2OK) return status;
     base = (const char *)&inst->v.data;
-    for (i = 0; i < nvr; i++) {
-        const VariableInfo *v = &MODEL_VARIABLES[vr[i]];
-        if (kind == WGL_KIND_REAL) {
-            memcpy((fmi2Real *)values + i, base + v->offset, sizeof(double));
-        } else {
-            int x;
-            memcpy(&x, base + v->offset, sizeof(int));
-            if (kind == WGL_KIND_BOOLEAN) x = x ? fmi2True : fmi2False;
-            ((fmi2Integer *)values)[i] = x;
+    if (kind == WGL_KIND_REAL) {
+        for (i = 0; i < nvr; i++) {
+            memcpy((fmi2Real *)values + i, base + MODEL_VARIABLES[vr[i]].offset, sizeof(double));
         }
+        return fmi2OK;
+    }
+    for (i = 0; i < nvr; i++) {
+        int x;
+        memcpy(&x, base + MODEL_VARIABLES[vr[i]].offset, sizeof(int));
+        if (kind == WGL_KIND_BOOLEAN) x = x ? fmi2True : fmi2False;
+        ((fmi2Integer *)values)[i] = x;
     }
     return fmi2OK;
 }
@@ -522,7 +535,8 @@ static fmi2Status wgl_set(ModelEnv *inst, const char *fn, const fmi2ValueReferen
     }
     /* check everything first, so that a rejected call changes nothing */
     for (i = 0; i < nvr; i++) {
-        const VariableInfo *v = wgl_variable(inst, fn, vr[i], kind);
+        const VariableInfo *v = wgl_variable_ok(vr[i], kind) ? &MODEL_VARIABLES[vr[i]]
+                                                             : wgl_variable(inst, fn, vr[i], kind);
         const char *why;
         if (v == NULL) return fmi2Error;
         why = wgl_not_settable(inst, v);

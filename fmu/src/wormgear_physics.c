@@ -116,14 +116,31 @@ int wg_mesh_same_limit(const WgMesh *mesh, double p_ref, double p)
 void wg_linear_ode_integrals(double z, double *phi1, double *phi2, double *psi)
 {
     if (fabs(z) < 1.0) {
-        /* phi1 = sum z^k/(k+1)!, phi2 = sum z^k/(k+2)!, psi = sum (2^(k+2) - 2) z^k/(k+3)! */
-        double t = 1.0, p1 = 0.0, p2 = 0.0, q = 0.0, two = 4.0;   /* t = z^k/k! */
+        /* phi1 = sum z^k/(k+1)!, phi2 = sum z^k/(k+2)!, psi = sum (2^(k+2) - 2) z^k/(k+3)!:
+         * below round-off within the table (psi's terms, the slowest, by k = 26) */
+        static const double inverse_factorial[32] = {
+            1.0, 1.0, 1.0 / 2.0, 1.0 / 6.0, 1.0 / 24.0, 1.0 / 120.0, 1.0 / 720.0,
+            1.0 / 5040.0, 1.0 / 40320.0, 1.0 / 362880.0, 1.0 / 3628800.0, 1.0 / 39916800.0,
+            1.0 / 479001600.0, 1.0 / 6227020800.0, 1.0 / 87178291200.0,
+            1.0 / 1307674368000.0, 1.0 / 20922789888000.0, 1.0 / 355687428096000.0,
+            1.0 / 6402373705728000.0, 1.0 / 121645100408832000.0,
+            1.0 / 2432902008176640000.0, 1.0 / 51090942171709440000.0,
+            1.0 / 1124000727777607680000.0, 1.0 / 25852016738884976640000.0,
+            1.0 / 620448401733239439360000.0, 1.0 / 15511210043330985984000000.0,
+            1.0 / 403291461126605635584000000.0, 1.0 / 10888869450418352160768000000.0,
+            1.0 / 304888344611713860501504000000.0, 1.0 / 8841761993739701954543616000000.0,
+            1.0 / 265252859812191058636308480000000.0,
+            1.0 / 8222838654177922817725562880000000.0 };
+        double zk = 1.0, p1 = 0.0, p2 = 0.0, q = 0.0, two = 4.0;   /* zk = z^k, two = 2^(k+2) */
         int k;
-        for (k = 0; k < 40; k++) {
-            const double d1 = t / (k + 1), d2 = d1 / (k + 2), dq = (two - 2.0) * d2 / (k + 3);
-            p1 += d1, p2 += d2, q += dq;
-            if (fabs(d1) <= 1e-17 * fabs(p1) && fabs(dq) <= 1e-17 * fabs(q)) break;
-            t *= z / (k + 1);
+        for (k = 0; k + 3 < 32; k++) {
+            const double d1 = zk * inverse_factorial[k + 1];
+            const double dq = (two - 2.0) * zk * inverse_factorial[k + 3];
+            p1 += d1;
+            p2 += zk * inverse_factorial[k + 2];
+            q += dq;
+            if (fabs(d1) <= 1e-17 * p1 && fabs(dq) <= 1e-17 * q) break;   /* p1, q > 0 */
+            zk *= z;
             two *= 2.0;
         }
         *phi1 = p1, *phi2 = p2, *psi = q;
@@ -252,16 +269,16 @@ void wg_gear_from_sun_torque_tangent(const WgMesh *mesh, const WgMesh *dmesh, co
 
 int wg_outputs_finite(ModelEnv *env, const ModelData *m)
 {
-    int i;
-    for (i = 0; i < N_VARIABLES; i++) {
-        const VariableInfo *v = &MODEL_VARIABLES[i];
-        if (v->type == VT_REAL && v->causality == CA_OUTPUT) {
-            const double value = *(const double *)((const char *)m + v->offset);
-            if (!isfinite(value)) {
-                model_error(env, "Output %s = %g is not finite: the motion or energy overflows "
-                            "(check the inputs, start values and parameters).", v->name, value);
-                return 1;
+    int i, j;
+    for (i = 0; i < N_REAL_OUTPUTS; i++) {
+        const double value = *(const double *)((const char *)m + MODEL_REAL_OUTPUTS[i]);
+        if (!isfinite(value)) {
+            for (j = 0; MODEL_VARIABLES[j].offset != MODEL_REAL_OUTPUTS[i]; j++) {
             }
+            model_error(env, "Output %s = %g is not finite: the motion or energy overflows "
+                        "(check the inputs, start values and parameters).",
+                        MODEL_VARIABLES[j].name, value);
+            return 1;
         }
     }
     return 0;

@@ -158,6 +158,10 @@ class Declaration:
     @property
     def real_inputs(self) -> list:
         return [s for s in self.scalars if s.causality == "input" and s.base_type == "Real"]
+
+    @property
+    def real_outputs(self) -> list:
+        return [s for s in self.scalars if s.causality == "output" and s.base_type == "Real"]
     enumerations: dict
     scalars: list
     fields: list          # (c_type, field declarator, comment) of the ModelData struct
@@ -580,6 +584,7 @@ def model_data_h(d: Declaration) -> str:
            f"#define NZ {d.nz}",
            f"#define NZ_DECLARED {d.nz_declared}",
            f"#define N_REAL_INPUTS {len(d.real_inputs)}",
+           f"#define N_REAL_OUTPUTS {len(d.real_outputs)}",
            f"#define N_VARIABLES {len(d.scalars)}", ""]
     for e in d.enumerations.values():
         lits = ", ".join(f"{e.short}_{lit} = {i}" for i, (lit, _) in enumerate(e.items, start=1))
@@ -609,6 +614,8 @@ def model_data_c(d: Declaration) -> str:
                    f"{int(s.derivative_of is not None)}}},")
     out += ["};", "", "const size_t MODEL_REAL_INPUTS[N_REAL_INPUTS > 0 ? N_REAL_INPUTS : 1] = {"]
     out += [f"    offsetof(ModelData, {s.field})," for s in d.real_inputs] or ["    0"]
+    out += ["};", "", "const size_t MODEL_REAL_OUTPUTS[N_REAL_OUTPUTS > 0 ? N_REAL_OUTPUTS : 1] = {"]
+    out += [f"    offsetof(ModelData, {s.field})," for s in d.real_outputs] or ["    0"]
     out += ["};", "", "void model_set_start_values(ModelData *m)", "{",
             "    memset(m, 0, sizeof(*m));"]
     for s in d.scalars:

@@ -106,14 +106,14 @@ static DriveEquation drive_equation(const ModelData *m, const WgMesh *mesh)
     return e;
 }
 
-/* Every output and derivative, from the sun mesh torque x that solves the equation. */
-static int drive_outputs(ModelEnv *env, ModelData *m, const WgMesh *mesh, int thermal, double x)
+/* Every output and derivative, from the gear at the sun mesh torque that solves the
+ * equation. */
+static int drive_outputs(ModelEnv *env, ModelData *m, const WgMesh *mesh, int thermal,
+                         const WgGear *gear)
 {
     const double R = mesh->R_WG, w_P = R * m->w_S;
-    WgGear gear;
-    m->last_root = x;
-    wg_gear_from_mesh_torque(mesh, m->w_S, x, &gear);
-    store_linear(m, thermal, m, &gear, mesh);
+    m->last_root = gear->tau_Sm;
+    store_linear(m, thermal, m, gear, mesh);
     m->w_P = w_P;
     m->phi_P = R * (m->phi_S - m->phi_S_start);
     m->E_kin = 0.5 * (m->J_S * m->w_S * m->w_S + m->J_P * w_P * w_P);
@@ -126,6 +126,7 @@ static int evaluate(ModelEnv *env, ModelData *m, int warm)
     const WgParameters g = WG_PARAMETERS_OF(m);
     const WgMesh mesh = wg_mesh(&g, m->T);
     DriveEquation e = drive_equation(m, &mesh);
+    WgGear gear;
     double x;
 
     /* start: the lossless solution (f = 1) of the same state and inputs, or in a trial
@@ -136,7 +137,8 @@ static int evaluate(ModelEnv *env, ModelData *m, int warm)
                     "tau_worm = %g N.m, tau_sun = %g N.m.", m->w_S, m->tau_worm, m->tau_sun);
         return 1;
     }
-    return drive_outputs(env, m, &mesh, wg_thermal(&g), x);
+    wg_gear_from_mesh_torque(&mesh, m->w_S, x, &gear);
+    return drive_outputs(env, m, &mesh, wg_thermal(&g), &gear);
 }
 
 int model_evaluate(ModelEnv *env, ModelData *m)
@@ -212,6 +214,7 @@ int model_exact_step(ModelEnv *env, ModelData *m, double h)
     const double l1 = (F - 1.0) * p1 + 2.0 * mu * w0, l2 = (F - 1.0) * p2 + mu;
     double phi1, phi2, psi, d1, int_d, int_d2, x_start[NX];
     DriveEquation e;
+    WgGear gear;
 
     if (wg_thermal(&g) || !wg_mesh_same_limit(&mesh, p0, p0)) return 0;
     wg_linear_ode_integrals(lambda * h, &phi1, &phi2, &psi);
@@ -235,8 +238,11 @@ int model_exact_step(ModelEnv *env, ModelData *m, double h)
     /* T and E_heat do not move without the thermal model; on the branch the equation is
      * linear, its root b/(J_S*F + J_P*R^2) */
     e = drive_equation(m, &mesh);
-    if (drive_outputs(env, m, &mesh, 0, e.b / (m->J_S * F + JR2)) == 0 && m->f_mesh == F) return 1;
-    /* not on the branch after all (round-off at its edge) or no solution: leave m as it was */
+    wg_gear_with_factor(&mesh, m->w_S, e.b / (m->J_S * F + JR2), F, &gear);
+    if (wg_mesh_same_limit(&mesh, p0, gear.p) && drive_outputs(env, m, &mesh, 0, &gear) == 0) {
+        return 1;
+    }
+    /* not on the branch after all (round-off at its edge) or an overflow: m as it was */
     model_set_states(m, x_start);
     model_evaluate(env, m);
     return 0;
