@@ -904,6 +904,7 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
         T_table={253.15, 293.15, 373.15, 393.15, 413.15, 433.15, 453.15, 473.15},
         eta_WG_table={0.8, 0.9, 0.92, 0.92, 0.92, 0.92, 0.92, 0.92},
         eta_GW_table={0.6, 0.75, 0.8, 0.8, 0.8, 0.8, 0.8, 0.8}, nTable=3);
+      extends BaseClasses.NativeSolverParameters;
       input Types.AngularVelocity w_P "Worm speed relative to the carrier";
       input Types.AngularVelocity w_C "Carrier speed";
       input Types.Torque tau_S "Torque acting on the gear at the sun flange";
@@ -937,7 +938,7 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
       connect(carrierSpeed.flange, gear.carrier) annotation (Line(points={{-30,0},{-10,0}}));
       connect(sunTorque.flange, gear.sun) annotation (Line(points={{30,0},{10,0}}));
       // the native FMU's DefaultExperiment, so that an exported twin declares the same
-      annotation (experiment(StartTime=0, StopTime=1, Interval=0.001, Tolerance=1e-8),
+      annotation (experiment(StartTime=0, StopTime=1, Interval=0.001, Tolerance=1e-10),
         Documentation(info="<html><p>Interface twin of the FMU
 <code>SunPlanetWormGear</code>. The temperature tables hold 8 points of which the first
 <code>nTable</code> are used.</p></html>"));
@@ -948,6 +949,7 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
         T_table={253.15, 293.15, 373.15, 393.15, 413.15, 433.15, 453.15, 473.15},
         eta_WG_table={0.8, 0.9, 0.92, 0.92, 0.92, 0.92, 0.92, 0.92},
         eta_GW_table={0.6, 0.75, 0.8, 0.8, 0.8, 0.8, 0.8, 0.8}, nTable=3);
+      extends BaseClasses.NativeSolverParameters;
       parameter Types.Inertia J_P = 0.001 "Worm inertia (J_P > 0)" annotation (Dialog(group="Bench"));
       parameter Types.Inertia J_S = 0.5 "Sun (output shaft) inertia (J_S > 0)" annotation (Dialog(group="Bench"));
       parameter Types.Angle phi_S_start = 0 "Initial sun angle" annotation (Dialog(group="Initialization"));
@@ -1006,7 +1008,7 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
       connect(gear.sun, sunInertia.flange_a) annotation (Line(points={{10,0},{30,0}}));
       connect(sunTorque.flange, sunInertia.flange_b) annotation (Line(points={{60,0},{50,0}}));
       // the native FMU's DefaultExperiment, so that an exported twin declares the same
-      annotation (experiment(StartTime=0, StopTime=1, Interval=0.01, Tolerance=1e-8),
+      annotation (experiment(StartTime=0, StopTime=1, Interval=0.01, Tolerance=1e-10),
         Documentation(info="<html><p>Interface twin of the FMU <code>WormDrive</code>.</p></html>"));
     end WormDrive;
 
@@ -1015,6 +1017,7 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
         T_table={253.15, 293.15, 373.15, 393.15, 413.15, 433.15, 453.15, 473.15},
         eta_WG_table={0.8, 0.9, 0.92, 0.92, 0.92, 0.92, 0.92, 0.92},
         eta_GW_table={0.6, 0.75, 0.8, 0.8, 0.8, 0.8, 0.8, 0.8}, nTable=3);
+      extends BaseClasses.NativeSolverParameters;
       parameter Types.CaseDrive caseDrive = Types.CaseDrive.Torque "How the differential case is driven"
         annotation (Dialog(group="Bench"));
       parameter Types.Inertia J_C = 0.05 "Case inertia, ring gear included (J_C > 0; torque drive)" annotation (Dialog(group="Bench"));
@@ -1110,7 +1113,7 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
       connect(differential.right, rightAxle.flange_a) annotation (Line(points={{10,0},{30,0}}));
       connect(rightLoad.flange, rightAxle.flange_b) annotation (Line(points={{70,0},{50,0}}));
       // the native FMU's DefaultExperiment, so that an exported twin declares the same
-      annotation (experiment(StartTime=0, StopTime=1, Interval=0.01, Tolerance=1e-8),
+      annotation (experiment(StartTime=0, StopTime=1, Interval=0.01, Tolerance=1e-10),
         Documentation(info="<html><p>Interface twin of the FMU <code>TorsenT1</code>.
 In speed drive the case follows <code>w_case</code> and uses <code>a_case</code> as its
 derivative; <code>tau_case_drive</code> is then <code>J_C*a_case</code> plus the reaction of
@@ -1118,6 +1121,15 @@ the gears.</p></html>"));
     end TorsenT1;
     package BaseClasses "The gear and the differential as the twins use them: no structural parameter"
       extends WormGear.Icons.InterfacesPackage;
+
+      partial model NativeSolverParameters "The co-simulation integrator's parameter of the native FMUs"
+        parameter Integer fixedSteps(min=0, max=10000) = 0 "Co-Simulation integrator of the native FMU: 0 = adaptive and error-controlled, N = N fixed steps per communication step (real time); an exported twin integrates with its exporting tool's solver instead"
+          annotation (Dialog(tab="Native FMU"));
+        annotation (Documentation(info="<html><p>The native FMUs have one parameter that belongs to
+their co-simulation integrator, not to the physics: <code>fixedSteps</code>. The twins declare it so
+that their interface is that of the FMUs; in a Modelica simulation, or in an FMU exported from a
+twin, it has no effect.</p></html>"));
+      end NativeSolverParameters;
 
       model SunPlanetWormGear "The gear with a temperature state for every friction model and the heat flow an input"
         extends WormGear.Interfaces.PartialSunPlanetWormGear;

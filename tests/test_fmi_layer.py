@@ -59,10 +59,11 @@ STEP = 1e-3
 
 # Layout of a serialized state (fmi2_layer.c): a 48-byte header, the instantiation token,
 # then the instance values, which begin with mode, dirty, params_valid, reserved (4 x int32)
-# and time, last_successful_time, h_hint (3 x double), followed by ModelData.
+# and time, last_successful_time, h_hint, tolerance (4 x double), followed by ModelData.
 SERIAL_HEADER = 48
 VALUES_TIME = 16
-VALUES_DATA = 40
+VALUES_TOLERANCE = 40
+VALUES_DATA = 48
 
 
 # ------------------------------------------------------------------------------ helpers
@@ -981,6 +982,8 @@ def test_bad_serialized_buffers_are_errors(native):
             "no mode": (_patched(blob, values, struct.pack("<I", 0)), "instance state"),
             "time": (_patched(blob, values + VALUES_TIME, struct.pack("<d", math.nan)),
                      "time is not finite"),
+            "tolerance": (_patched(blob, values + VALUES_TOLERANCE, struct.pack("<d", -1.0)),
+                          "tolerance is out of range"),
             "variable": (_patched(blob, values + VALUES_DATA, struct.pack("<d", math.inf)),
                          "non-finite variable value"),
             "garbage": (bytes(random.Random(1).randrange(256) for _ in range(len(blob))),
@@ -1033,7 +1036,8 @@ def test_logging_categories(native):
     model = native
     declared = {c.name for c in model.md.logCategories}
     assert declared == {"logEvents", "logStatusWarning", "logStatusDiscard",
-                        "logStatusError", "logStatusFatal", "logFmiCalls", "logAll"}
+                        "logStatusError", "logStatusFatal", "logFmiCalls", "logStatistics",
+                        "logAll"}
     with Inst(model) as quiet:
         quiet.start(SCENARIO[model.name])
         cs_trajectory(quiet, 0.0, 3)
@@ -1058,7 +1062,8 @@ def test_logging_categories(native):
         assert "logEvents" in cats and cats <= declared
         assert all(r[0] == OK for r in loud.log.records)
         # loggingOn alone: events, not a trace of every call (a host asks for logFmiCalls)
-        assert "logFmiCalls" not in cats and len(loud.log.records) < 20
+        assert "logFmiCalls" not in cats and "logStatistics" not in cats
+        assert len(loud.log.records) < 20
     with Inst(model) as some:
         some.fmu.setDebugLogging(True, ["logEvents"])
         some.start(SCENARIO[model.name])
@@ -1092,10 +1097,10 @@ PROBE_DATA_H = r"""
 #define NZ 0
 #define NZ_DECLARED 0
 #define N_REAL_INPUTS 1
-#define N_VARIABLES 18
+#define N_VARIABLES 19
 typedef struct {
     double u; double k; int mode; double limit; int flag; int count; double c2;
-    double x[4]; double y; double der_x[4]; double pi; int n_eval;
+    double x[4]; double y; double der_x[4]; double pi; int n_eval; int fixedSteps;
 } ModelData;
 #endif
 """.replace("%GUID%", PROBE_GUID)
@@ -1123,6 +1128,7 @@ const VariableInfo MODEL_VARIABLES[N_VARIABLES] = {
     {"der(x[4])", 15, VT_REAL, CA_LOCAL, VA_CONTINUOUS, AT(der_x[3]), 0, 1},
     {"pi", 16, VT_REAL, CA_OUTPUT, VA_CONSTANT, AT(pi), 0, 0},
     {"n_eval", 17, VT_INTEGER, CA_OUTPUT, VA_DISCRETE, AT(n_eval), 0, 0},
+    {"fixedSteps", 18, VT_INTEGER, CA_PARAMETER, VA_FIXED, AT(fixedSteps), 0, 0},
 };
 const size_t MODEL_REAL_INPUTS[N_REAL_INPUTS] = { AT(u) };
 void model_set_start_values(ModelData *m)
@@ -1214,7 +1220,8 @@ PROBE_ALL_C = '#include "model_data.c"\n#include "model.c"\n' \
               '#include "cosim_solver.c"\n#include "fmi2_layer.c"\n'
 
 PROBE_VR = {"u": 0, "k": 1, "mode": 2, "limit": 3, "flag": 4, "count": 5, "c2": 6,
-            "x": [7, 8, 9, 10], "y": 11, "der": [12, 13, 14, 15], "pi": 16, "n_eval": 17}
+            "x": [7, 8, 9, 10], "y": 11, "der": [12, 13, 14, 15], "pi": 16, "n_eval": 17,
+            "fixedSteps": 18}
 
 
 @pytest.fixture(scope="session")

@@ -11,6 +11,7 @@ import tomllib
 import numpy as np
 import pytest
 
+from wormgear import fmubuild
 from wormgear import modelica as wm
 from wormgear import oracle
 
@@ -29,6 +30,8 @@ def declaration(name: str) -> dict:
         enums += inc_decl.get("enumeration", [])
     variables += decl.get("variable", [])
     enums += decl.get("enumeration", [])
+    # the FMI layer's parameters, which every FMU has after the model's own
+    variables += tomllib.loads((MODELS_DIR / fmubuild.LAYER_PARAMETERS).read_text())["variable"]
     overrides = decl.get("start_overrides", {})
     for v in variables:
         if v["name"] in overrides:

@@ -9,7 +9,10 @@
  *                   model_set_start_values() and the state accessors below
  * and the hand-written fmu/models/<Name>/model.c implements validate, initialize, evaluate.
  *
- * ModelData holds values only (no pointers), so an FMU state is a plain copy of it.
+ * ModelData holds values only (no pointers), so an FMU state is a plain copy of it. Besides
+ * the model's own fields it has those of the FMI layer's parameters, declared once for every
+ * model in fmu/models/solver_parameters.toml:
+ *   int fixedSteps   0: the adaptive co-simulation integrator; N >= 1: N fixed steps
  */
 #ifndef WORMGEAR_MODEL_H
 #define WORMGEAR_MODEL_H

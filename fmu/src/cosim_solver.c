@@ -87,11 +87,13 @@ static int cosim_all_finite(const double v[], int n, int *bad)
  * so the state a step ends in, and the next step, depend on the states and inputs only. */
 enum { EVAL_TRIAL = 0, EVAL_COLD = 1 };
 
-static int cosim_eval(ModelEnv *env, ModelData *m, const double y[], double dy[], int cold)
+static int cosim_eval(ModelEnv *env, ModelData *m, CosimWork *w, const double y[], double dy[],
+                      int cold)
 {
     /* finite derivatives can still carry a state past DBL_MAX */
     if (!cosim_all_finite(y, NX, NULL)) return STEP_NOT_FINITE;
     model_set_states(m, y);
+    w->n_evaluations++;
     if ((cold ? model_evaluate(env, m) : model_evaluate_trial(env, m)) != 0) return STEP_MODEL_FAILED;
     model_get_derivatives(m, dy);
     return cosim_all_finite(dy, NX, NULL) ? STEP_OK : STEP_NOT_FINITE;
@@ -99,7 +101,7 @@ static int cosim_eval(ModelEnv *env, ModelData *m, const double y[], double dy[]
 
 static double cosim_scale(const CosimWork *w, int i, double a, double b)
 {
-    return COSIM_ATOL * w->nominal[i] + COSIM_RTOL * fmax(fabs(a), fabs(b));
+    return w->atol * w->nominal[i] + w->rtol * fmax(fabs(a), fabs(b));
 }
 
 /* Max-norm of v scaled by the tolerances at y0 and y1; NaN if not computable. */
@@ -127,7 +129,7 @@ static int dp5_step(ModelEnv *env, ModelData *m, double h, CosimWork *w, double 
             for (j = 0; j < s; j++) acc += cosim_a[s][j] * w->k[j][i];
             y[i] = w->y0[i] + h * acc;
         }
-        r = cosim_eval(env, m, y, w->k[s], s == 6 ? EVAL_COLD : EVAL_TRIAL);
+        r = cosim_eval(env, m, w, y, w->k[s], s == 6 ? EVAL_COLD : EVAL_TRIAL);
         if (r != STEP_OK) return r;
     }
     for (i = 0; i < NX; i++) {
@@ -163,11 +165,11 @@ static int cosim_jacobian(ModelEnv *env, ModelData *m, CosimWork *w)
     for (j = 0; j < NX; j++) {
         double delta = sqrt(DBL_EPSILON) * fmax(fabs(w->y0[j]), w->nominal[j]);
         y[j] = w->y0[j] + delta;
-        r = cosim_eval(env, m, y, f, EVAL_TRIAL);
+        r = cosim_eval(env, m, w, y, f, EVAL_TRIAL);
         if (r != STEP_OK) {               /* the other side may be inside the domain */
             delta = -delta;
             y[j] = w->y0[j] + delta;
-            r = cosim_eval(env, m, y, f, EVAL_TRIAL);
+            r = cosim_eval(env, m, w, y, f, EVAL_TRIAL);
             if (r != STEP_OK) return r;
         }
         delta = y[j] - w->y0[j];          /* the increment actually represented */
@@ -233,7 +235,7 @@ static int sdirk_step(ModelEnv *env, ModelData *m, double h, CosimWork *w, doubl
                       int *slow)
 {
     /* Newton is converged well below the tolerance (as in Hairer's RADAU5) */
-    const double newton_tol = fmax(10.0 * DBL_EPSILON / COSIM_RTOL, fmin(0.03, sqrt(COSIM_RTOL)));
+    const double newton_tol = fmax(10.0 * DBL_EPSILON / w->rtol, fmin(0.03, sqrt(w->rtol)));
     const double hg = h * SDIRK_GAMMA;
     double base[NX], y[NX], f[NX], dy[NX], e[NX];
     int s, j, i, it, r;
@@ -251,7 +253,7 @@ static int sdirk_step(ModelEnv *env, ModelData *m, double h, CosimWork *w, doubl
         }
         for (it = 0; it < COSIM_NEWTON_MAX && !converged; it++) {
             double norm = 0.0;
-            r = cosim_eval(env, m, y, f, EVAL_TRIAL);
+            r = cosim_eval(env, m, w, y, f, EVAL_TRIAL);
             if (r != STEP_OK) return r;
             for (i = 0; i < NX; i++) dy[i] = base[i] + hg * f[i] - y[i];
             cosim_solve(w, dy);
@@ -275,7 +277,7 @@ static int sdirk_step(ModelEnv *env, ModelData *m, double h, CosimWork *w, doubl
         for (i = 0; i < NX; i++) w->stage[s][i] = (y[i] - base[i]) / hg;
     }
     memcpy(w->y1, y, sizeof(y));
-    r = cosim_eval(env, m, w->y1, w->k[6], EVAL_COLD);
+    r = cosim_eval(env, m, w, w->y1, w->k[6], EVAL_COLD);
     if (r != STEP_OK) return r;
     /* the embedded estimate, filtered by (I - h*gamma*J)^-1 so that stiff components do
      * not inflate it (Shampine) */
@@ -349,11 +351,102 @@ static int cosim_locate(ModelEnv *env, ModelData *m, int implicit, double t, dou
     return STEP_OK;
 }
 
+/* ------------------------------------------------------------------ the real-time method */
+
+/* ROS2 (Verwer, Spee, Blom and Hundsdorfer 1999): two-stage Rosenbrock, order 2 for any
+ * matrix in place of the Jacobian, L-stable with the exact one. */
+#define ROS2_GAMMA (1.0 + 0.70710678118654752440)
+
+/* The exact Jacobian of the derivatives with respect to the states at the point m is
+ * evaluated at (NX directional derivatives, inputs held). */
+static int cosim_exact_jacobian(ModelEnv *env, const ModelData *m, CosimWork *w)
+{
+    double unit[NX], column[NX];
+    int i, j;
+    for (j = 0; j < NX; j++) {
+        for (i = 0; i < NX; i++) unit[i] = (i == j) ? 1.0 : 0.0;
+        memset(&w->seed, 0, sizeof(w->seed));
+        model_set_states(&w->seed, unit);
+        w->n_tangents++;
+        if (model_tangent(env, m, &w->seed) != 0) return STEP_MODEL_FAILED;
+        model_get_derivatives(&w->seed, column);
+        for (i = 0; i < NX; i++) w->jac[i][j] = column[i];
+    }
+    return cosim_all_finite(&w->jac[0][0], NX * NX, NULL) ? STEP_OK : STEP_NOT_FINITE;
+}
+
+/* fixed_steps equal steps of ROS2 over span, from the evaluated point m (states y0,
+ * derivatives k[0], indicators z0). The Jacobian is taken at the start and after each mode
+ * change. A mode change shows as an indicator domain change over an internal step: the
+ * modes are updated at its end, without locating the change inside it. */
+static CosimResult cosim_fixed(ModelEnv *env, ModelData *m, double t0, double span,
+                               int fixed_steps, CosimWork *w, CosimReport *report,
+                               int *consistent)
+{
+    const double h = span / fixed_steps;
+    int n, i, r = STEP_OK, need_jacobian = 1;
+    report->h_last = h;
+    for (n = 0; n < fixed_steps; n++) {
+        double k1[NX], k2[NX];
+        if (need_jacobian) {
+            r = cosim_exact_jacobian(env, m, w);
+            if (r != STEP_OK) break;
+            if (cosim_factor(w, ROS2_GAMMA * h) != 0) {
+                r = STEP_NOT_FINITE;
+                break;
+            }
+            need_jacobian = 0;
+        }
+        memcpy(k1, w->k[0], sizeof(k1));
+        cosim_solve(w, k1);
+        for (i = 0; i < NX; i++) w->ys[i] = w->y0[i] + h * k1[i];
+        r = cosim_eval(env, m, w, w->ys, k2, EVAL_TRIAL);
+        if (r != STEP_OK) break;
+        for (i = 0; i < NX; i++) k2[i] -= 2.0 * k1[i];
+        cosim_solve(w, k2);
+        for (i = 0; i < NX; i++) w->y1[i] = w->y0[i] + h * (1.5 * k1[i] + 0.5 * k2[i]);
+        r = cosim_eval(env, m, w, w->y1, w->k[6], EVAL_COLD);
+        if (r != STEP_OK) break;
+        report->n_accepted++;
+        report->t_reached = (n + 1 == fixed_steps) ? t0 + span : t0 + (n + 1) * h;
+        memcpy(w->y0, w->y1, sizeof(w->y0));
+        memcpy(w->k[0], w->k[6], sizeof(w->k[0]));
+        if (NZ > 0) {
+            model_event_indicators(m, w->z1);
+            if (cosim_domain_changed(w->z0, w->z1)) {
+                const int changed = model_event_update(env, m);
+                report->n_events++;
+                if (changed < 0) {
+                    *consistent = 0;
+                    return COSIM_MODEL_FAILED;
+                }
+                if (changed) {
+                    w->n_evaluations++;
+                    if (model_evaluate(env, m) != 0) {
+                        *consistent = 0;
+                        return COSIM_MODEL_FAILED;
+                    }
+                    model_get_states(m, w->y0);
+                    model_get_derivatives(m, w->k[0]);
+                    need_jacobian = 1;
+                }
+                model_event_indicators(m, w->z1);
+            }
+            memcpy(w->z0, w->z1, sizeof(w->z0));
+        }
+    }
+    if (r == STEP_OK) return COSIM_OK;
+    /* back to the last completed internal step, evaluated there */
+    model_set_states(m, w->y0);
+    *consistent = (model_evaluate(env, m) == 0);
+    return r == STEP_MODEL_FAILED ? COSIM_MODEL_FAILED : COSIM_DIVERGED;
+}
+
 /* ------------------------------------------------------------------ the integrator */
 
-CosimResult cosim_integrate(ModelEnv *env, ModelData *m, double t0, double span,
-                            double *h_hint, int *stiff, CosimWork *w, CosimReport *report,
-                            int *consistent)
+static CosimResult cosim_run(ModelEnv *env, ModelData *m, double t0, double span,
+                             const CosimConfig *config, double *h_hint, int *stiff,
+                             CosimWork *w, CosimReport *report, int *consistent)
 {
     /* tau: the time elapsed in this call. The model is autonomous over the step, so the
      * states are integrated in tau, whose resolution is the span's, not the absolute time's:
@@ -400,7 +493,7 @@ CosimResult cosim_integrate(ModelEnv *env, ModelData *m, double t0, double span,
          * span^2/2*|f'|, is far below an ulp of the states); the step proposal is kept for
          * the steps that follow */
         for (i = 0; i < NX; i++) w->y1[i] = w->y0[i] + span * w->k[0][i];
-        if (cosim_eval(env, m, w->y1, w->k[6], EVAL_COLD) == STEP_OK) {
+        if (cosim_eval(env, m, w, w->y1, w->k[6], EVAL_COLD) == STEP_OK) {
             report->n_accepted = 1;
             report->t_reached = t0 + span;
             report->h_last = span;
@@ -421,6 +514,10 @@ CosimResult cosim_integrate(ModelEnv *env, ModelData *m, double t0, double span,
             *consistent = 0;
             return COSIM_MODEL_FAILED;
         }
+    }
+
+    if (config->fixed_steps > 0) {
+        return cosim_fixed(env, m, t0, span, config->fixed_steps, w, report, consistent);
     }
 
     h = (isfinite(*h_hint) && *h_hint > 0.0 && *h_hint < span) ? *h_hint : span;
@@ -559,5 +656,19 @@ CosimResult cosim_integrate(ModelEnv *env, ModelData *m, double t0, double span,
     *stiff = implicit;
     model_set_states(m, w->y0);
     *consistent = (model_evaluate(env, m) == 0);
+    return result;
+}
+
+CosimResult cosim_integrate(ModelEnv *env, ModelData *m, double t0, double span,
+                            const CosimConfig *config, double *h_hint, int *stiff, CosimWork *w,
+                            CosimReport *report, int *consistent)
+{
+    CosimResult result;
+    w->rtol = w->atol = config->tolerance;
+    w->n_evaluations = 0;
+    w->n_tangents = 0;
+    result = cosim_run(env, m, t0, span, config, h_hint, stiff, w, report, consistent);
+    report->n_evaluations = w->n_evaluations;
+    report->n_tangents = w->n_tangents;
     return result;
 }

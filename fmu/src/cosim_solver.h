@@ -10,7 +10,12 @@
  *    detects stiffness (its step is held by stability, h*|lambda| > 3.25, for 15 steps in
  *    a row) and hands over; the implicit one hands back once h*|J| < 2 for 20 steps;
  *  - state events of hybrid models (NZ > 0): located by bisection on the step size to
- *    1e-12 relative time, then model_event_update switches the modes.
+ *    1e-12 relative time, then model_event_update switches the modes;
+ *  - for real-time use, a fixed number of steps of a linearly implicit method instead
+ *    (ROS2: two-stage Rosenbrock, order 2, L-stable, with the exact Jacobian from
+ *    model_tangent): no error control, no iteration, no event location (a mode change is
+ *    taken at the end of the internal step in which it shows), so the work of a
+ *    communication step is fixed in advance (COSIM_FIXED_EVALUATIONS).
  *
  * Private to fmu/src: used by fmi2_layer.c only. Depends on the model contract (model.h)
  * and on nothing else, so it can be read and tested on its own.
@@ -20,9 +25,21 @@
 
 #include "model.h"
 
-/* Tolerances of the error control: |error_i| <= ATOL*nominal_i + RTOL*|x_i|. */
-#define COSIM_RTOL 1.0e-10
-#define COSIM_ATOL 1.0e-10
+/* Tolerance of the error control, |error_i| <= tol*(nominal_i + |x_i|): the host's
+ * (fmi2SetupExperiment, fmi3EnterInitializationMode), this one when it gives none. */
+#define COSIM_DEFAULT_TOLERANCE 1.0e-10
+/* The range accepted from a host: tighter than the floor is not reachable in double
+ * precision (it is raised to the floor), 1 and above is no tolerance. */
+#define COSIM_TOLERANCE_FLOOR 1.0e-14
+#define COSIM_TOLERANCE_MAX 1.0
+
+/* Largest fixed internal step count of the real-time method (parameter fixedSteps). */
+#define COSIM_FIXED_STEPS_MAX 10000
+
+/* The model evaluations (model_evaluate and its trial form) of one communication step in
+ * the real-time method: per internal step 2 (a stage and the end point) and, at a mode
+ * change, 1 more; plus NX directional derivatives (model_tangent) for its Jacobian. */
+#define COSIM_FIXED_EVALUATIONS(steps) (3L * (steps))
 
 /* Upper bound on internal steps (accepted + rejected) within one communication step. */
 #define COSIM_MAX_STEPS 1000000L
@@ -35,11 +52,22 @@ typedef enum {
     COSIM_MODEL_FAILED,    /* model_evaluate failed and a smaller step did not help */
     COSIM_STEP_UNDERFLOW,  /* the step size fell below what the time resolution allows */
     COSIM_TOO_MANY_STEPS,  /* COSIM_MAX_STEPS internal steps without reaching t_end */
-    COSIM_NOT_FINITE       /* derivatives not finite at the start point */
+    COSIM_NOT_FINITE,      /* derivatives not finite at the start point */
+    COSIM_DIVERGED         /* the real-time method gave states or a Jacobian not finite */
 } CosimResult;
+
+/* How the integrator runs; set by the FMI layer from the host's settings. */
+typedef struct {
+    double tolerance;     /* relative and (times the nominal) absolute error tolerance */
+    int fixed_steps;      /* 0: adaptive, error-controlled; N >= 1: N steps of ROS2 */
+} CosimConfig;
 
 /* Scratch memory of one instance (values only; not part of an FMU state). */
 typedef struct {
+    double rtol, atol;    /* of the current call */
+    long n_evaluations;   /* counters of the current call */
+    long n_tangents;
+    ModelData seed;       /* direction of a model_tangent call */
     double k[7][NX];      /* explicit stages; k[0] at the step start, k[6] at its end */
     double y0[NX];        /* states at the start of the current internal step */
     double y1[NX];        /* solution of the current internal step */
@@ -60,6 +88,8 @@ typedef struct {
     long n_accepted;
     long n_rejected;
     long n_events;        /* state events handled */
+    long n_evaluations;   /* model evaluations (model_evaluate and the trial form) */
+    long n_tangents;      /* directional derivatives (model_tangent) for Jacobians */
     int bad_state;        /* COSIM_NOT_FINITE: index of the offending derivative */
 } CosimReport;
 
@@ -72,13 +102,15 @@ typedef struct {
  * evaluated there. On failure m holds the states at report->t_reached, evaluated there when possible
  * (then *consistent is set to 1, else 0).
  *
+ * config: the tolerance and the method (fixed_steps > 0: the real-time method, which
+ * ignores the tolerance, *h_hint and *stiff).
  * *h_hint: on entry the step size proposed by the previous call (<= 0: none, the first
  * trial is the whole interval); on return the proposal for the next call.
  * *stiff: on entry the method to start with (0 explicit, 1 implicit); on return the one
  * in use at the end. Both belong to the FMU state, so a step depends on nothing else.
  */
 CosimResult cosim_integrate(ModelEnv *env, ModelData *m, double t0, double span,
-                            double *h_hint, int *stiff, CosimWork *w, CosimReport *report,
-                            int *consistent);
+                            const CosimConfig *config, double *h_hint, int *stiff, CosimWork *w,
+                            CosimReport *report, int *consistent);
 
 #endif

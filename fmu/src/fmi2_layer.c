@@ -89,19 +89,20 @@ enum { WGL_FOR_BOTH, WGL_FOR_ME, WGL_FOR_CS };
 
 enum {
     WGL_LOG_EVENTS, WGL_LOG_WARNING, WGL_LOG_DISCARD, WGL_LOG_ERROR, WGL_LOG_FATAL, WGL_LOG_CALLS,
-    WGL_LOG_ALL,
+    WGL_LOG_STATISTICS, WGL_LOG_ALL,
     WGL_N_CATEGORIES
 };
 
 static const char *const wgl_category_names[WGL_N_CATEGORIES] = {
     "logEvents", "logStatusWarning", "logStatusDiscard", "logStatusError", "logStatusFatal",
-    "logFmiCalls", "logAll"
+    "logFmiCalls", "logStatistics", "logAll"
 };
 
 #define WGL_ALL_CATEGORIES ((1u << WGL_N_CATEGORIES) - 1u)
-/* what loggingOn = true at instantiation enables: events and statuses, not the call trace
- * (a host asks for that by name, logFmiCalls, or with logAll) */
-#define WGL_DEFAULT_CATEGORIES (WGL_ALL_CATEGORIES & ~((1u << WGL_LOG_CALLS) | (1u << WGL_LOG_ALL)))
+/* what loggingOn = true at instantiation enables: events and statuses, not the per-call
+ * messages (a host asks for those by name, logFmiCalls and logStatistics, or with logAll) */
+#define WGL_DEFAULT_CATEGORIES (WGL_ALL_CATEGORIES & ~((1u << WGL_LOG_CALLS) \
+                                | (1u << WGL_LOG_STATISTICS) | (1u << WGL_LOG_ALL)))
 #define WGL_MSG_LEN 1024
 
 /* ------------------------------------------------------------------------------------ */
@@ -110,7 +111,7 @@ static const char *const wgl_category_names[WGL_N_CATEGORIES] = {
 
 #define WGL_INSTANCE_MAGIC 0x57474931u   /* "WGI1" */
 #define WGL_STATE_MAGIC    0x57475331u   /* "WGS1" */
-#define WGL_SERIAL_VERSION 3u
+#define WGL_SERIAL_VERSION 4u
 
 /* The value part of an instance: everything that determines its future, and nothing else.
  * An FMU state is a copy of exactly this. */
@@ -124,6 +125,7 @@ typedef struct {
     double time;
     double last_successful_time;  /* Co-Simulation: end of the last completed step */
     double h_hint;                /* Co-Simulation: the integrator's next step proposal */
+    double tolerance;             /* Co-Simulation: the integrator's error tolerance */
     ModelData data;
     /* Model Exchange: the Real inputs when the current integrator step began, and whether
      * the integrator's evaluations within it saw them change (a host that sets inputs
@@ -144,6 +146,10 @@ struct ModelEnv {
     char captured_msg[WGL_MSG_LEN];
     WglValues v;
     CosimWork work;
+    /* Co-Simulation work statistics (logStatistics), since instantiation or reset */
+    long stat_steps;
+    long stat_max_evaluations;    /* the most model evaluations one fmi2DoStep took */
+    double stat_max_evaluations_time;
 };
 
 /* An FMU state handed to the host. */
@@ -322,6 +328,10 @@ static void wgl_reset_values(ModelEnv *inst)
 {
     memset(&inst->v, 0, sizeof(inst->v));
     model_set_start_values(&inst->v.data);
+    inst->v.tolerance = COSIM_DEFAULT_TOLERANCE;
+    inst->stat_steps = 0;
+    inst->stat_max_evaluations = 0;
+    inst->stat_max_evaluations_time = 0.0;
     inst->v.mode = WGL_INSTANTIATED;
     inst->v.dirty = 1;
     inst->v.params_valid = 0;
@@ -368,12 +378,26 @@ static void wgl_begin_integrator_step(WglValues *v)
     v->inputs_varied = 0;
 }
 
+/* The parameters: the model's, and the one of the co-simulation integrator. */
+static int wgl_validate(ModelEnv *inst)
+{
+    int bad = model_validate(inst, &inst->v.data);
+    const int steps = inst->v.data.fixedSteps;
+    if (!(steps >= 0 && steps <= COSIM_FIXED_STEPS_MAX)) {
+        model_error(inst, "Parameter fixedSteps = %d is out of range: 0 (the adaptive, "
+                    "error-controlled integrator) or 1 to %d (internal steps per communication "
+                    "step of the fixed-step real-time method).", steps, COSIM_FIXED_STEPS_MAX);
+        bad++;
+    }
+    return bad;
+}
+
 /* Bring every output, local and derivative up to date (lazy evaluation). The model is
  * never evaluated with parameters that have not passed model_validate. */
 static fmi2Status wgl_update(ModelEnv *inst, const char *fn)
 {
     if (!inst->v.params_valid) {
-        if (model_validate(inst, &inst->v.data) != 0) {
+        if (wgl_validate(inst) != 0) {
             return wgl_model_failed(inst, fn, "invalid parameter values (see above)");
         }
         inst->v.params_valid = 1;
@@ -617,7 +641,7 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nC
         if (found < 0) {
             return wgl_error(inst, "fmi2SetDebugLogging: unknown log category '%s' (known: "
                              "logEvents, logStatusWarning, logStatusDiscard, logStatusError, "
-                             "logStatusFatal, logFmiCalls, logAll).", categories[i]);
+                             "logStatusFatal, logFmiCalls, logStatistics, logAll).", categories[i]);
         }
         {
             unsigned int bits = (found == WGL_LOG_ALL) ? WGL_ALL_CATEGORIES : (1u << found);
@@ -728,8 +752,17 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined,
                          "startTime = %g.", stopTime, startTime);
     }
     if (toleranceDefined) {
-        wgl_log(inst, fmi2OK, WGL_LOG_EVENTS, "fmi2SetupExperiment: tolerance %g noted; the "
-                "co-simulation integrator always uses rtol = %g.", tolerance, COSIM_RTOL);
+        if (!(tolerance >= 0.0 && tolerance < COSIM_TOLERANCE_MAX)) {
+            return wgl_error(inst, "fmi2SetupExperiment: tolerance = %g is out of range: it "
+                             "must be >= 0 and < %g (a relative tolerance).", tolerance,
+                             COSIM_TOLERANCE_MAX);
+        }
+        inst->v.tolerance = fmax(tolerance, COSIM_TOLERANCE_FLOOR);
+        if (inst->type == fmi2CoSimulation) {
+            wgl_log(inst, fmi2OK, WGL_LOG_EVENTS, "fmi2SetupExperiment: the co-simulation "
+                    "integrator uses the tolerance %g%s.", inst->v.tolerance,
+                    tolerance < COSIM_TOLERANCE_FLOOR ? " (the least it can reach)" : "");
+        }
     }
     inst->v.time = startTime;
     inst->v.last_successful_time = startTime;
@@ -750,7 +783,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c)
 {
     static const char fn[] = "fmi2ExitInitializationMode";
     WGL_BEGIN(fn, WGL_INITIALIZATION, WGL_FOR_BOTH);
-    if (model_validate(inst, &inst->v.data) != 0) {
+    if (wgl_validate(inst) != 0) {
         inst->v.params_valid = 0;
         return wgl_model_failed(inst, fn, "invalid parameter values (see above)");
     }
@@ -775,6 +808,13 @@ fmi2Status fmi2Terminate(fmi2Component c)
     WGL_BEGIN("fmi2Terminate", WGL_MASK_TERMINATE, WGL_FOR_BOTH);
     inst->v.mode = WGL_TERMINATED;
     wgl_log(inst, fmi2OK, WGL_LOG_EVENTS, "Terminated at t = %.17g.", inst->v.time);
+    if (inst->type == fmi2CoSimulation) {
+        wgl_log(inst, fmi2OK, WGL_LOG_STATISTICS, "fmi2Terminate: %ld communication steps; the "
+                "most model evaluations in one step: %ld (the step from t = %.17g); method: %s.",
+                inst->stat_steps, inst->stat_max_evaluations, inst->stat_max_evaluations_time,
+                inst->v.data.fixedSteps > 0 ? "fixed-step ROS2 (fixedSteps)"
+                                            : "adaptive, error-controlled");
+    }
     return fmi2OK;
 }
 
@@ -1027,6 +1067,9 @@ static const char *wgl_values_problem(const ModelEnv *inst, const WglValues *v)
         return "its time is not finite";
     }
     if (v->stiff != 0 && v->stiff != 1) return "its integrator method is invalid";
+    if (!(v->tolerance >= COSIM_TOLERANCE_FLOOR && v->tolerance < COSIM_TOLERANCE_MAX)) {
+        return "its integrator tolerance is out of range";
+    }
     if ((v->inputs_varied != 0 && v->inputs_varied != 1)
         || (v->restart_due != 0 && v->restart_due != 1)) {
         return "its step-event flags are invalid";
@@ -1443,6 +1486,25 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
     }
 }
 
+/* The work of one fmi2DoStep, for logStatistics: per step when the category is enabled,
+ * and the largest over the run at fmi2Terminate. */
+static void wgl_step_statistics(ModelEnv *inst, const char *fn, double tc,
+                                const CosimReport *report, int begin_evaluations)
+{
+    const long evaluations = report->n_evaluations + begin_evaluations;
+    inst->stat_steps++;
+    if (evaluations > inst->stat_max_evaluations) {
+        inst->stat_max_evaluations = evaluations;
+        inst->stat_max_evaluations_time = tc;
+    }
+    if (wgl_logs(inst, fmi2OK, WGL_LOG_STATISTICS)) {
+        wgl_log(inst, fmi2OK, WGL_LOG_STATISTICS, "%s at t = %.17g: %ld model evaluations, "
+                "%ld directional derivatives; %ld internal steps (%ld rejected), %ld events.",
+                fn, tc, evaluations, report->n_tangents, report->n_accepted,
+                report->n_rejected, report->n_events);
+    }
+}
+
 /* Largest accepted mismatch between currentCommunicationPoint and the FMU's time. */
 static double wgl_time_tolerance(double t)
 {
@@ -1459,7 +1521,8 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
     fmi2Status status;
     CosimResult result;
     CosimReport report;
-    int consistent;
+    CosimConfig config;
+    int consistent, begin_evaluations = 0;
     (void)noSetFMUStatePriorToCurrentPoint;
     {
         WGL_BEGIN(fn, WGL_STEP_COMPLETE, WGL_FOR_CS);
@@ -1479,6 +1542,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
         if (!isfinite(t_end)) {
             return wgl_error(inst, "%s: t + h = %g + %g overflows.", fn, tc, h);
         }
+        begin_evaluations = inst->v.dirty;   /* new inputs: wgl_update evaluates once */
         status = wgl_update(inst, fn);   /* validates the parameters if they changed */
         if (status != fmi2OK) return status;
         /* the inputs of this step may change what the step follows and the modes (an
@@ -1489,6 +1553,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
             if (changed < 0) return wgl_model_failed(inst, fn, "the modes could not be updated");
             if (followed || changed) {
                 inst->v.dirty = 1;
+                begin_evaluations++;
                 status = wgl_update(inst, fn);
                 if (status != fmi2OK) return status;
             }
@@ -1496,9 +1561,12 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
 
         inst->capture = 1;
         inst->captured = 0;
-        result = cosim_integrate(inst, &inst->v.data, tc, h, &inst->v.h_hint,
+        config.tolerance = inst->v.tolerance;
+        config.fixed_steps = inst->v.data.fixedSteps;
+        result = cosim_integrate(inst, &inst->v.data, tc, h, &config, &inst->v.h_hint,
                                  &inst->v.stiff, &inst->work, &report, &consistent);
         inst->capture = 0;
+        wgl_step_statistics(inst, fn, tc, &report, begin_evaluations);
 
         inst->v.time = (result == COSIM_OK) ? t_end : report.t_reached;
         inst->v.last_successful_time = inst->v.time;
@@ -1531,6 +1599,12 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
                     "t = %.17g; stopped at t = %.17g (last step %g). Use shorter "
                     "communication steps.", fn, report.n_accepted + report.n_rejected, t_end,
                     report.t_reached, report.h_last);
+            break;
+        case COSIM_DIVERGED:
+            wgl_log(inst, fmi2Discard, WGL_LOG_DISCARD, "%s: the fixed-step method (fixedSteps = "
+                    "%d, internal step %g) gave states that are not finite at t = %.17g; use "
+                    "more fixed steps or the adaptive integrator (fixedSteps = 0).", fn,
+                    inst->v.data.fixedSteps, report.h_last, report.t_reached);
             break;
         default:
             wgl_log(inst, fmi2Discard, WGL_LOG_DISCARD, "%s: the internal step size fell to %g "

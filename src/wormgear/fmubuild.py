@@ -58,6 +58,8 @@ MODEL_NAMES = ("SunPlanetWormGear", "WormDrive", "TorsenT1")
 # Order of inclusion into the single translation unit all.c.
 LAYER_SOURCES = ("wormgear_physics.c", "cosim_solver.c", "fmi2_layer.c")
 HEADERS = ("model.h", "wormgear_physics.h")
+# Parameters every FMU has for its FMI layer (fmu/models/, after the model's variables).
+LAYER_PARAMETERS = "solver_parameters.toml"
 LOG_CATEGORIES = (
     ("logEvents", "Log events"),
     ("logStatusWarning", "Log messages with status fmi2Warning"),
@@ -65,6 +67,8 @@ LOG_CATEGORIES = (
     ("logStatusError", "Log messages with status fmi2Error"),
     ("logStatusFatal", "Log messages with status fmi2Fatal"),
     ("logFmiCalls", "Trace every FMI call and the values it sets (not enabled by loggingOn alone)"),
+    ("logStatistics", "Co-Simulation: the work of every step (model evaluations, internal "
+                      "steps, events), and the largest at termination (not enabled by loggingOn alone)"),
     ("logAll", "Log all messages"),
 )
 
@@ -200,6 +204,9 @@ def _expand_declaration(name: str, models_dir: Path = MODELS_DIR) -> Declaration
         raw_vars += part.get("variable", [])
     raw_enums += top.get("enumeration", [])
     raw_vars += top.get("variable", [])
+    # the co-simulation integrator's parameters, the FMI layer's own: last, so that they
+    # leave the value references of the model's variables as they were
+    raw_vars += _read_toml(models_dir / LAYER_PARAMETERS).get("variable", [])
     internals += top.get("internal", [])
     overrides = dict(top.get("start_overrides", {}))
 
