@@ -353,13 +353,16 @@ static int cosim_locate(ModelEnv *env, ModelData *m, int implicit, double t, dou
 
 /* ------------------------------------------------------------------ the real-time method */
 
-/* ROS2 (Verwer, Spee, Blom and Hundsdorfer 1999): two-stage Rosenbrock, order 2 for any
- * matrix in place of the Jacobian, L-stable with the exact one. */
-#define ROS2_GAMMA (1.0 + 0.70710678118654752440)
+/* Alexander's SDIRK2: two stages, order 2, L-stable and stiffly accurate (the second stage
+ * is the solution). Each stage is solved by Newton's method with the exact Jacobian, at
+ * most COSIM_FIXED_NEWTON updates: it evaluates the derivatives at the end of the step, so
+ * it takes a stiff band of the mesh law (a start from rest at a small p_th) in one step,
+ * where a linearly implicit method would stay inside the band. */
+#define SDIRK2_GAMMA (1.0 - 0.70710678118654752440)
 
 /* The exact Jacobian of the derivatives with respect to the states at the point m is
- * evaluated at (NX directional derivatives, inputs held). */
-static int cosim_exact_jacobian(ModelEnv *env, const ModelData *m, CosimWork *w)
+ * evaluated at (NX directional derivatives, inputs held), factored as I - c*J. */
+static int cosim_exact_jacobian(ModelEnv *env, const ModelData *m, CosimWork *w, double c)
 {
     double unit[NX], column[NX];
     int i, j;
@@ -372,39 +375,66 @@ static int cosim_exact_jacobian(ModelEnv *env, const ModelData *m, CosimWork *w)
         model_get_derivatives(&w->seed, column);
         for (i = 0; i < NX; i++) w->jac[i][j] = column[i];
     }
-    return cosim_all_finite(&w->jac[0][0], NX * NX, NULL) ? STEP_OK : STEP_NOT_FINITE;
+    if (!cosim_all_finite(&w->jac[0][0], NX * NX, NULL)) return STEP_NOT_FINITE;
+    return cosim_factor(w, c) == 0 ? STEP_OK : STEP_NOT_FINITE;
 }
 
-/* fixed_steps equal steps of ROS2 over span, from the evaluated point m (states y0,
- * derivatives k[0], indicators z0). The Jacobian is taken at the start and after each mode
- * change. A mode change shows as an indicator domain change over an internal step: the
- * modes are updated at its end, without locating the change inside it. */
+/* One implicit stage Y = base + c*f(Y) from the guess in y; on return y holds Y and f the
+ * stage derivative (Y - base)/c. The Jacobian factors in w are those at the point m is
+ * evaluated at on entry (*fresh) or older; they are renewed at each further update. */
+static int cosim_fixed_stage(ModelEnv *env, ModelData *m, CosimWork *w, const double base[],
+                             double c, double y[], double f[], int *fresh)
+{
+    double r[NX];
+    int it, i, status;
+    for (it = 0;; it++) {
+        double norm = 0.0;
+        status = cosim_eval(env, m, w, y, f, EVAL_TRIAL);
+        if (status != STEP_OK) return status;
+        for (i = 0; i < NX; i++) {
+            r[i] = base[i] + c * f[i] - y[i];
+            norm = fmax(norm, fabs(r[i]) / cosim_scale(w, i, base[i], y[i]));
+        }
+        if (!isfinite(norm)) return STEP_NOT_FINITE;
+        if (norm <= 1.0 || it == COSIM_FIXED_NEWTON) break;
+        if (!*fresh) {
+            status = cosim_exact_jacobian(env, m, w, c);
+            if (status != STEP_OK) return status;
+        }
+        *fresh = 0;
+        cosim_solve(w, r);
+        for (i = 0; i < NX; i++) y[i] += r[i];
+    }
+    for (i = 0; i < NX; i++) f[i] = (y[i] - base[i]) / c;
+    return STEP_OK;
+}
+
+/* fixed_steps equal SDIRK2 steps over span, from the evaluated point m (states y0,
+ * derivatives k[0], indicators z0). A mode change shows as an indicator domain change over
+ * an internal step: the modes are updated at its end, without locating the change. */
 static CosimResult cosim_fixed(ModelEnv *env, ModelData *m, double t0, double span,
                                int fixed_steps, CosimWork *w, CosimReport *report,
                                int *consistent)
 {
-    const double h = span / fixed_steps;
-    int n, i, r = STEP_OK, need_jacobian = 1;
+    const double h = span / fixed_steps, c = SDIRK2_GAMMA * h;
+    int n, i, r = STEP_OK;
     report->h_last = h;
     for (n = 0; n < fixed_steps; n++) {
-        double k1[NX], k2[NX];
-        if (need_jacobian) {
-            r = cosim_exact_jacobian(env, m, w);
-            if (r != STEP_OK) break;
-            if (cosim_factor(w, ROS2_GAMMA * h) != 0) {
-                r = STEP_NOT_FINITE;
-                break;
-            }
-            need_jacobian = 0;
-        }
-        memcpy(k1, w->k[0], sizeof(k1));
-        cosim_solve(w, k1);
-        for (i = 0; i < NX; i++) w->ys[i] = w->y0[i] + h * k1[i];
-        r = cosim_eval(env, m, w, w->ys, k2, EVAL_TRIAL);
+        double base[NX], f1[NX], f2[NX];
+        int fresh = 1;
+        r = cosim_exact_jacobian(env, m, w, c);
         if (r != STEP_OK) break;
-        for (i = 0; i < NX; i++) k2[i] -= 2.0 * k1[i];
-        cosim_solve(w, k2);
-        for (i = 0; i < NX; i++) w->y1[i] = w->y0[i] + h * (1.5 * k1[i] + 0.5 * k2[i]);
+        /* stage 1 from the explicit guess, stage 2 from stage 1's extrapolation */
+        for (i = 0; i < NX; i++) w->ys[i] = w->y0[i] + c * w->k[0][i];
+        r = cosim_fixed_stage(env, m, w, w->y0, c, w->ys, f1, &fresh);
+        if (r != STEP_OK) break;
+        for (i = 0; i < NX; i++) {
+            base[i] = w->y0[i] + (1.0 - SDIRK2_GAMMA) * h * f1[i];
+            w->y1[i] = base[i] + c * f1[i];
+        }
+        fresh = 1;   /* its first update with the Jacobian stage 1 ended with */
+        r = cosim_fixed_stage(env, m, w, base, c, w->y1, f2, &fresh);
+        if (r != STEP_OK) break;
         r = cosim_eval(env, m, w, w->y1, w->k[6], EVAL_COLD);
         if (r != STEP_OK) break;
         report->n_accepted++;
@@ -428,7 +458,6 @@ static CosimResult cosim_fixed(ModelEnv *env, ModelData *m, double t0, double sp
                     }
                     model_get_states(m, w->y0);
                     model_get_derivatives(m, w->k[0]);
-                    need_jacobian = 1;
                 }
                 model_event_indicators(m, w->z1);
             }

@@ -11,11 +11,12 @@
  *    a row) and hands over; the implicit one hands back once h*|J| < 2 for 20 steps;
  *  - state events of hybrid models (NZ > 0): located by bisection on the step size to
  *    1e-12 relative time, then model_event_update switches the modes;
- *  - for real-time use, a fixed number of steps of a linearly implicit method instead
- *    (ROS2: two-stage Rosenbrock, order 2, L-stable, with the exact Jacobian from
- *    model_tangent): no error control, no iteration, no event location (a mode change is
- *    taken at the end of the internal step in which it shows), so the work of a
- *    communication step is fixed in advance (COSIM_FIXED_EVALUATIONS).
+ *  - for real-time use, a fixed number of steps of SDIRK2 instead (Alexander's two-stage
+ *    method: order 2, L-stable), its stages solved by Newton's method with the exact
+ *    Jacobian (model_tangent) and at most COSIM_FIXED_NEWTON updates: no error control, no
+ *    rejected step, no event location (a mode change is taken at the end of the internal
+ *    step in which it shows), so the work of a step has a bound known in advance
+ *    (COSIM_FIXED_EVALUATIONS).
  *
  * Private to fmu/src: used by fmi2_layer.c only. Depends on the model contract (model.h)
  * and on nothing else, so it can be read and tested on its own.
@@ -36,10 +37,15 @@
 /* Largest fixed internal step count of the real-time method (parameter fixedSteps). */
 #define COSIM_FIXED_STEPS_MAX 10000
 
-/* The model evaluations (model_evaluate and its trial form) of one communication step in
- * the real-time method: per internal step 2 (a stage and the end point) and, at a mode
- * change, 1 more; plus NX directional derivatives (model_tangent) for its Jacobian. */
-#define COSIM_FIXED_EVALUATIONS(steps) (3L * (steps))
+/* Newton updates per stage of the real-time method, at most. */
+#define COSIM_FIXED_NEWTON 3
+
+/* The most model evaluations (model_evaluate and its trial form) of one communication
+ * step in the real-time method: per internal step COSIM_FIXED_NEWTON + 1 per stage, 1 at
+ * its end and 1 at a mode change; and the most Jacobians (NX directional derivatives each):
+ * per internal step one at its start and one per further Newton update of each stage. */
+#define COSIM_FIXED_EVALUATIONS(steps) ((2L * (COSIM_FIXED_NEWTON + 1) + 2) * (steps))
+#define COSIM_FIXED_JACOBIANS(steps) ((2L * COSIM_FIXED_NEWTON - 1) * (steps))
 
 /* Upper bound on internal steps (accepted + rejected) within one communication step. */
 #define COSIM_MAX_STEPS 1000000L
@@ -59,7 +65,7 @@ typedef enum {
 /* How the integrator runs; set by the FMI layer from the host's settings. */
 typedef struct {
     double tolerance;     /* relative and (times the nominal) absolute error tolerance */
-    int fixed_steps;      /* 0: adaptive, error-controlled; N >= 1: N steps of ROS2 */
+    int fixed_steps;      /* 0: adaptive, error-controlled; N >= 1: N steps of SDIRK2 */
 } CosimConfig;
 
 /* Scratch memory of one instance (values only; not part of an FMU state). */

@@ -812,7 +812,7 @@ fmi2Status fmi2Terminate(fmi2Component c)
         wgl_log(inst, fmi2OK, WGL_LOG_STATISTICS, "fmi2Terminate: %ld communication steps; the "
                 "most model evaluations in one step: %ld (the step from t = %.17g); method: %s.",
                 inst->stat_steps, inst->stat_max_evaluations, inst->stat_max_evaluations_time,
-                inst->v.data.fixedSteps > 0 ? "fixed-step ROS2 (fixedSteps)"
+                inst->v.data.fixedSteps > 0 ? "fixed-step SDIRK2 (fixedSteps)"
                                             : "adaptive, error-controlled");
     }
     return fmi2OK;
