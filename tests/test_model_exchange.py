@@ -59,13 +59,13 @@ def deviation(me, cs, states) -> float:
                / max(1.0, np.abs(cs[n]).max()) for n in states)
 
 
-@pytest.mark.parametrize("tolerance", ["declared", 1e-10])
+@pytest.mark.parametrize("tolerance", ["declared", 1e-8])
 @pytest.mark.parametrize("version", VERSIONS)
 @pytest.mark.parametrize("name", SCENARIOS)
 def test_plain_fmpy_model_exchange_runs_every_scenario_as_co_simulation(
         fmu2_paths, request, name, version, tolerance):
     """Plain fmpy.simulate_fmu in ME, the inputs as the scenario gives them (ramps
-    included), at the declared tolerance and at 1e-10: it finishes, and its states agree
+    included), at the declared tolerance (1e-10) and at 1e-8: it finishes, and its states agree
     with CS at the scenario step or at a 100x finer one within 1e-4."""
     s, sv, sig, states = prepared(fmu2_paths[sc.load_scenario(name).fmu], name)
     path = paths_of(version, fmu2_paths, request)[s.fmu]
