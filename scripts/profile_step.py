@@ -1,8 +1,10 @@
 """Instruction profile (callgrind) of one FMU's co-simulation step loop from C, as
 scripts/bench.py takes it for the gear: set inputs, fmi2DoStep, get all outputs, with the
-inputs and parameters of bench.STEP_SPECS (optionally overridden).
+inputs and parameters of bench.STEP_SPECS (optionally overridden). With --floor, the loop
+of its physics floor (fmu/bench/bench_floor.c) instead. Instruction counts do not depend on
+the load of the machine, so they compare builds where timings are noisy.
 
-  python scripts/profile_step.py NAME [--fmu-dir DIR] [--param name=value ...]
+  python scripts/profile_step.py NAME [--floor] [--fmu-dir DIR] [--param name=value ...]
 """
 import argparse
 import shutil
@@ -24,6 +26,7 @@ def main(argv=None) -> int:
     parser.add_argument("--param", action="append", default=[], help="name=value")
     parser.add_argument("--steps", type=int, default=20000)
     parser.add_argument("--top", type=int, default=15)
+    parser.add_argument("--floor", action="store_true", help="profile the physics floor")
     args = parser.parse_args(argv)
     if not shutil.which("valgrind") or not shutil.which("callgrind_annotate"):
         print("valgrind (callgrind) is not installed", file=sys.stderr)
@@ -43,9 +46,11 @@ def main(argv=None) -> int:
         params[key] = float(value)
     out = work / "callgrind.out"
     looped = args.steps + args.steps // 10 + 1   # the measured loop and its warm-up
+    driver = ([str(exe[args.name])] if args.floor
+              else [str(exe["fmu"]), "step", str(m.dir), args.name])
     subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}",
-                    "--toggle-collect=bench_step_loop*", str(exe["fmu"]), "step", str(m.dir),
-                    args.name, *m.value_args(params), *bench.step_inputs_args(spec),
+                    "--toggle-collect=" + ("floor_loop*" if args.floor else "bench_step_loop*"),
+                    *driver, *m.value_args(params), *bench.step_inputs_args(spec),
                     *sum((["-o", y] for y in m.outputs), []), "-h", repr(bench.STEP_H),
                     "-n", str(args.steps), "-r", "1"], check=True, capture_output=True)
     text = subprocess.run(["callgrind_annotate", "--inclusive=no", str(out)],

@@ -201,7 +201,7 @@ def random_case(rng) -> dict:
 def assert_agrees(x, ref, x0):
     for i, name in enumerate(STATES):
         scale = max(abs(ref[i]), abs(ref[i] - x0[i]), 1e-3 * NOMINAL[name])
-        assert abs(x[i] - ref[i]) <= 1e-11 * scale, \
+        assert abs(x[i] - ref[i]) <= 1e-12 * scale, \
             f"{name}: exact {x[i]!r}, reference {ref[i]!r} (start {x0[i]!r})"
 
 
@@ -272,23 +272,24 @@ def test_exact_step_declines_outside_its_regime(drive, what):
 
 
 def test_exact_step_declines_a_dip_through_the_band(drive):
-    """Both ends saturated on the same side, the band crossed twice in between (p is a
-    quadratic in the speed, zero at w_S = 0 and where the mesh torque is zero): the
-    interior extremum decides. Found by search over a speed reversal under viscous loss."""
+    """Both ends saturated on the same branch, the band crossed twice in between: p is a
+    quadratic in the speed, zero at w_S = 0 and at the speed w_x where the mesh torque
+    vanishes. Here the sun, pulled forward from a backward start, passes 0 and w_x = 8 on
+    its way to about 11 rad/s (worm drive at both ends, the sun driving in between): the
+    interior extremum decides."""
     found = 0
-    for w0 in np.linspace(-40.0, -2.0, 39):
+    for w0 in np.linspace(-20.0, -2.0, 10):
         case = dict(eta_WG=0.8, eta_GW=0.6, p_th=0.01, mu_WC=0.0, mu_SC=2.0, J_S=1.0,
-                    tau_worm=0.0, tau_sun=20.0, w_S_start=float(w0))
-        d = Drive(drive, case)
-        x0 = d.states()
-        p0 = d.get("p_mesh")
-        for h in (0.5, 1.0, 2.0, 4.0):
-            ref, powers = d.reference(x0, h, samples=400)
+                    J_P=0.001, ratio=25.0, tau_worm=0.1, tau_sun=20.0, w_S_start=float(w0))
+        for h in (2.0, 3.0, 4.0, 6.0):
+            d = Drive(drive, case)
+            x0 = d.states()
+            _, powers = d.reference(x0, h, samples=200)
             d = Drive(drive, case)
             u = 4.0 * powers / case["p_th"]
-            same_side_ends = abs(u[0]) >= 2 * SATURATED_U and abs(u[-1]) >= 2 * SATURATED_U \
-                and np.sign(u[0]) == np.sign(u[-1]) == np.sign(p0)
-            if same_side_ends and np.any(np.abs(u) < SATURATED_U):
+            ends_on_one_branch = min(abs(u[0]), abs(u[-1])) >= 2 * SATURATED_U \
+                and np.sign(u[0]) == np.sign(u[-1])
+            if ends_on_one_branch and np.any(np.abs(u) < SATURATED_U):
                 assert d.exact(h) == (0, True), (w0, h)
                 found += 1
-    assert found > 0
+    assert found >= 5, found

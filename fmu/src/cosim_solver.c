@@ -490,7 +490,9 @@ static CosimResult cosim_run(ModelEnv *env, ModelData *m, double t0, double span
     report->t_reached = t0;
     report->bad_state = -1;
     *consistent = 1;
-    if (model_exact_step(env, m, span)) {   /* a closed form, where the model has one */
+    /* a closed form, where the model has one (the real-time method keeps its N steps) */
+    if (config->fixed_steps == 0 && model_exact_step(env, m, span)) {
+        w->n_evaluations++;                  /* its end point, evaluated in closed form */
         report->n_accepted = 1;
         report->t_reached = t0 + span;
         report->h_last = span;
