@@ -671,6 +671,27 @@ def callgrind_calls(path: Path) -> dict:
     return calls
 
 
+def callgrind_self_costs(out: Path, looped: int) -> tuple:
+    """(total instructions, rows of function, share and instructions per loop pass, largest
+    first) of a callgrind output file."""
+    text = subprocess.run(["callgrind_annotate", "--inclusive=no", str(out)], capture_output=True,
+                          text=True).stdout
+    total, rows = None, []
+    for line in text.splitlines():
+        parts = line.split()
+        if not parts or not parts[0][0].isdigit():
+            continue
+        count = int(parts[0].replace(",", ""))
+        if "PROGRAM TOTALS" in line:
+            total = count
+            continue
+        where = line.split(")", 1)[-1].strip() if "(" in parts[1] else " ".join(parts[1:])
+        func = where.split(" [", 1)[0].split(":", 1)[-1]
+        if total:
+            rows.append(dict(function=func, share=count / total, per_step=count / looped))
+    return total, rows
+
+
 def profile_gear_step(exe: dict, models: dict, work: Path) -> dict | None:
     """Deterministic instruction profile (callgrind) of the gear's CS step loop: only the
     loop is collected (set inputs, fmi2DoStep, get outputs), with everything it calls."""
@@ -690,21 +711,7 @@ def profile_gear_step(exe: dict, models: dict, work: Path) -> dict | None:
     log("profile: callgrind on the gear's CS step")
     if subprocess.run(cmd, capture_output=True, text=True).returncode != 0:
         return None
-    text = subprocess.run(["callgrind_annotate", "--inclusive=no", str(out)], capture_output=True,
-                          text=True).stdout
-    total, rows = None, []
-    for line in text.splitlines():
-        parts = line.split()
-        if not parts or not parts[0][0].isdigit():
-            continue
-        count = int(parts[0].replace(",", ""))
-        if "PROGRAM TOTALS" in line:
-            total = count
-            continue
-        where = line.split(")", 1)[-1].strip() if "(" in parts[1] else " ".join(parts[1:])
-        func = where.split(" [", 1)[0].split(":", 1)[-1]
-        if total:
-            rows.append(dict(function=func, share=count / total, per_step=count / looped))
+    total, rows = callgrind_self_costs(out, looped)
     if not rows:
         return None
     calls = callgrind_calls(out)

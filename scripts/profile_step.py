@@ -53,23 +53,10 @@ def main(argv=None) -> int:
                     *driver, *m.value_args(params), *bench.step_inputs_args(spec),
                     *sum((["-o", y] for y in m.outputs), []), "-h", repr(bench.STEP_H),
                     "-n", str(args.steps), "-r", "1"], check=True, capture_output=True)
-    text = subprocess.run(["callgrind_annotate", "--inclusive=no", str(out)],
-                          capture_output=True, text=True, check=True).stdout
-    total = None
-    shown = 0
-    for line in text.splitlines():
-        parts = line.split()
-        if not parts or not parts[0][0].isdigit():
-            continue
-        count = int(parts[0].replace(",", ""))
-        if "PROGRAM TOTALS" in line:
-            total = count
-            print(f"{total / looped:.0f} instructions per step")
-            continue
-        if total and shown < args.top:
-            func = line.split(")", 1)[-1].strip() if "(" in parts[1] else " ".join(parts[1:])
-            print(f"{count / total * 100:5.1f} % {count / looped:7.0f}  {func.split(' [', 1)[0]}")
-            shown += 1
+    total, rows = bench.callgrind_self_costs(out, looped)
+    print(f"{total / looped:.0f} instructions per step")
+    for row in rows[:args.top]:
+        print(f"{row['share'] * 100:5.1f} % {row['per_step']:7.0f}  {row['function']}")
     calls = bench.callgrind_calls(out)
     print(f"model_evaluate calls per step: {calls.get('model_evaluate', 0) / looped:.2f}")
     shutil.rmtree(work, ignore_errors=True)
