@@ -25,7 +25,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 sys.path.insert(0, str(ROOT / "scripts"))
-import bench  # noqa: E402  (the scenarios and the oracle runs of the main benchmark)
+from wgbench import scenarios as bench_scenarios, stiff as bench_stiff  # noqa: E402
 from wormgear import fmubuild  # noqa: E402
 
 STEP = 0.01
@@ -65,11 +65,11 @@ def deviation(result, reference: dict, outputs: list) -> float:
 
 def cases():
     """(title, FMU, parameters, inputs, compared outputs, reference or None for native ME)."""
-    for sc in bench.SCENARIOS:
-        ref = bench.oracle_run(sc, 1.0, sc.oracle_dt / 2)
+    for sc in bench_scenarios.SCENARIOS:
+        ref = bench_scenarios.oracle_run(sc, 1.0, sc.oracle_dt / 2)
         yield sc.title, sc.fmu, sc.params, sc.inputs, sc.compare, \
             {k: v[:101] for k, v in ref.items()}
-    for case in bench.STIFF_CASES:
+    for case in bench_stiff.STIFF_CASES:
         yield case.title, case.fmu, case.params, case.inputs, case.compare, None
 
 

@@ -140,9 +140,16 @@ static inline int fmu_host_value_reference(const char *unzipped_dir, const char 
     }
     fclose(f);
     text[size] = '\0';
-    snprintf(needle, sizeof(needle), "name=\"%s\" valueReference=\"", name);
-    hit = strstr(text, needle);
-    if (hit) *vr = (fmi2ValueReference)strtoul(hit + strlen(needle), NULL, 10);
+    /* the attribute may follow on the next line (as other tools write it) */
+    snprintf(needle, sizeof(needle), "name=\"%s\"", name);
+    for (hit = strstr(text, needle); hit; hit = strstr(hit + 1, needle)) {
+        const char *end = strchr(hit, '>'), *ref = strstr(hit, "valueReference=\"");
+        if (hit > text && (hit[-1] == ' ' || hit[-1] == '\n' || hit[-1] == '\t')
+            && ref && (!end || ref < end)) {
+            *vr = (fmi2ValueReference)strtoul(ref + strlen("valueReference=\""), NULL, 10);
+            break;
+        }
+    }
     free(text);
     return hit ? 0 : 1;
 }
