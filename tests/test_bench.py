@@ -26,7 +26,7 @@ def bench(tmp_path_factory):
                         "--out", str(md), "--json", str(js)],
                        capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stdout + r.stderr
-    return md.read_text(), json.loads(js.read_text()), r.stdout
+    return md.read_text(), json.loads(js.read_text()), r.stdout, out
 
 
 def positive(x) -> bool:
@@ -34,16 +34,17 @@ def positive(x) -> bool:
 
 
 def test_table_is_printed_and_written(bench):
-    text, _, stdout = bench
+    text, _, stdout, _ = bench
     assert text.strip() in stdout
     assert text.count("\n| ") > 30  # one table, many rows
     for heading in ("Per step from C", "Per step through fmpy FMU2Slave", "Scenario WormDrive",
-                    "Scenario TorsenT1", "Build and size", "Sweep", "Targets"):
+                    "Scenario TorsenT1", "Build and size", "Sweep", "Step-time distribution",
+                    "Targets"):
         assert f"| **{heading}" in text, heading
 
 
 def test_machine_is_named_without_paths(bench):
-    text, res, _ = bench
+    text, res, _, _ = bench
     machine = res["machine"]
     assert machine["cpu"] and machine["cores"] >= 1 and machine["compiler"]
     assert machine["cpu"] in text and machine["compiler"] in text
@@ -52,7 +53,7 @@ def test_machine_is_named_without_paths(bench):
 
 
 def test_per_step_rows(bench):
-    text, res, _ = bench
+    text, res, _, _ = bench
     for name in MODELS:
         c = res["c_step"][name]
         for kind in ("cs", "me", "floor"):
@@ -67,7 +68,7 @@ def test_per_step_rows(bench):
 
 
 def test_scenario_rows(bench):
-    text, res, _ = bench
+    text, res, _, _ = bench
     for key in ("worm_drive", "torsen"):
         sc = res["scenarios"][key]
         rows = {r["peer"]: r for r in sc["rows"]}
@@ -84,7 +85,7 @@ def test_scenario_rows(bench):
 
 
 def test_build_and_sweep_rows(bench):
-    text, res, _ = bench
+    text, res, _, _ = bench
     b = res["build"]
     assert positive(b["total_s"])
     assert set(b["size_kb"]) == set(MODELS) and all(positive(v) for v in b["size_kb"].values())
@@ -99,13 +100,57 @@ def test_build_and_sweep_rows(bench):
 
 
 def test_targets_rows(bench):
-    text, res, _ = bench
+    text, res, _, _ = bench
     # 8 scenario, build and size targets, 3 of the step cost against the floor, 4 per stiff
-    # case (CS from C, fmpy CS, fmpy ME, fmpy ME with ramped inputs)
-    assert len(res["targets"]) == 8 + 3 + 4 * len(res["stiff"])
+    # case (CS from C, fmpy CS, fmpy ME, fmpy ME with ramped inputs), one per step-time row,
+    # 8 accuracy levels per work-precision scenario
+    assert len(res["targets"]) == (8 + 3 + 4 * len(res["stiff"]) + len(res["latency"]["rows"])
+                                   + 8 * len(res["work_precision"]["scenarios"]))
     for t in res["targets"]:
         assert isinstance(t["met"], bool)
         assert f"| {t['target']} |" in text
+
+
+def test_step_time_rows(bench):
+    """Every regime of issue 20 in every configuration the FMU has, with ordered
+    quantiles of at least the clock's own cost and the allocations counted."""
+    text, res, _, _ = bench
+    lat = res["latency"]
+    regimes = {r["key"] for r in lat["rows"]}
+    assert regimes == {"gear", "torsen_smooth", "torsen_stick_slip", "torsen_self_locking",
+                       "torsen_stiff", "worm_drive", "worm_creep"}
+    assert {r["fmu"] for r in lat["rows"]} == set(MODELS)
+    for r in lat["rows"]:
+        q = [r[k] for k in ("median", "p99", "p99.9", "p99.99", "max")]
+        assert all(positive(x) for x in q) and q == sorted(q), r
+        assert r["steps"] == res["sizes"]["latency_steps"]
+        assert isinstance(r["allocations"], int) and r["allocations"] >= 0
+        assert r["evaluations"] is None or r["evaluations"] >= 1
+        assert f"| {r['title']}, {r['config']} |" in text
+
+
+def test_work_precision_rows(bench):
+    """One scenario per FMU with dynamics plus changing inputs; our CS agrees with its
+    reference, looser settings of the others err more than tight ones, and the plot is
+    written next to the report."""
+    text, res, _, out = bench
+    wp = res["work_precision"]
+    assert set(wp["scenarios"]) == {"worm_startup", "torsen_slip", "torsen_changing"}
+    for key, sc in wp["scenarios"].items():
+        methods = {r["method"] for r in sc["rows"]}
+        assert {"our CS", "our ME + fmpy CVode"} <= methods
+        assert ({"omc Euler", "omc CVODE"} <= methods) == (wp["omc"] is None), wp["omc"]
+        for r in sc["rows"]:
+            assert positive(r["per_sim_s"]) and 0 <= r["error"] < 1.0, (key, r)
+        ours = [r for r in sc["rows"] if r["method"] == "our CS"]
+        assert max(r["error"] for r in ours) < 1e-6, (key, ours)
+        euler = [r for r in sc["rows"] if r["method"] == "omc Euler"]
+        if len(euler) > 1:   # first order: a 10x smaller step errs less
+            assert euler[-1]["error"] < euler[0]["error"]
+        assert f"**{sc['title']}**" in text
+    png = out / "work-precision.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "](work-precision.png)" in text
 
 
 # the Jacobian benchmark (scripts/bench_jacobian.py) is a plain build's: not in the sanitized
