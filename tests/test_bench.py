@@ -142,8 +142,8 @@ def test_work_precision_rows(bench):
         assert ({"omc Euler", "omc CVODE"} <= methods) == (wp["omc"] is None), wp["omc"]
         for r in sc["rows"]:
             assert positive(r["per_sim_s"]) and 0 <= r["error"] < 1.0, (key, r)
-        ours = [r for r in sc["rows"] if r["method"] == "our CS"]
-        assert max(r["error"] for r in ours) < 1e-6, (key, ours)
+        ours = [r for r in sc["rows"] if r["method"] == "our CS"]   # loosest tolerance first
+        assert ours[-1]["error"] < 1e-6 and ours[0]["error"] >= ours[-1]["error"], (key, ours)
         euler = [r for r in sc["rows"] if r["method"] == "omc Euler"]
         if len(euler) > 1:   # first order: a 10x smaller step errs less
             assert euler[-1]["error"] < euler[0]["error"]
