@@ -34,14 +34,15 @@ REGIMES = (
     Regime("torsen_smooth", "TorsenT1", "TorsenT1 default set (smooth law), drive and coast, "
            "split loads", {}, _SPLIT, "w_L"),
     Regime("torsen_stick_slip", "TorsenT1", "TorsenT1 stick/slip (eta_GW 0.15), drive and "
-           "coast", {"eta_GW": 0.15}, _SPLIT, "w_L"),
+           "coast, loads split beyond its bias", {"eta_GW": 0.15},
+           {"tau_case": (0.0, 200.0), "tau_left": (0.0, 0.0), "tau_right": (0.0, -190.0)}, "w_L"),
     Regime("torsen_self_locking", "TorsenT1", "TorsenT1 self-locking (eta_GW -0.1), drive and "
            "coast", {"eta_GW": -0.1}, _SPLIT, "w_L"),
     Regime("torsen_stiff", "TorsenT1", "TorsenT1 p_th 1e-3 W (stiff smooth law), drive and "
            "coast", {"p_th": 1e-3}, _SPLIT, "w_L"),
-    Regime("worm_drive", "WormDrive", "WormDrive drive and back-drive (worm torque 0.2 / 0 "
-           "N.m against 2 N.m on the sun)", _DRIVE,
-           {"tau_worm": (0.1, 0.1), "tau_sun": (-2.0, 0.0)}, "w_S"),
+    Regime("worm_drive", "WormDrive", "WormDrive drive and back-drive (worm torque +-0.2 N.m "
+           "against a load of -+1 N.m on the sun)", _DRIVE,
+           {"tau_worm": (0.0, 0.2), "tau_sun": (0.0, -1.0)}, "w_S"),
     Regime("worm_creep", "WormDrive", "WormDrive self-locking creep (lambda 3 deg, k 0.06, "
            "p_th 1e-3 W), worm torque 1 / 0 N.m against 50 N.m",
            {"frictionParameterization": 1, "alpha": 0.3490658503988659,
