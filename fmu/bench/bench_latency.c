@@ -11,6 +11,10 @@
  * HALF steps and the worst steps (power-flow reversals, mode events) recur. One input
  * period of steps runs untimed first.
  *
+ * Before the FMU, the same number of intervals of a fixed arithmetic loop (about a
+ * microsecond, no memory traffic, no system call) is timed the same way: its quantiles
+ * (noise_median ... noise_max) are what the machine itself adds to a step's tail.
+ *
  * Prints, one "key value" a line: the per-step time quantiles in ns (median, p99, p99.9,
  * p99.99, max, mean), the clock's own cost (median of an empty timed interval), the
  * memory allocations and frees made through the callback functions during the timed
@@ -150,6 +154,32 @@ static double quantile(const double *sorted, long n, double q)
     return sorted[i];
 }
 
+static void print_quantiles(const char *prefix, double *times, long n)
+{
+    qsort(times, (size_t)n, sizeof(double), compare_doubles);
+    printf("%smedian %.1f\n", prefix, quantile(times, n, 0.5));
+    printf("%sp99 %.1f\n", prefix, quantile(times, n, 0.99));
+    printf("%sp99.9 %.1f\n", prefix, quantile(times, n, 0.999));
+    printf("%sp99.99 %.1f\n", prefix, quantile(times, n, 0.9999));
+    printf("%smax %.1f\n", prefix, times[n - 1]);
+}
+
+/* The machine's own tail: fixed work, timed as the steps are. */
+static void noise_floor(double *times, long n)
+{
+    volatile double x = 1.0;
+    long k;
+    int i;
+    for (k = 0; k < n; k++) {
+        const double c0 = bench_clock_ns(CLOCK_THREAD_CPUTIME_ID);
+        double y = x;
+        for (i = 0; i < 400; i++) y = y * 0.9999999 + 1e-9;
+        x = y;
+        times[k] = bench_clock_ns(CLOCK_THREAD_CPUTIME_ID) - c0;
+    }
+    print_quantiles("noise_", times, n);
+}
+
 static void pin_to_one_cpu(void)
 {
 #ifdef __linux__
@@ -204,6 +234,7 @@ int main(int argc, char **argv)
         clock_cost[i] = bench_clock_ns(CLOCK_THREAD_CPUTIME_ID) - c0;
     }
     qsort(clock_cost, 1000, sizeof(double), compare_doubles);
+    noise_floor(times, o.steps);
 
     c = latency_instance(&b, 0);
     warm = 2 * b.half;
@@ -232,13 +263,8 @@ int main(int argc, char **argv)
     if (!isfinite(sink)) bench_die("the output is not finite", o.outputs[0]);
 
     for (k = 0; k < o.steps; k++) sum += times[k];
-    qsort(times, (size_t)o.steps, sizeof(double), compare_doubles);
     printf("steps %ld\n", o.steps);
-    printf("median %.1f\n", quantile(times, o.steps, 0.5));
-    printf("p99 %.1f\n", quantile(times, o.steps, 0.99));
-    printf("p99.9 %.1f\n", quantile(times, o.steps, 0.999));
-    printf("p99.99 %.1f\n", quantile(times, o.steps, 0.9999));
-    printf("max %.1f\n", times[o.steps - 1]);
+    print_quantiles("", times, o.steps);
     printf("mean %.1f\n", sum / (double)o.steps);
     printf("clock %.1f\n", quantile(clock_cost, 1000, 0.5));
     printf("allocations %ld\n", n_allocations);

@@ -42,16 +42,17 @@ class Sizes:
     sweep_reps: int
     latency_steps: int    # timed steps of the step-time distribution (h = 1 ms)
     wp_levels: tuple      # exponents k of the work-precision tolerances and steps 10^-k
-    wp_omc_steps: tuple   # exponents of omc's Euler steps
+    wp_omc_steps: tuple   # exponents of omc's Euler steps (and CVODE's communication steps up to 1e-3)
+    wp_omc_tols: tuple    # exponents of the tolerances of omc's CVODE exports
 
 
 FULL = Sizes(c_steps=10**6, c_reps=5, py_steps=20000, py_reps=5, end_time=1.0, c_runs=21,
              fmpy_runs=5, rumoca_runs=5, oracle_runs=3, builds=3, sweep=(10, 100, 1000),
              sweep_reps=9, latency_steps=200000, wp_levels=(4, 5, 6, 7, 8, 9, 10, 11, 12),
-             wp_omc_steps=(2, 3, 4, 5))
+             wp_omc_steps=(1, 2, 3, 4, 5), wp_omc_tols=(4, 6, 8, 10, 12))
 QUICK = Sizes(c_steps=10**4, c_reps=3, py_steps=300, py_reps=3, end_time=0.1, c_runs=3,
               fmpy_runs=2, rumoca_runs=2, oracle_runs=2, builds=2, sweep=(4, 8, 16),
-              sweep_reps=3, latency_steps=2000, wp_levels=(4, 8), wp_omc_steps=(2, 3))
+              sweep_reps=3, latency_steps=2000, wp_levels=(4, 8), wp_omc_steps=(2, 3), wp_omc_tols=(8,))
 
 def median(values):
     return float(statistics.median(values))

@@ -72,8 +72,9 @@ def latency(exe: dict, models: dict, sizes: Sizes) -> dict:
                                 "-o", regime.output, "-h", repr(LATENCY_H),
                                 "-n", str(sizes.latency_steps)])
             us = {q: values[q] * 1e-3 for q in QUANTILES}
+            noise = {q: values[f"noise_{q}"] * 1e-3 for q in QUANTILES}
             rows.append(dict(key=regime.key, fmu=regime.fmu, title=regime.title, config=config,
-                             **us, clock_us=values["clock"] * 1e-3,
+                             **us, noise=noise, clock_us=values["clock"] * 1e-3,
                              allocations=int(values["allocations"]),
                              evaluations=(int(values["evaluations"])
                                           if values["evaluations"] >= 0 else None),
@@ -94,6 +95,8 @@ def latency_targets(res: dict) -> list:
             why.append(f"p99.99 {r['p99.99']:.0f} us")
         if r["allocations"]:
             why.append(f"{r['allocations']} allocations")
+        if why and r["noise"]["p99.99"] > TARGET_P9999_US / 2:
+            why.append(f"the machine's own p99.99 {r['noise']['p99.99']:.0f} us")
         out.append(dict(
             target=f"{r['title']}, {r['config']}: p99.9 <= {TARGET_TAIL_RATIO:g}x median, "
                    f"p99.99 <= {TARGET_P9999_US:g} us, 0 allocations per step",

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 from .common import STEP_H, median as median_of
-from .workprecision import OMC_CVODE_TOL
 from .scenarios import RUMOCA_CONFIGS, WORM_DRIVE
 
 
@@ -115,7 +114,10 @@ def render(res: dict) -> str:
                 " / ".join(f"{r[q]:.1f}" for q in ("median", "p99", "p99.9", "p99.99", "max"))
                 + " µs", "", fmt_ratio(r["p99.9"] / r["median"]), "",
                 f"{r['allocations']} allocations in the loop; most model evaluations in a step: "
-                + ("not reported" if r["evaluations"] is None else str(r["evaluations"])))
+                + ("not reported" if r["evaluations"] is None else str(r["evaluations"]))
+                + "; machine noise floor " + " / ".join(f"{r['noise'][q]:.1f}" for q in
+                                                         ("median", "p99.9", "p99.99"))
+                + " µs")
     section("Targets")
     for t in res["targets"]:
         row(t["target"], t["value"], "", "", "", "met" if t["met"] else "**missed**")
@@ -138,6 +140,10 @@ def render(res: dict) -> str:
               "back-drive), which is where the costly steps are. Ratio: p99.9 to the median. "
               "Reading the clock costs about "
               f"{median_of([r['clock_us'] for r in lat['rows']]) * 1e3:.0f} ns per step, included. "
+              "The machine noise floor (median / p99.9 / p99.99) times a fixed arithmetic "
+              "loop of about a microsecond the same way, just before each row: a tail the "
+              "loop has too is the machine's (other work on the shared cores, interrupts), "
+              "not the FMU's. "
               "Allocations are counted through the callback functions during the timed loop; "
               "the most model evaluations in one step come from a second, untimed run with the "
               "FMU's logStatistics category on (where it has one)."]
@@ -150,13 +156,18 @@ def render(res: dict) -> str:
               "Host C: fmu/bench/bench_precision.c, instantiation to free, the tolerance passed "
               "through fmi2SetupExperiment; host fmpy: simulate_fmu (its overhead included). "
               "omc's Euler FMU takes one step per communication step; its CVODE FMU integrates "
-              f"at the model's experiment tolerance ({OMC_CVODE_TOL:g}, fixed at export: it "
-              "ignores the tolerance of fmi2SetupExperiment) and is listed by communication step."]
+              "at the model's experiment tolerance (it ignores the one of fmi2SetupExperiment), "
+              "so each CVODE tolerance is an export of a wrapper model with that tolerance, "
+              "run at several communication steps."]
         if wp["omc"]:
             L += ["", f"**No OpenModelica rows: {wp['omc']}.**"]
         L += ["", f"![work-precision]({res.get('plot', 'work-precision.png')})", ""]
         for key, sc in wp["scenarios"].items():
-            L += [f"**{sc['title']}** ({sc['fmu']}; compared: {', '.join(sc['compare'])})", "",
+            check = ("" if not sc["oracle"] else
+                     f"; the numpy oracle (RK4, dt {sc['oracle']['dt']:g}) is "
+                     f"{sc['oracle']['deviation']:.1e} from the reference")
+            L += [f"**{sc['title']}** ({sc['fmu']}; compared: {', '.join(sc['compare'])}{check})",
+                  "",
                   "| Method | Host | Setting | Wall per simulated second | Error |",
                   "|---|---|---|---|---|"]
             for r in sc["rows"]:

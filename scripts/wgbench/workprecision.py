@@ -20,13 +20,12 @@ import numpy as np
 from wormgear import fmubuild
 
 from .common import REPO, ModelInfo, Sizes, deviation, log, run_driver
-from .scenarios import TORSEN, WORM_DRIVE
+from .scenarios import TORSEN, WORM_DRIVE, oracle_run
 
 END = 5.0          # simulated seconds
 GRID = 0.5         # the error is taken at these points
 REFERENCE_TOL = 1e-13
 REFERENCE_STEP = 1e-3
-OMC_CVODE_TOL = 1e-8   # the experiment tolerance of WormGear.FMU.*, fixed at export
 LEVELS = tuple(10.0 ** -k for k in range(2, 10))   # accuracy levels of the target
 TARGET_CHEAPER = 10.0
 CACHE = REPO / "fmu" / "build" / "bench" / "omc"
@@ -41,15 +40,17 @@ class WpScenario:
     inputs: dict        # name: (offset, amplitude of the sine of period 1 s)
     hold: float         # inputs held constant over this interval
     compare: list
+    peer: object = None   # the peer scenario of the same constant inputs: the oracle checks the reference
 
 
 WP_SCENARIOS = (
     WpScenario("worm_startup", WORM_DRIVE.fmu, "WormDrive startup with viscous losses, "
                "constant torques", WORM_DRIVE.params,
-               {k: (v, 0.0) for k, v in WORM_DRIVE.inputs.items()}, GRID, WORM_DRIVE.compare),
+               {k: (v, 0.0) for k, v in WORM_DRIVE.inputs.items()}, GRID, WORM_DRIVE.compare,
+               WORM_DRIVE),
     WpScenario("torsen_slip", TORSEN.fmu, "TorsenT1 slipping under constant torques",
                TORSEN.params, {k: (v, 0.0) for k, v in TORSEN.inputs.items()}, GRID,
-               TORSEN.compare),
+               TORSEN.compare, TORSEN),
     WpScenario("torsen_changing", TORSEN.fmu, "TorsenT1 slipping, case torque 200 + 100 "
                "sin(2 pi t) N.m held over 0.1 s", TORSEN.params,
                {**{k: (v, 0.0) for k, v in TORSEN.inputs.items()}, "tau_case": (200.0, 100.0)},
@@ -61,25 +62,36 @@ def omc_executable():
     return os.environ.get("WORMGEAR_OMC") or shutil.which("omc")
 
 
-def omc_fmus(omc: str, work: Path) -> dict:
-    """{"euler"|"cvode": {name: unzipped dir}}, exported once per WormGear.mo and omc
-    version (cached under fmu/build/bench/omc)."""
+def omc_fmus(omc: str, work: Path, cvode_tolerances) -> dict:
+    """{variant: {name: unzipped dir}}: "euler" (omc's default CS solver) and one CVODE
+    export per tolerance ("cvode 1e-08"...). Its CVODE FMU integrates at the model's
+    experiment tolerance (fmi2SetupExperiment's is ignored), so each tolerance is a wrapper
+    model with that annotation, exported once per WormGear.mo and omc version (cached
+    under fmu/build/bench/omc)."""
     version = subprocess.run([omc, "--version"], capture_output=True, text=True).stdout.strip()
     digest = hashlib.sha256((REPO / "WormGear.mo").read_bytes() + version.encode()).hexdigest()[:16]
     names = sorted({s.fmu for s in WP_SCENARIOS})
+    variants = [("euler", None)] + [(f"cvode {tol:g}", tol) for tol in cvode_tolerances]
     out = {}
-    for variant, flags in (("euler", ""), ("cvode", "--fmiFlags=s:cvode")):
-        d = CACHE / digest / variant
+    for variant, tol in variants:
+        d = CACHE / digest / variant.replace(" ", "_")
         if not all((d / f"{n}.fmu").exists() for n in names):
             log(f"work-precision: exporting {', '.join(names)} with omc ({variant})")
             d.mkdir(parents=True, exist_ok=True)
             lines = [f'cd("{d.as_posix()}");',
                      f'if not loadFile("{(REPO / "WormGear.mo").as_posix()}") then '
                      'print(getErrorString()); exit(1); end if;']
-            if flags:
-                lines.append(f'setCommandLineOptions("{flags}");')
+            package = "WormGear.FMU"
+            if tol is not None:
+                package = "WgBenchTolerance"
+                models = "".join(f"  model {n}\n    extends WormGear.FMU.{n};\n    annotation("
+                                 f"experiment(StopTime={END:g}, Tolerance={tol:g}));\n  end {n};\n"
+                                 for n in names)
+                (d / "wrapper.mo").write_text(f"package {package}\n{models}end {package};\n")
+                lines += ['if not loadFile("wrapper.mo") then print(getErrorString()); exit(1); '
+                          'end if;', 'setCommandLineOptions("--fmiFlags=s:cvode");']
             for n in names:
-                lines.append(f'r := buildModelFMU(WormGear.FMU.{n}, version="2.0", fmuType="cs",'
+                lines.append(f'r := buildModelFMU({package}.{n}, version="2.0", fmuType="cs",'
                              f' fileNamePrefix="{n}"); if r == "" then print(getErrorString());'
                              ' exit(1); end if;')
             (d / "export.mos").write_text("\n".join(lines) + "\n")
@@ -89,7 +101,7 @@ def omc_fmus(omc: str, work: Path) -> dict:
                 raise RuntimeError(f"omc export failed:\n{r.stdout}{r.stderr}")
         out[variant] = {}
         for n in names:
-            u = work / "omc" / variant / n
+            u = work / "omc" / variant.replace(" ", "_") / n
             with zipfile.ZipFile(d / f"{n}.fmu") as z:
                 z.extractall(u)
             out[variant][n] = u.resolve()
@@ -121,21 +133,22 @@ def fmpy_me_run(model: ModelInfo, sc: WpScenario, rtol: float, runs: int) -> tup
     import time
 
     from fmpy import simulate_fmu
-    constant = {k: o for k, (o, a) in sc.inputs.items() if a == 0.0}
-    changing = [k for k, (o, a) in sc.inputs.items() if a != 0.0]
+    names = list(sc.inputs)
+    constant = all(a == 0.0 for _, a in sc.inputs.values())
     table = None
-    if changing:
+    if not constant:   # every input in the table (fmpy warns about a missing one)
         n = int(round(END / sc.hold))
         rows = []
         for j in range(n):
             v = [sc.inputs[k][0] + sc.inputs[k][1] * np.sin(2 * np.pi * j * sc.hold)
-                 for k in changing]
+                 for k in names]
             rows += [(j * sc.hold, *v), ((j + 1) * sc.hold, *v)]
-        table = np.array(rows, dtype=[("time", float)] + [(k, float) for k in changing])
+        table = np.array(rows, dtype=[("time", float)] + [(k, float) for k in names])
+    start = {**sc.params, **({k: o for k, (o, _) in sc.inputs.items()} if constant else {})}
 
     def run():
         return simulate_fmu(str(model.dir), fmi_type="ModelExchange", solver="CVode",
-                            relative_tolerance=rtol, start_values={**sc.params, **constant},
+                            relative_tolerance=rtol, start_values=start,
                             input=table, stop_time=END, output_interval=GRID,
                             output=sc.compare, validate=False)
     res = run()
@@ -157,7 +170,7 @@ def work_precision(exe: dict, models: dict, sizes: Sizes, work: Path) -> dict:
         omc_note = "omc is not installed (not on PATH, WORMGEAR_OMC unset): no OpenModelica rows"
     else:
         try:
-            omc_dirs = omc_fmus(omc, work)
+            omc_dirs = omc_fmus(omc, work, [10.0 ** -k for k in sizes.wp_omc_tols])
         except RuntimeError as e:
             omc_note = f"the omc export failed: {str(e).splitlines()[0][:160]}"
     budget = 0.3 if sizes.c_runs > 3 else 0.02
@@ -168,6 +181,13 @@ def work_precision(exe: dict, models: dict, sizes: Sizes, work: Path) -> dict:
         csv = work / f"wp_{sc.key}.csv"
         log(f"work-precision {sc.key}: reference (CS at {REFERENCE_TOL:g}, h {REFERENCE_STEP:g})")
         _, ref = c_run(exe, m, sc, REFERENCE_TOL, REFERENCE_STEP, csv, 0.0)
+        oracle_check = None
+        if sc.peer is not None:   # the numpy oracle (RK4) on the same grid
+            log(f"work-precision {sc.key}: the oracle against the reference")
+            dt = sc.peer.oracle_dt / 4
+            stride = int(round(GRID / sc.peer.grid))
+            values = {k: v[::stride] for k, v in oracle_run(sc.peer, END, dt).items()}
+            oracle_check = dict(dt=dt, deviation=deviation(values, ref, sc.compare))
         rows = []
 
         def add(method, host, setting, wall, values):
@@ -184,20 +204,24 @@ def work_precision(exe: dict, models: dict, sizes: Sizes, work: Path) -> dict:
             wall, values = fmpy_me_run(m, sc, rtol, me_runs)
             add("our ME + fmpy CVode", "fmpy", f"rtol {rtol:g}", wall, values)
         if omc_dirs:
-            om = {v: ModelInfo(sc.fmu, d[sc.fmu]) for v, d in omc_dirs.items()}
+            euler = ModelInfo(sc.fmu, omc_dirs["euler"][sc.fmu])
             for k in sizes.wp_omc_steps:
                 h = 10.0 ** -k
                 log(f"work-precision {sc.key}: omc Euler, step {h:g}")
-                wall, values = c_run(exe, om["euler"], sc, 0.0, h, csv, budget)
+                wall, values = c_run(exe, euler, sc, 0.0, h, csv, budget)
                 add("omc Euler", "C", f"step {h:g} s", wall, values)
-            for h in sorted({sc.hold, *(10.0 ** -k for k in sizes.wp_omc_steps[:2])},
-                            reverse=True):
-                log(f"work-precision {sc.key}: omc CVODE, communication step {h:g}")
-                wall, values = c_run(exe, om["cvode"], sc, 0.0, h, csv, budget)
-                add("omc CVODE", "C", f"communication step {h:g} s (rtol {OMC_CVODE_TOL:g})",
-                    wall, values)
+            for variant, dirs in omc_dirs.items():
+                if variant == "euler":
+                    continue
+                cvode = ModelInfo(sc.fmu, dirs[sc.fmu])
+                for h in sorted({sc.hold, *(10.0 ** -k for k in sizes.wp_omc_steps if k <= 3)},
+                                reverse=True):
+                    log(f"work-precision {sc.key}: omc CVODE rtol {variant[6:]}, step {h:g}")
+                    wall, values = c_run(exe, cvode, sc, 0.0, h, csv, budget)
+                    add("omc CVODE", "C", f"rtol {variant[6:]}, communication step {h:g} s",
+                        wall, values)
         out[sc.key] = dict(title=sc.title, fmu=sc.fmu, compare=sc.compare, hold=sc.hold,
-                           rows=rows)
+                           oracle=oracle_check, rows=rows)
     return dict(end=END, grid=GRID, reference=f"our CS at tolerance {REFERENCE_TOL:g}, "
                 f"communication step {REFERENCE_STEP:g} s", omc=omc_note, scenarios=out)
 
@@ -239,7 +263,8 @@ def plot(res: dict, path: Path) -> None:
     import matplotlib.pyplot as plt
     scs = list(res["scenarios"].values())
     fig, axes = plt.subplots(1, len(scs), figsize=(5 * len(scs), 4.2), squeeze=False)
-    styles = {"our CS": "o-", "our ME + fmpy CVode": "s--", "omc Euler": "^-", "omc CVODE": "v:"}
+    # omc's CVODE runs vary tolerance and step at once: points, not a line
+    styles = {"our CS": "o-", "our ME + fmpy CVode": "s--", "omc Euler": "^-", "omc CVODE": "v"}
     for ax, sc in zip(axes[0], scs):
         for method, style in styles.items():
             rows = [r for r in sc["rows"] if r["method"] == method]
