@@ -29,7 +29,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "src"))
 sys.path.insert(0, str(REPO / "scripts"))
 
-import bench  # noqa: E402  (its helpers: unzip, driver output, machine)
+from wgbench import build, common, machine, report  # noqa: E402  (the benchmark's helpers)
 from wormgear import fmubuild  # noqa: E402
 
 DEFAULT_OUT = REPO / "docs" / "jacobian-benchmark.md"
@@ -49,8 +49,8 @@ POINTS = {
 def compile_driver(work: Path) -> Path:
     cc = os.environ.get("CC", "cc")
     exe = work / "bench_jacobian"
-    cmd = [cc, *bench.CFLAGS, "-I", str(bench.BENCH_SRC), "-I", str(bench.HOST_SRC), "-I",
-           str(fmubuild.fmi_headers_dir()), str(bench.BENCH_SRC / "bench_jacobian.c"), "-o",
+    cmd = [cc, *common.CFLAGS, "-I", str(common.BENCH_SRC), "-I", str(common.HOST_SRC), "-I",
+           str(fmubuild.fmi_headers_dir()), str(common.BENCH_SRC / "bench_jacobian.c"), "-o",
            str(exe), "-ldl", "-lm"]
     r = subprocess.run(cmd, capture_output=True, text=True)
     if r.returncode != 0:
@@ -61,7 +61,7 @@ def compile_driver(work: Path) -> Path:
 def run_both(cmd: list) -> dict:
     """The driver's alternating repetitions (exact first): {mode: [(wall, cpu)]} in ns per
     Jacobian."""
-    out = bench.run_driver(cmd)
+    out = common.run_driver(cmd)
     pairs = list(zip(out["reps"], out["cpu_reps"]))
     return {"exact": pairs[0::2], "differences": pairs[1::2]}
 
@@ -69,7 +69,7 @@ def run_both(cmd: list) -> dict:
 def measure(exe: Path, unzipped: dict, n: int, reps: int) -> dict:
     results = {}
     for name, (params, starts, inputs) in POINTS.items():
-        info = bench.ModelInfo(name, unzipped[name])
+        info = common.ModelInfo(name, unzipped[name])
         ders = [d.variable.name for d in info.md.derivatives]
         args = info.value_args({**params, **starts})
         args += [a for k, v in inputs.items() for a in ("-u", f"{k}={v!r}")]
@@ -79,11 +79,11 @@ def measure(exe: Path, unzipped: dict, n: int, reps: int) -> dict:
         timings = run_both([exe, "both", unzipped[name], name, *args])
         pairs = list(zip(timings["exact"], timings["differences"]))
         for mode in ("exact", "differences"):
-            row[mode] = bench.median([w for w, _ in timings[mode]])
-            row[f"{mode}_cpu"] = bench.median([c for _, c in timings[mode]])
+            row[mode] = common.median([w for w, _ in timings[mode]])
+            row[f"{mode}_cpu"] = common.median([c for _, c in timings[mode]])
         # the ratio of each pair of neighbouring repetitions, then the median
-        row["ratio"] = bench.median([e[0] / d[0] for e, d in pairs])
-        row["ratio_cpu"] = bench.median([e[1] / d[1] for e, d in pairs])
+        row["ratio"] = common.median([e[0] / d[0] for e, d in pairs])
+        row["ratio_cpu"] = common.median([e[1] / d[1] for e, d in pairs])
         results[name] = row
     return results
 
@@ -99,8 +99,8 @@ def render(results: dict, machine: dict) -> str:
              "|---|---|---|---|---|---|"]
     for name, r in results.items():
         lines.append(f"| {name} | {r['n']} + {r['m']} | {r['unknowns']} | "
-                     f"{bench.fmt_ns(r['exact'])} (CPU {bench.fmt_ns(r['exact_cpu'])}) | "
-                     f"{bench.fmt_ns(r['differences'])} (CPU {bench.fmt_ns(r['differences_cpu'])}) | "
+                     f"{report.fmt_ns(r['exact'])} (CPU {report.fmt_ns(r['exact_cpu'])}) | "
+                     f"{report.fmt_ns(r['differences'])} (CPU {report.fmt_ns(r['differences_cpu'])}) | "
                      f"{r['ratio']:.2f} (CPU {r['ratio_cpu']:.2f}) |")
     lines += ["", "Wall time, and in brackets the process CPU time, which a machine shared with "
               "other work disturbs less; the two alternate repetition by repetition, and the "
@@ -126,8 +126,8 @@ def main(argv=None) -> int:
             fmu_dir = work / "fmus"
             fmubuild.build_all(fmu_dir, names=fmubuild.MODEL_NAMES,
                                targets=[fmubuild.native_platform()])
-        results = measure(compile_driver(work), bench.unzip_fmus(fmu_dir, work), n, reps)
-    text = render(results, bench.machine_info())
+        results = measure(compile_driver(work), build.unzip_fmus(fmu_dir, work), n, reps)
+    text = render(results, machine.machine_info())
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(text)
     if args.json:

@@ -54,14 +54,14 @@ typedef struct {
     int nx;
 } BenchOptions;
 
-static void bench_die(const char *what, const char *arg)
+static inline void bench_die(const char *what, const char *arg)
 {
     fprintf(stderr, "bench: %s%s%s\n", what, arg ? ": " : "", arg ? arg : "");
     exit(2);
 }
 
 /* "name=a[,b]" -> name (modified in place), a, b (b defaults to 0). */
-static void bench_split(char *arg, BenchValue *out)
+static inline void bench_split(char *arg, BenchValue *out)
 {
     char *eq = strchr(arg, '='), *comma, *end;
     if (!eq || eq == arg) bench_die("expected name=value", arg);
@@ -77,14 +77,14 @@ static void bench_split(char *arg, BenchValue *out)
     }
 }
 
-static void bench_push(BenchValue *list, int *n, char *arg)
+static inline void bench_push(BenchValue *list, int *n, char *arg)
 {
     if (*n >= BENCH_MAX_VARS) bench_die("too many values", arg);
     bench_split(arg, &list[(*n)++]);
 }
 
 /* Parses argv[first..argc-1]. */
-static void bench_parse(int argc, char **argv, int first, BenchOptions *o)
+static inline void bench_parse(int argc, char **argv, int first, BenchOptions *o)
 {
     int i;
     memset(o, 0, sizeof(*o));
@@ -135,7 +135,7 @@ static void bench_parse(int argc, char **argv, int first, BenchOptions *o)
 /* Input signals, step-major: table[k*n_inputs + i] is input i at step k (mod BENCH_PERIOD),
  * so one step's inputs are one contiguous fmi2SetReal array. Each input has its own
  * phase, so the inputs do not move in lockstep. */
-static double *bench_input_table(const BenchOptions *o)
+static inline double *bench_input_table(const BenchOptions *o)
 {
     const int n = o->n_inputs > 0 ? o->n_inputs : 1;
     double *table = (double *)malloc(sizeof(double) * (size_t)n * BENCH_PERIOD);
@@ -156,14 +156,14 @@ typedef struct {
     double wall, cpu;
 } BenchClock;
 
-static double bench_clock_ns(clockid_t id)
+static inline double bench_clock_ns(clockid_t id)
 {
     struct timespec ts;
     clock_gettime(id, &ts);
     return 1e9 * (double)ts.tv_sec + (double)ts.tv_nsec;
 }
 
-static BenchClock bench_start(void)
+static inline BenchClock bench_start(void)
 {
     BenchClock c;
     c.wall = bench_clock_ns(CLOCK_MONOTONIC);
@@ -172,7 +172,7 @@ static BenchClock bench_start(void)
 }
 
 /* Prints "rep <wall> <cpu>", both divided by per (ns per step, or per run with per = 1). */
-static void bench_report(BenchClock start, double per)
+static inline void bench_report(BenchClock start, double per)
 {
     const double wall = bench_clock_ns(CLOCK_MONOTONIC) - start.wall;
     const double cpu = bench_clock_ns(CLOCK_PROCESS_CPUTIME_ID) - start.cpu;

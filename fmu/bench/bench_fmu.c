@@ -18,55 +18,11 @@
  * nonzero on any FMI status worse than fmi2Warning.
  */
 #define _GNU_SOURCE   /* CPU affinity of the sweep threads (Linux) */
-#include "bench_common.h"
-
 #include <pthread.h>
 #include <sched.h>
 
-#include "fmu_host.h"
-
-typedef struct {
-    FmuApi api;
-    const char *dir;
-    char guid[128];
-    char resources[4200];
-    const BenchOptions *o;
-    fmi2ValueReference real_vr[BENCH_MAX_VARS], int_vr[BENCH_MAX_VARS];
-    fmi2ValueReference in_vr[BENCH_MAX_VARS], out_vr[BENCH_MAX_VARS];
-    fmi2ValueReference sweep_vr;
-} Bench;
-
-#define CHECK(call)                                                              \
-    do {                                                                         \
-        fmi2Status s_ = (call);                                                  \
-        if (s_ > fmi2Warning) {                                                  \
-            fprintf(stderr, "bench_fmu: %s returned status %d\n", #call, (int)s_); \
-            exit(1);                                                             \
-        }                                                                        \
-    } while (0)
-
-static fmi2ValueReference bench_vr(const Bench *b, const char *name)
-{
-    fmi2ValueReference vr;
-    if (fmu_host_value_reference(b->dir, name, &vr) != 0) bench_die("no such variable", name);
-    return vr;
-}
-
-static void bench_open(Bench *b, const char *dir, const char *id, const BenchOptions *o)
-{
-    int i;
-    memset(b, 0, sizeof(*b));
-    b->dir = dir;
-    b->o = o;
-    if (fmu_api_load(&b->api, dir, id) != 0) exit(1);
-    if (fmu_host_guid(dir, b->guid, sizeof(b->guid)) != 0) bench_die("no guid in", dir);
-    snprintf(b->resources, sizeof(b->resources), "file://%s/resources", dir);
-    for (i = 0; i < o->n_reals; i++) b->real_vr[i] = bench_vr(b, o->reals[i].name);
-    for (i = 0; i < o->n_ints; i++) b->int_vr[i] = bench_vr(b, o->ints[i].name);
-    for (i = 0; i < o->n_inputs; i++) b->in_vr[i] = bench_vr(b, o->inputs[i].name);
-    for (i = 0; i < o->n_outputs; i++) b->out_vr[i] = bench_vr(b, o->outputs[i]);
-    if (o->sweep_name) b->sweep_vr = bench_vr(b, o->sweep_name);
-}
+#define BENCH_NAME "bench_fmu"
+#include "bench_host.h"
 
 /* An initialized instance: parameters, inputs (values of step 0), the swept value. */
 static fmi2Component bench_instance(const Bench *b, fmi2Type type, const double *inputs,
@@ -76,13 +32,8 @@ static fmi2Component bench_instance(const Bench *b, fmi2Type type, const double 
     const FmuApi *api = &b->api;
     fmi2Component c = api->Instantiate("bench", type, b->guid, b->resources,
                                        &FMU_HOST_CALLBACKS, fmi2False, fmi2False);
-    int i;
     if (!c) bench_die("fmi2Instantiate failed for", b->dir);
-    for (i = 0; i < o->n_reals; i++) CHECK(api->SetReal(c, &b->real_vr[i], 1, &o->reals[i].value));
-    for (i = 0; i < o->n_ints; i++) {
-        fmi2Integer v = (fmi2Integer)o->ints[i].value;
-        CHECK(api->SetInteger(c, &b->int_vr[i], 1, &v));
-    }
+    bench_set_parameters(b, c);
     if (o->n_inputs > 0) CHECK(api->SetReal(c, b->in_vr, (size_t)o->n_inputs, inputs));
     if (sweep) CHECK(api->SetReal(c, &b->sweep_vr, 1, &sweep_value));
     CHECK(api->SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0));

@@ -19,18 +19,8 @@
  * bench_common.h; -n Jacobians per repetition; each repetition prints "rep <wall> <cpu>"
  * in ns per Jacobian (mode both: exact and differences alternately, exact first).
  */
-#include "bench_common.h"
-
-#include "fmu_host.h"
-
-#define CHECK(call)                                                                   \
-    do {                                                                              \
-        fmi2Status s_ = (call);                                                       \
-        if (s_ > fmi2Warning) {                                                       \
-            fprintf(stderr, "bench_jacobian: %s returned status %d\n", #call, (int)s_); \
-            exit(1);                                                                  \
-        }                                                                             \
-    } while (0)
+#define BENCH_NAME "bench_jacobian"
+#include "bench_host.h"
 
 typedef struct {
     FmuApi api;

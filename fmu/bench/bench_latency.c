@@ -22,21 +22,11 @@
  * it has one), the most model evaluations any step took.
  */
 #define _GNU_SOURCE   /* sched_setaffinity, CLOCK_THREAD_CPUTIME_ID */
-#include "bench_common.h"
-
 #include <sched.h>
 #include <stdarg.h>
 
-#include "fmu_host.h"
-
-#define CHECK(call)                                                                  \
-    do {                                                                             \
-        fmi2Status s_ = (call);                                                      \
-        if (s_ > fmi2Warning) {                                                      \
-            fprintf(stderr, "bench_latency: %s returned status %d\n", #call, (int)s_); \
-            exit(1);                                                                 \
-        }                                                                            \
-    } while (0)
+#define BENCH_NAME "bench_latency"
+#include "bench_host.h"
 
 /* Allocations are counted only while the timed loop runs: instantiation may allocate. */
 static int counting = 0;
@@ -85,39 +75,28 @@ static const fmi2CallbackFunctions CALLBACKS = {
 };
 
 typedef struct {
-    FmuApi api;
-    const char *dir;
-    const BenchOptions *o;
-    char guid[128], resources[4200];
-    fmi2ValueReference real_vr[BENCH_MAX_VARS], int_vr[BENCH_MAX_VARS];
-    fmi2ValueReference in_vr[BENCH_MAX_VARS], out_vr;
-    long half;
+    Bench fmu;
+    long half;   /* steps between input reversals */
 } Latency;
-
-static fmi2ValueReference latency_vr(const Latency *b, const char *name)
-{
-    fmi2ValueReference vr;
-    if (fmu_host_value_reference(b->dir, name, &vr) != 0) bench_die("no such variable", name);
-    return vr;
-}
 
 /* The inputs of step k: the square wave of the header. */
 static void latency_inputs(const Latency *b, long k, double *u)
 {
     const double sign = ((k / b->half) % 2 == 0) ? 1.0 : -1.0;
     int i;
-    for (i = 0; i < b->o->n_inputs; i++) u[i] = b->o->inputs[i].value + sign * b->o->inputs[i].amplitude;
+    for (i = 0; i < b->fmu.o->n_inputs; i++) {
+        u[i] = b->fmu.o->inputs[i].value + sign * b->fmu.o->inputs[i].amplitude;
+    }
 }
 
 static fmi2Component latency_instance(const Latency *b, int statistics)
 {
-    const BenchOptions *o = b->o;
-    const FmuApi *api = &b->api;
+    const Bench *f = &b->fmu;
+    const FmuApi *api = &f->api;
     double u[BENCH_MAX_VARS];
-    fmi2Component c = api->Instantiate("latency", fmi2CoSimulation, b->guid, b->resources,
+    fmi2Component c = api->Instantiate("latency", fmi2CoSimulation, f->guid, f->resources,
                                        &CALLBACKS, fmi2False, fmi2False);
-    int i;
-    if (!c) bench_die("fmi2Instantiate failed for", b->dir);
+    if (!c) bench_die("fmi2Instantiate failed for", f->dir);
     if (statistics) {
         fmi2String category = "logStatistics";
         /* an FMU without the category answers with an error: then there is no figure */
@@ -126,13 +105,9 @@ static fmi2Component latency_instance(const Latency *b, int statistics)
             return NULL;
         }
     }
-    for (i = 0; i < o->n_reals; i++) CHECK(api->SetReal(c, &b->real_vr[i], 1, &o->reals[i].value));
-    for (i = 0; i < o->n_ints; i++) {
-        fmi2Integer v = (fmi2Integer)o->ints[i].value;
-        CHECK(api->SetInteger(c, &b->int_vr[i], 1, &v));
-    }
+    bench_set_parameters(f, c);
     latency_inputs(b, 0, u);
-    if (o->n_inputs) CHECK(api->SetReal(c, b->in_vr, (size_t)o->n_inputs, u));
+    if (f->o->n_inputs) CHECK(api->SetReal(c, f->in_vr, (size_t)f->o->n_inputs, u));
     CHECK(api->SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0));
     CHECK(api->EnterInitializationMode(c));
     CHECK(api->ExitInitializationMode(c));
@@ -200,38 +175,30 @@ int main(int argc, char **argv)
 {
     BenchOptions o;
     Latency b;
+    const FmuApi *api;
+    const fmi2ValueReference *in_vr, *out_vr;
     fmi2Component c;
     double *times, u[BENCH_MAX_VARS], y, sink = 0.0, t = 0.0, sum = 0.0, clock_cost[1000];
     long k, warm;
-    int i;
     if (argc < 4) {
         fprintf(stderr, "usage: bench_latency UNZIPPED_DIR IDENTIFIER HALF_PERIOD_STEPS [options]\n");
         return 2;
     }
-    (void)bench_input_table;   /* helpers of bench_common.h this driver does not need */
-    (void)bench_start;
-    (void)bench_report;
-    memset(&b, 0, sizeof(b));
     bench_parse(argc, argv, 4, &o);
-    b.dir = argv[1];
-    b.o = &o;
+    bench_open(&b.fmu, argv[1], argv[2], &o);
     b.half = atol(argv[3]);
     if (b.half < 1) bench_die("HALF_PERIOD_STEPS must be >= 1", argv[3]);
     if (o.n_outputs < 1) bench_die("give the output to read with -o", NULL);
-    if (fmu_api_load(&b.api, b.dir, argv[2]) != 0) return 1;
-    if (fmu_host_guid(b.dir, b.guid, sizeof(b.guid)) != 0) bench_die("no guid in", b.dir);
-    snprintf(b.resources, sizeof(b.resources), "file://%s/resources", b.dir);
-    for (i = 0; i < o.n_reals; i++) b.real_vr[i] = latency_vr(&b, o.reals[i].name);
-    for (i = 0; i < o.n_ints; i++) b.int_vr[i] = latency_vr(&b, o.ints[i].name);
-    for (i = 0; i < o.n_inputs; i++) b.in_vr[i] = latency_vr(&b, o.inputs[i].name);
-    b.out_vr = latency_vr(&b, o.outputs[0]);
+    api = &b.fmu.api;
+    in_vr = b.fmu.in_vr;
+    out_vr = &b.fmu.out_vr[0];
     times = (double *)malloc(sizeof(double) * (size_t)o.steps);
     if (!times) bench_die("out of memory", NULL);
     pin_to_one_cpu();
 
-    for (i = 0; i < 1000; i++) {   /* what timing an empty interval costs */
+    for (k = 0; k < 1000; k++) {   /* what timing an empty interval costs */
         const double c0 = bench_clock_ns(CLOCK_THREAD_CPUTIME_ID);
-        clock_cost[i] = bench_clock_ns(CLOCK_THREAD_CPUTIME_ID) - c0;
+        clock_cost[k] = bench_clock_ns(CLOCK_THREAD_CPUTIME_ID) - c0;
     }
     qsort(clock_cost, 1000, sizeof(double), compare_doubles);
     noise_floor(times, o.steps);
@@ -240,26 +207,26 @@ int main(int argc, char **argv)
     warm = 2 * b.half;
     for (k = 0; k < warm; k++) {
         latency_inputs(&b, k, u);
-        if (o.n_inputs) CHECK(b.api.SetReal(c, b.in_vr, (size_t)o.n_inputs, u));
-        CHECK(b.api.DoStep(c, t, o.h, fmi2True));
+        if (o.n_inputs) CHECK(api->SetReal(c, in_vr, (size_t)o.n_inputs, u));
+        CHECK(api->DoStep(c, t, o.h, fmi2True));
         t += o.h;
-        CHECK(b.api.GetReal(c, &b.out_vr, 1, &y));
+        CHECK(api->GetReal(c, out_vr, 1, &y));
     }
     counting = 1;
     for (k = 0; k < o.steps; k++) {
         double c0;
         latency_inputs(&b, warm + k, u);   /* the table lookup is the host's, not timed */
         c0 = bench_clock_ns(CLOCK_THREAD_CPUTIME_ID);
-        if (o.n_inputs) CHECK(b.api.SetReal(c, b.in_vr, (size_t)o.n_inputs, u));
-        CHECK(b.api.DoStep(c, t, o.h, fmi2True));
-        CHECK(b.api.GetReal(c, &b.out_vr, 1, &y));
+        if (o.n_inputs) CHECK(api->SetReal(c, in_vr, (size_t)o.n_inputs, u));
+        CHECK(api->DoStep(c, t, o.h, fmi2True));
+        CHECK(api->GetReal(c, out_vr, 1, &y));
         times[k] = bench_clock_ns(CLOCK_THREAD_CPUTIME_ID) - c0;
         t += o.h;
         sink += y;
     }
     counting = 0;
-    CHECK(b.api.Terminate(c));
-    b.api.FreeInstance(c);
+    CHECK(api->Terminate(c));
+    api->FreeInstance(c);
     if (!isfinite(sink)) bench_die("the output is not finite", o.outputs[0]);
 
     for (k = 0; k < o.steps; k++) sum += times[k];
@@ -276,15 +243,15 @@ int main(int argc, char **argv)
         t = 0.0;
         for (k = 0; k < warm + o.steps; k++) {
             latency_inputs(&b, k, u);
-            if (o.n_inputs) CHECK(b.api.SetReal(c, b.in_vr, (size_t)o.n_inputs, u));
-            CHECK(b.api.DoStep(c, t, o.h, fmi2True));
+            if (o.n_inputs) CHECK(api->SetReal(c, in_vr, (size_t)o.n_inputs, u));
+            CHECK(api->DoStep(c, t, o.h, fmi2True));
             t += o.h;
         }
-        CHECK(b.api.Terminate(c));
-        b.api.FreeInstance(c);
+        CHECK(api->Terminate(c));
+        api->FreeInstance(c);
     }
     printf("evaluations %ld\n", max_evaluations);
     free(times);
-    fmu_api_unload(&b.api);
+    fmu_api_unload(&b.fmu.api);
     return 0;
 }
