@@ -29,6 +29,24 @@ def fmt_dev(x):
     return "" if x is None else f"{x:.1e}"
 
 
+def latency_summary(lat: dict) -> list:
+    """Per configuration: how many regimes meet the step-time targets, and how far the
+    tail is above the machine's own (the noise floor measured with it)."""
+    from .latency import TARGET_P9999_US, TARGET_TAIL_RATIO
+    out = []
+    for config in dict.fromkeys(r["config"] for r in lat["rows"]):
+        rows = [r for r in lat["rows"] if r["config"] == config]
+        met = [r for r in rows if r["p99.9"] <= TARGET_TAIL_RATIO * r["median"]
+               and r["p99.99"] <= TARGET_P9999_US and r["allocations"] == 0]
+        excess = max(r["p99.99"] / r["noise"]["p99.99"] for r in rows)
+        evals = [r["evaluations"] for r in rows if r["evaluations"] is not None]
+        out.append(f"- {config}: {len(met)} of {len(rows)} regimes meet the targets; the "
+                   f"worst p99.99 is {excess:.1f}x the machine's noise floor of the same row"
+                   + (f"; at most {max(evals)} model evaluations in one step" if evals else "")
+                   + ".")
+    return out
+
+
 def render(res: dict) -> str:
     mi, sizes = res["machine"], res["sizes"]
     busy = res["wall_cpu"] > 1.15
@@ -147,6 +165,7 @@ def render(res: dict) -> str:
               "Allocations are counted through the callback functions during the timed loop; "
               "the most model evaluations in one step come from a second, untimed run with the "
               "FMU's logStatistics category on (where it has one)."]
+        L += [""] + latency_summary(lat)
     wp = res.get("work_precision")
     if wp:
         L += ["", "## Work-precision", "",
@@ -158,7 +177,9 @@ def render(res: dict) -> str:
               "omc's Euler FMU takes one step per communication step; its CVODE FMU integrates "
               "at the model's experiment tolerance (it ignores the one of fmi2SetupExperiment), "
               "so each CVODE tolerance is an export of a wrapper model with that tolerance, "
-              "run at several communication steps."]
+              "run at several communication steps. `our CS, fixedSteps = 1` is the real-time "
+              "configuration (one fixed linearly implicit step per communication step, no "
+              "error control): its error follows the communication step."]
         if wp["omc"]:
             L += ["", f"**No OpenModelica rows: {wp['omc']}.**"]
         L += ["", f"![work-precision]({res.get('plot', 'work-precision.png')})", ""]

@@ -29,6 +29,7 @@ REFERENCE_STEP = 1e-3
 LEVELS = tuple(10.0 ** -k for k in range(2, 10))   # accuracy levels of the target
 TARGET_CHEAPER = 10.0
 CACHE = REPO / "fmu" / "build" / "bench" / "omc"
+FIXED = "our CS, fixedSteps = 1"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -198,6 +199,12 @@ def work_precision(exe: dict, models: dict, sizes: Sizes, work: Path) -> dict:
             log(f"work-precision {sc.key}: our CS, tolerance {tol:g}")
             wall, values = c_run(exe, m, sc, tol, sc.hold, csv, budget)
             add("our CS", "C", f"tolerance {tol:g}, step {sc.hold:g} s", wall, values)
+        if "fixedSteps" in m.vars:   # the real-time configuration, at host-like steps
+            fixed = dataclasses.replace(sc, params={**sc.params, "fixedSteps": 1})
+            for h in sorted({sc.hold, 1e-2, 1e-3}, reverse=True):
+                log(f"work-precision {sc.key}: our CS, fixedSteps = 1, step {h:g}")
+                wall, values = c_run(exe, m, fixed, 0.0, h, csv, budget)
+                add(FIXED, "C", f"communication step {h:g} s", wall, values)
         for k in sizes.wp_levels:
             rtol = 10.0 ** -k
             log(f"work-precision {sc.key}: our ME, fmpy CVode rtol {rtol:g}")
@@ -264,7 +271,8 @@ def plot(res: dict, path: Path) -> None:
     scs = list(res["scenarios"].values())
     fig, axes = plt.subplots(1, len(scs), figsize=(5 * len(scs), 4.2), squeeze=False)
     # omc's CVODE runs vary tolerance and step at once: points, not a line
-    styles = {"our CS": "o-", "our ME + fmpy CVode": "s--", "omc Euler": "^-", "omc CVODE": "v"}
+    styles = {"our CS": "o-", FIXED: "D-", "our ME + fmpy CVode": "s--", "omc Euler": "^-",
+              "omc CVODE": "v"}
     for ax, sc in zip(axes[0], scs):
         for method, style in styles.items():
             rows = [r for r in sc["rows"] if r["method"] == method]
