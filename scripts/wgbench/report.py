@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 from .common import STEP_H, median as median_of
+from .workprecision import cvode_to_euler
 from .scenarios import RUMOCA_CONFIGS, WORM_DRIVE
 
 
@@ -178,8 +179,16 @@ def render(res: dict) -> str:
               "at the model's experiment tolerance (it ignores the one of fmi2SetupExperiment), "
               "so each CVODE tolerance is an export of a wrapper model with that tolerance, "
               "run at several communication steps. `our CS, fixedSteps = 1` is the real-time "
-              "configuration (one fixed linearly implicit step per communication step, no "
-              "error control): its error follows the communication step."]
+              "configuration (one fixed implicit step per communication step, no error "
+              "control; [realtime.md](realtime.md)): its error follows the communication step."]
+        spans = [s for s in (cvode_to_euler(sc["rows"]) for sc in wp["scenarios"].values()) if s]
+        if spans:
+            lo, hi = min(s[0] for s in spans), max(s[1] for s in spans)
+            L += ["", f"omc's CVODE FMU errs {lo:.2g} to {hi:.2g} times as much as its Euler "
+                  "FMU at the same communication step, over all its tolerances"
+                  + (": it is never more accurate, so in this export a tighter tolerance buys "
+                     "nothing beyond what the communication step allows (a looser one costs "
+                     "accuracy)." if lo > 0.99 else ".")]
         if wp["omc"]:
             L += ["", f"**No OpenModelica rows: {wp['omc']}.**"]
         L += ["", f"![work-precision]({res.get('plot', 'work-precision.png')})", ""]

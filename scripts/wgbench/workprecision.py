@@ -12,6 +12,7 @@ import hashlib
 import os
 import shutil
 import subprocess
+import textwrap
 import zipfile
 from pathlib import Path
 
@@ -191,32 +192,32 @@ def work_precision(exe: dict, models: dict, sizes: Sizes, work: Path) -> dict:
             oracle_check = dict(dt=dt, deviation=deviation(values, ref, sc.compare))
         rows = []
 
-        def add(method, host, setting, wall, values):
-            rows.append(dict(method=method, host=host, setting=setting, wall_s=wall,
+        def add(method, host, setting, wall, values, step):
+            rows.append(dict(method=method, host=host, setting=setting, step=step, wall_s=wall,
                              per_sim_s=wall / END, error=deviation(values, ref, sc.compare)))
         for k in sizes.wp_levels:
             tol = 10.0 ** -k
             log(f"work-precision {sc.key}: our CS, tolerance {tol:g}")
             wall, values = c_run(exe, m, sc, tol, sc.hold, csv, budget)
-            add("our CS", "C", f"tolerance {tol:g}, step {sc.hold:g} s", wall, values)
+            add("our CS", "C", f"tolerance {tol:g}, step {sc.hold:g} s", wall, values, sc.hold)
         if "fixedSteps" in m.vars:   # the real-time configuration, at host-like steps
             fixed = dataclasses.replace(sc, params={**sc.params, "fixedSteps": 1})
             for h in sorted({sc.hold, 1e-2, 1e-3}, reverse=True):
                 log(f"work-precision {sc.key}: our CS, fixedSteps = 1, step {h:g}")
                 wall, values = c_run(exe, m, fixed, 0.0, h, csv, budget)
-                add(FIXED, "C", f"communication step {h:g} s", wall, values)
+                add(FIXED, "C", f"communication step {h:g} s", wall, values, h)
         for k in sizes.wp_levels:
             rtol = 10.0 ** -k
             log(f"work-precision {sc.key}: our ME, fmpy CVode rtol {rtol:g}")
             wall, values = fmpy_me_run(m, sc, rtol, me_runs)
-            add("our ME + fmpy CVode", "fmpy", f"rtol {rtol:g}", wall, values)
+            add("our ME + fmpy CVode", "fmpy", f"rtol {rtol:g}", wall, values, None)
         if omc_dirs:
             euler = ModelInfo(sc.fmu, omc_dirs["euler"][sc.fmu])
             for k in sizes.wp_omc_steps:
                 h = 10.0 ** -k
                 log(f"work-precision {sc.key}: omc Euler, step {h:g}")
                 wall, values = c_run(exe, euler, sc, 0.0, h, csv, budget)
-                add("omc Euler", "C", f"step {h:g} s", wall, values)
+                add("omc Euler", "C", f"step {h:g} s", wall, values, h)
             for variant, dirs in omc_dirs.items():
                 if variant == "euler":
                     continue
@@ -226,11 +227,20 @@ def work_precision(exe: dict, models: dict, sizes: Sizes, work: Path) -> dict:
                     log(f"work-precision {sc.key}: omc CVODE rtol {variant[6:]}, step {h:g}")
                     wall, values = c_run(exe, cvode, sc, 0.0, h, csv, budget)
                     add("omc CVODE", "C", f"rtol {variant[6:]}, communication step {h:g} s",
-                        wall, values)
+                        wall, values, h)
         out[sc.key] = dict(title=sc.title, fmu=sc.fmu, compare=sc.compare, hold=sc.hold,
                            oracle=oracle_check, rows=rows)
     return dict(end=END, grid=GRID, reference=f"our CS at tolerance {REFERENCE_TOL:g}, "
                 f"communication step {REFERENCE_STEP:g} s", omc=omc_note, scenarios=out)
+
+
+def cvode_to_euler(rows) -> tuple | None:
+    """The least and largest ratio of omc CVODE's error to omc Euler's at the same step,
+    over all CVODE tolerances: near 1 when the tolerance does not matter."""
+    euler = {r["step"]: r["error"] for r in rows if r["method"] == "omc Euler"}
+    ratios = [r["error"] / euler[r["step"]] for r in rows
+              if r["method"] == "omc CVODE" and euler.get(r["step"], 0) > 0]
+    return (min(ratios), max(ratios)) if ratios else None
 
 
 def cheapest(rows, methods, level):
@@ -279,7 +289,7 @@ def plot(res: dict, path: Path) -> None:
             if rows:
                 ax.loglog([r["per_sim_s"] for r in rows], [max(r["error"], 1e-16) for r in rows],
                           style, label=method)
-        ax.set_title(sc["title"], fontsize=9)
+        ax.set_title(textwrap.fill(sc["title"], 48), fontsize=9)
         ax.set_xlabel("wall time per simulated second [s]")
         ax.set_ylabel("max error (relative)")
         ax.grid(True, which="both", alpha=0.3)
