@@ -123,6 +123,8 @@ def test_step_time_rows(bench):
     for r in lat["rows"]:
         q = [r[k] for k in ("median", "p99", "p99.9", "p99.99", "max")]
         assert all(positive(x) for x in q) and q == sorted(q), r
+        noise = [r["noise"][k] for k in ("median", "p99", "p99.9", "p99.99", "max")]
+        assert all(positive(x) for x in noise) and noise == sorted(noise), r
         assert r["steps"] == res["sizes"]["latency_steps"]
         assert isinstance(r["allocations"], int) and r["allocations"] >= 0
         assert r["evaluations"] is None or r["evaluations"] >= 1

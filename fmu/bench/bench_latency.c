@@ -11,9 +11,9 @@
  * HALF steps and the worst steps (power-flow reversals, mode events) recur. One input
  * period of steps runs untimed first.
  *
- * Before the FMU, the same number of intervals of a fixed arithmetic loop (about a
- * microsecond, no memory traffic, no system call) is timed the same way: its quantiles
- * (noise_median ... noise_max) are what the machine itself adds to a step's tail.
+ * After each timed step, a fixed arithmetic loop (about a microsecond, no memory traffic,
+ * no system call) is timed the same way: its quantiles (noise_median ... noise_max) are
+ * what the machine itself adds to a step's tail over the same stretch of time.
  *
  * Prints, one "key value" a line: the per-step time quantiles in ns (median, p99, p99.9,
  * p99.99, max, mean), the clock's own cost (median of an empty timed interval), the
@@ -139,20 +139,16 @@ static void print_quantiles(const char *prefix, double *times, long n)
     printf("%smax %.1f\n", prefix, times[n - 1]);
 }
 
-/* The machine's own tail: fixed work, timed as the steps are. */
-static void noise_floor(double *times, long n)
+/* The machine's own tail: fixed work, timed as a step is. */
+static double noise_interval(void)
 {
-    volatile double x = 1.0;
-    long k;
+    static volatile double x = 1.0;
+    const double c0 = bench_clock_ns(CLOCK_THREAD_CPUTIME_ID);
+    double y = x;
     int i;
-    for (k = 0; k < n; k++) {
-        const double c0 = bench_clock_ns(CLOCK_THREAD_CPUTIME_ID);
-        double y = x;
-        for (i = 0; i < 400; i++) y = y * 0.9999999 + 1e-9;
-        x = y;
-        times[k] = bench_clock_ns(CLOCK_THREAD_CPUTIME_ID) - c0;
-    }
-    print_quantiles("noise_", times, n);
+    for (i = 0; i < 400; i++) y = y * 0.9999999 + 1e-9;
+    x = y;
+    return bench_clock_ns(CLOCK_THREAD_CPUTIME_ID) - c0;
 }
 
 static void pin_to_one_cpu(void)
@@ -178,7 +174,7 @@ int main(int argc, char **argv)
     const FmuApi *api;
     const fmi2ValueReference *in_vr, *out_vr;
     fmi2Component c;
-    double *times, u[BENCH_MAX_VARS], y, sink = 0.0, t = 0.0, sum = 0.0, clock_cost[1000];
+    double *times, *noise, u[BENCH_MAX_VARS], y, sink = 0.0, t = 0.0, sum = 0.0, clock_cost[1000];
     long k, warm;
     if (argc < 4) {
         fprintf(stderr, "usage: bench_latency UNZIPPED_DIR IDENTIFIER HALF_PERIOD_STEPS [options]\n");
@@ -193,7 +189,8 @@ int main(int argc, char **argv)
     in_vr = b.fmu.in_vr;
     out_vr = &b.fmu.out_vr[0];
     times = (double *)malloc(sizeof(double) * (size_t)o.steps);
-    if (!times) bench_die("out of memory", NULL);
+    noise = (double *)malloc(sizeof(double) * (size_t)o.steps);
+    if (!times || !noise) bench_die("out of memory", NULL);
     pin_to_one_cpu();
 
     for (k = 0; k < 1000; k++) {   /* what timing an empty interval costs */
@@ -201,7 +198,6 @@ int main(int argc, char **argv)
         clock_cost[k] = bench_clock_ns(CLOCK_THREAD_CPUTIME_ID) - c0;
     }
     qsort(clock_cost, 1000, sizeof(double), compare_doubles);
-    noise_floor(times, o.steps);
 
     c = latency_instance(&b, 0);
     warm = 2 * b.half;
@@ -221,6 +217,7 @@ int main(int argc, char **argv)
         CHECK(api->DoStep(c, t, o.h, fmi2True));
         CHECK(api->GetReal(c, out_vr, 1, &y));
         times[k] = bench_clock_ns(CLOCK_THREAD_CPUTIME_ID) - c0;
+        noise[k] = noise_interval();
         t += o.h;
         sink += y;
     }
@@ -232,6 +229,7 @@ int main(int argc, char **argv)
     for (k = 0; k < o.steps; k++) sum += times[k];
     printf("steps %ld\n", o.steps);
     print_quantiles("", times, o.steps);
+    print_quantiles("noise_", noise, o.steps);
     printf("mean %.1f\n", sum / (double)o.steps);
     printf("clock %.1f\n", quantile(clock_cost, 1000, 0.5));
     printf("allocations %ld\n", n_allocations);
@@ -252,6 +250,7 @@ int main(int argc, char **argv)
     }
     printf("evaluations %ld\n", max_evaluations);
     free(times);
+    free(noise);
     fmu_api_unload(&b.fmu.api);
     return 0;
 }

@@ -160,9 +160,9 @@ def render(res: dict) -> str:
               "Reading the clock costs about "
               f"{median_of([r['clock_us'] for r in lat['rows']]) * 1e3:.0f} ns per step, included. "
               "The machine noise floor (median / p99.9 / p99.99) times a fixed arithmetic "
-              "loop of about a microsecond the same way, just before each row: a tail the "
-              "loop has too is the machine's (other work on the shared cores, interrupts), "
-              "not the FMU's. "
+              "loop of about a microsecond the same way, once after every step of the row: "
+              "a tail the loop has too is the machine's (other work on the shared cores, "
+              "interrupts), not the FMU's. "
               "Allocations are counted through the callback functions during the timed loop; "
               "the most model evaluations in one step come from a second, untimed run with the "
               "FMU's logStatistics category on (where it has one)."]
