@@ -60,6 +60,19 @@ static inline void bench_open(Bench *b, const char *dir, const char *id, const B
     if (o->sweep_name) b->sweep_vr = bench_vr(b, o->sweep_name);
 }
 
+/* A driver "NAME DIR ID <positional - 2 more> [options]": checks the count, parses the
+ * options after the positional arguments and opens the FMU (DIR, model identifier ID). */
+static inline void bench_open_from_args(Bench *b, BenchOptions *o, int argc, char **argv,
+                                        int positional, const char *usage)
+{
+    if (argc < positional + 1) {
+        fprintf(stderr, "usage: %s\n", usage);
+        exit(2);
+    }
+    bench_parse(argc, argv, positional + 1, o);
+    bench_open(b, argv[1], argv[2], o);
+}
+
 /* The Real (-p) and Integer or enumeration (-e) values, before initialization. */
 static inline void bench_set_parameters(const Bench *b, fmi2Component c)
 {

@@ -176,12 +176,8 @@ int main(int argc, char **argv)
     fmi2Component c;
     double *times, *noise, u[BENCH_MAX_VARS], y, sink = 0.0, t = 0.0, sum = 0.0, clock_cost[1000];
     long k, warm;
-    if (argc < 4) {
-        fprintf(stderr, "usage: bench_latency UNZIPPED_DIR IDENTIFIER HALF_PERIOD_STEPS [options]\n");
-        return 2;
-    }
-    bench_parse(argc, argv, 4, &o);
-    bench_open(&b.fmu, argv[1], argv[2], &o);
+    bench_open_from_args(&b.fmu, &o, argc, argv, 3,
+                         "bench_latency UNZIPPED_DIR IDENTIFIER HALF_PERIOD_STEPS [options]");
     b.half = atol(argv[3]);
     if (b.half < 1) bench_die("HALF_PERIOD_STEPS must be >= 1", argv[3]);
     if (o.n_outputs < 1) bench_die("give the output to read with -o", NULL);

@@ -77,12 +77,8 @@ int main(int argc, char **argv)
     double *y;
     long rows = 0, k, max_rows;
     int i, r;
-    if (argc < 6) {
-        fprintf(stderr, "usage: bench_precision UNZIPPED_DIR IDENTIFIER TOL HOLD GRID [options]\n");
-        return 2;
-    }
-    bench_parse(argc, argv, 6, &o);
-    bench_open(&b.fmu, argv[1], argv[2], &o);
+    bench_open_from_args(&b.fmu, &o, argc, argv, 5,
+                         "bench_precision UNZIPPED_DIR IDENTIFIER TOL HOLD GRID [options]");
     b.tol = atof(argv[3]);
     b.hold = atof(argv[4]);
     b.grid = atof(argv[5]);
