@@ -364,3 +364,14 @@ def test_bad_fixed_steps_is_an_error_naming_the_range(fmu_dir, value):
     fmu.freeInstance()
     shutil.rmtree(unzipdir, ignore_errors=True)
     assert f"fixedSteps = {value} is out of range" in log.text and "1 to 10000" in log.text
+
+
+def test_the_fmu_documentation_states_the_integrator_settings(paths):
+    """documentation/index.html of every FMU says how the tolerance and fixedSteps act."""
+    import zipfile
+    for name, path in paths.items():
+        require_native(path, "the FMU's documentation")
+        with zipfile.ZipFile(path) as z:
+            html = z.read("documentation/index.html").decode()
+        assert "fmi2SetupExperiment" in html and "fmi3EnterInitializationMode" in html, name
+        assert "1e-10" in html and "fixedSteps" in html and "logStatistics" in html, name

@@ -828,6 +828,25 @@ def _zip(work: Path, fmu_path: Path) -> None:
                 z.write(f, f.relative_to(work).as_posix())
 
 
+def documentation_html(d: Declaration) -> str:
+    """The FMU's documentation/index.html: what it is and how its co-simulation integrator
+    is set (docs/realtime.md in more words)."""
+    return (f"<html><body><h1>{d.name}</h1><p>{d.description}</p>"
+            "<h2>Co-Simulation integrator</h2><ul>"
+            "<li>Error-controlled and adaptive (parameter <code>fixedSteps</code> = 0, the "
+            "default). Its tolerance is the host's: <code>fmi2SetupExperiment</code> or "
+            "<code>fmi3EnterInitializationMode</code> with <code>toleranceDefined</code>; "
+            f"without one it is {d.tolerance!r}, as the DefaultExperiment declares. Allowed: "
+            "0 &lt;= tolerance &lt; 1 (below 1e-14 it is raised to 1e-14).</li>"
+            "<li>Real time: <code>fixedSteps</code> = N (1..10000) takes N fixed steps of an "
+            "L-stable implicit method per communication step, at most 10*N + 2 model "
+            "evaluations and no heap allocation per step.</li>"
+            "<li>The log category <code>logStatistics</code> reports the work of every step "
+            "and the largest at termination.</li></ul>"
+            "<p>See WormGear's README and docs/ (fmu-variables.md, realtime.md, "
+            "fmi-hosts.md) for variables, units and examples.</p></body></html>\n")
+
+
 def build_fmu(name: str, out_dir: Path = DEFAULT_OUT, variant: str = "release",
               work_root: Path | None = None, targets: list | None = None,
               out_dir3: Path | None = None) -> BuildResult:
@@ -860,10 +879,7 @@ def build_fmu(name: str, out_dir: Path = DEFAULT_OUT, variant: str = "release",
         for f in [pool.submit(compile_binary, src, out, variant, platform=t, unit=unit)
                   for src, out, t, unit in jobs]:
             f.result()
-    (work / "documentation" / "index.html").write_text(
-        f"<html><body><h1>{d.name}</h1><p>{d.description}</p>"
-        "<p>See WormGear's README and docs/ for variables, units and examples.</p>"
-        "</body></html>\n")
+    (work / "documentation" / "index.html").write_text(documentation_html(d))
     (work / LICENSE_IN_FMU).parent.mkdir()
     shutil.copy(REPO / "LICENSE", work / LICENSE_IN_FMU)
     fmu_path = out_dir / f"{name}.fmu"
