@@ -143,7 +143,7 @@ static void fz_logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Sta
     /* every category the model description declares (fmubuild.LOG_CATEGORIES) */
     static const char *const known[] = {"logEvents", "logStatusWarning", "logStatusDiscard",
                                         "logStatusError", "logStatusFatal", "logFmiCalls",
-                                        "logAll"};
+                                        "logStatistics", "logAll"};
     char text[4096];
     va_list args;
     size_t i;
@@ -570,7 +570,7 @@ static void do_misc(Bytes *b, Slot *s)
 {
     static const char *const CATS[] = {"logEvents", "logStatusWarning", "logStatusDiscard",
                                        "logStatusError", "logStatusFatal", "logFmiCalls",
-                                       "logAll", "bogus", NULL};
+                                       "logStatistics", "logAll", "bogus", NULL};
     const uint8_t op = u8(b);
     switch (op % 10) {
     case 0: {
@@ -623,8 +623,11 @@ static void do_misc(Bytes *b, Slot *s)
             set_int_by_name(s, "frictionParameterization", 1 + (v >> 2) % 2);
             set_int_by_name(s, "threadType", 1 + (v >> 3) % 2);
             set_int_by_name(s, "caseDrive", 1 + (v >> 4) % 2);
+            set_int_by_name(s, "fixedSteps", (v >> 5) % 4);   /* adaptive or 1..3 fixed steps */
         }
-        CALL(fmi2SetupExperiment(s->c, fmi2False, 0.0, 0.0, fmi2False, 0.0));
+        /* no tolerance, or a loose or a tight one */
+        CALL(fmi2SetupExperiment(s->c, (op & 0x60) != 0, (op & 0x20) ? 1e-4 : 1e-12, 0.0,
+                                 fmi2False, 0.0));
         CALL(fmi2EnterInitializationMode(s->c));
         CALL(fmi2ExitInitializationMode(s->c));
         if (s->type == fmi2ModelExchange) CALL(fmi2EnterContinuousTimeMode(s->c));
