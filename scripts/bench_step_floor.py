@@ -52,11 +52,11 @@ def main(argv=None) -> int:
         for k, (d, exe, models) in enumerate(builds):
             for case, (name, spec) in CASES.items():
                 m = models[name]
-                common = [*m.value_args(spec["params"]), *cstep.step_inputs_args(spec),
-                          *sum((["-o", y] for y in m.outputs), []), "-h", repr(common.STEP_H),
-                          "-n", str(args.steps), "-r", "3"]
-                cs = common.run_driver([exe["fmu"], "step", m.dir, name, *common])["wall"]
-                floor = common.run_driver([exe[name], *common])["wall"]
+                loop_args = [*m.value_args(spec["params"]), *cstep.step_inputs_args(spec),
+                             *sum((["-o", y] for y in m.outputs), []), "-h", repr(common.STEP_H),
+                             "-n", str(args.steps), "-r", "3"]
+                cs = common.run_driver([exe["fmu"], "step", m.dir, name, *loop_args])["wall"]
+                floor = common.run_driver([exe[name], *loop_args])["wall"]
                 times.setdefault((k, case), []).append((cs, floor))
     print(f"{'case':24} {'build':40} {'CS step':>10} {'floor':>10} {'ratio':>7}")
     for (k, case), runs in sorted(times.items(), key=lambda kv: (kv[0][1], kv[0][0])):
