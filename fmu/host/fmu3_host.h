@@ -438,13 +438,8 @@ static inline int fmu_api_load3(FmuApi *api, const char *dir, const char *identi
     if (fmu3_n_loaded >= FMU3_MAX_LOADED) return 1;
     a = &fmu3_loaded[fmu3_n_loaded];
     memset(a, 0, sizeof(*a));
-    snprintf(path, sizeof(path), "%s/binaries/%s/%s%s", dir, FMU3_HOST_PLATFORM, identifier,
-             FMU_HOST_SUFFIX);
-    a->library = fmu_host_open(path);
-    if (!a->library) {
-        fprintf(stderr, "fmu_host: cannot load %s: %s\n", path, fmu_host_load_error());
-        return 1;
-    }
+    a->library = fmu_host_open_binary(dir, FMU3_HOST_PLATFORM, identifier, path, sizeof(path));
+    if (!a->library) return 1;
 #define FMU3_RESOLVE(name)                                                             \
     *(void **)(&a->name) = fmu_host_symbol(a->library, "fmi3" #name);                  \
     if (!a->name) {                                                                    \

@@ -71,18 +71,27 @@ static inline void fmu_host_close(void *lib) { dlclose(lib); }
 static inline const char *fmu_host_load_error(void) { return dlerror(); }
 #endif
 
+/* Opens <unzipped>/binaries/<platform>/<identifier>.<so|dll>, its path in path; NULL (after
+ * a message) if it cannot be loaded. */
+static inline void *fmu_host_open_binary(const char *unzipped_dir, const char *platform,
+                                         const char *identifier, char *path, size_t path_size)
+{
+    void *library;
+    snprintf(path, path_size, "%s/binaries/%s/%s%s", unzipped_dir, platform, identifier,
+             FMU_HOST_SUFFIX);
+    library = fmu_host_open(path);
+    if (!library) fprintf(stderr, "fmu_host: cannot load %s: %s\n", path, fmu_host_load_error());
+    return library;
+}
+
 /* Loads <unzipped>/binaries/<FMU_HOST_PLATFORM>/<identifier>.<so|dll>. 0 on success. */
 static inline int fmu_api_load(FmuApi *api, const char *unzipped_dir, const char *identifier)
 {
     char path[4096];
     memset(api, 0, sizeof(*api));
-    snprintf(path, sizeof(path), "%s/binaries/%s/%s%s", unzipped_dir, FMU_HOST_PLATFORM,
-             identifier, FMU_HOST_SUFFIX);
-    api->library = fmu_host_open(path);
-    if (!api->library) {
-        fprintf(stderr, "fmu_host: cannot load %s: %s\n", path, fmu_host_load_error());
-        return 1;
-    }
+    api->library = fmu_host_open_binary(unzipped_dir, FMU_HOST_PLATFORM, identifier, path,
+                                        sizeof(path));
+    if (!api->library) return 1;
 #define FMU_HOST_RESOLVE(name)                                                        \
     *(void **)(&api->name) = fmu_host_symbol(api->library, "fmi2" #name);             \
     if (!api->name) {                                                                 \
