@@ -87,6 +87,13 @@ static int cosim_all_finite(const double v[], int n, int *bad)
  * so the state a step ends in, and the next step, depend on the states and inputs only. */
 enum { EVAL_TRIAL = 0, EVAL_COLD = 1 };
 
+/* model_evaluate at the states m holds, counted in the work statistics. */
+static int cosim_evaluate(ModelEnv *env, ModelData *m, CosimWork *w)
+{
+    w->n_evaluations++;
+    return model_evaluate(env, m);
+}
+
 static int cosim_eval(ModelEnv *env, ModelData *m, CosimWork *w, const double y[], double dy[],
                       int cold)
 {
@@ -380,13 +387,13 @@ static int cosim_exact_jacobian(ModelEnv *env, const ModelData *m, CosimWork *w,
 }
 
 /* One implicit stage Y = base + c*f(Y) from the guess in y; on return y holds Y and f the
- * stage derivative (Y - base)/c. The Jacobian factors in w are those at the point m is
- * evaluated at on entry (*fresh) or older; they are renewed at each further update. */
+ * stage derivative (Y - base)/c. The first update uses the Jacobian factors w holds (of the
+ * step start, or those the previous stage ended with); each further one renews them. */
 static int cosim_fixed_stage(ModelEnv *env, ModelData *m, CosimWork *w, const double base[],
-                             double c, double y[], double f[], int *fresh)
+                             double c, double y[], double f[])
 {
     double r[NX];
-    int it, i, status;
+    int it, i, status, fresh = 1;
     for (it = 0;; it++) {
         double norm = 0.0;
         status = cosim_eval(env, m, w, y, f, EVAL_TRIAL);
@@ -397,11 +404,11 @@ static int cosim_fixed_stage(ModelEnv *env, ModelData *m, CosimWork *w, const do
         }
         if (!isfinite(norm)) return STEP_NOT_FINITE;
         if (norm <= 1.0 || it == COSIM_FIXED_NEWTON) break;
-        if (!*fresh) {
+        if (!fresh) {
             status = cosim_exact_jacobian(env, m, w, c);
             if (status != STEP_OK) return status;
         }
-        *fresh = 0;
+        fresh = 0;
         cosim_solve(w, r);
         for (i = 0; i < NX; i++) y[i] += r[i];
     }
@@ -421,19 +428,17 @@ static CosimResult cosim_fixed(ModelEnv *env, ModelData *m, double t0, double sp
     report->h_last = h;
     for (n = 0; n < fixed_steps; n++) {
         double base[NX], f1[NX], f2[NX];
-        int fresh = 1;
         r = cosim_exact_jacobian(env, m, w, c);
         if (r != STEP_OK) break;
         /* stage 1 from the explicit guess, stage 2 from stage 1's extrapolation */
         for (i = 0; i < NX; i++) w->ys[i] = w->y0[i] + c * w->k[0][i];
-        r = cosim_fixed_stage(env, m, w, w->y0, c, w->ys, f1, &fresh);
+        r = cosim_fixed_stage(env, m, w, w->y0, c, w->ys, f1);
         if (r != STEP_OK) break;
         for (i = 0; i < NX; i++) {
             base[i] = w->y0[i] + (1.0 - SDIRK2_GAMMA) * h * f1[i];
             w->y1[i] = base[i] + c * f1[i];
         }
-        fresh = 1;   /* its first update with the Jacobian stage 1 ended with */
-        r = cosim_fixed_stage(env, m, w, base, c, w->y1, f2, &fresh);
+        r = cosim_fixed_stage(env, m, w, base, c, w->y1, f2);
         if (r != STEP_OK) break;
         r = cosim_eval(env, m, w, w->y1, w->k[6], EVAL_COLD);
         if (r != STEP_OK) break;
@@ -451,8 +456,7 @@ static CosimResult cosim_fixed(ModelEnv *env, ModelData *m, double t0, double sp
                     return COSIM_MODEL_FAILED;
                 }
                 if (changed) {
-                    w->n_evaluations++;
-                    if (model_evaluate(env, m) != 0) {
+                    if (cosim_evaluate(env, m, w) != 0) {
                         *consistent = 0;
                         return COSIM_MODEL_FAILED;
                     }
@@ -467,7 +471,7 @@ static CosimResult cosim_fixed(ModelEnv *env, ModelData *m, double t0, double sp
     if (r == STEP_OK) return COSIM_OK;
     /* back to the last completed internal step, evaluated there */
     model_set_states(m, w->y0);
-    *consistent = (model_evaluate(env, m) == 0);
+    *consistent = (cosim_evaluate(env, m, w) == 0);
     return r == STEP_MODEL_FAILED ? COSIM_MODEL_FAILED : COSIM_DIVERGED;
 }
 
@@ -538,7 +542,7 @@ static CosimResult cosim_run(ModelEnv *env, ModelData *m, double t0, double span
                 model_event_indicators(m, w->z1);
                 if (cosim_domain_changed(w->z0, w->z1)) {
                     report->n_events = 1;
-                    if (model_event_update(env, m) < 0 || model_evaluate(env, m) != 0) {
+                    if (model_event_update(env, m) < 0 || cosim_evaluate(env, m, w) != 0) {
                         *consistent = 0;
                         return COSIM_MODEL_FAILED;
                     }
@@ -547,7 +551,7 @@ static CosimResult cosim_run(ModelEnv *env, ModelData *m, double t0, double span
             return COSIM_OK;
         }
         model_set_states(m, w->y0);    /* overflow: the adaptive steps find how far it gets */
-        if (model_evaluate(env, m) != 0) {
+        if (cosim_evaluate(env, m, w) != 0) {
             *consistent = 0;
             return COSIM_MODEL_FAILED;
         }
@@ -629,7 +633,7 @@ static CosimResult cosim_run(ModelEnv *env, ModelData *m, double t0, double span
                 report->n_events++;
                 report->t_reached = t0 + tau;
                 changed = model_event_update(env, m);
-                if (changed < 0 || model_evaluate(env, m) != 0) {
+                if (changed < 0 || cosim_evaluate(env, m, w) != 0) {
                     memcpy(w->y0, w->y1, sizeof(w->y0));
                     result = COSIM_MODEL_FAILED;
                     break;
@@ -692,7 +696,7 @@ static CosimResult cosim_run(ModelEnv *env, ModelData *m, double t0, double span
     *h_hint = 0.0;
     *stiff = implicit;
     model_set_states(m, w->y0);
-    *consistent = (model_evaluate(env, m) == 0);
+    *consistent = (cosim_evaluate(env, m, w) == 0);
     return result;
 }
 
