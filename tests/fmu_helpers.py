@@ -60,7 +60,8 @@ class Instance:
     _unzipped: dict = {}
 
     def __init__(self, fmu_path: str, kind: str = "CS", start_values: dict | None = None,
-                 logging_on: bool = False, instance_name: str = "instance"):
+                 logging_on: bool = False, instance_name: str = "instance",
+                 log: LogCapture | None = None):
         if fmu_path not in Instance._unzipped:
             Instance._unzipped[fmu_path] = (extract(fmu_path, tempfile.mkdtemp()),
                                             read_model_description(fmu_path))
@@ -76,7 +77,7 @@ class Instance:
         self.fmu = cls(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=ident,
                        instanceName=instance_name)
         native = built_by_us(md)
-        self.log = LogCapture(format_arguments=not native)
+        self.log = log or LogCapture(format_arguments=not native)
         if self.fmi3:
             self.fmu.instantiate(loggingOn=logging_on, logMessage=self.log.log3)
         else:
@@ -120,16 +121,17 @@ class Instance:
                 out.append((self.fmu.getInt32 if self.fmi3 else self.fmu.getInteger)(vr)[0])
         return out[0] if len(out) == 1 else out
 
-    def start_initialization(self, start_time: float = 0.0) -> None:
-        """Up to initialization mode (FMI 2.0: setupExperiment first)."""
+    def start_initialization(self, start_time: float = 0.0, tolerance: float | None = None) -> None:
+        """Up to initialization mode (FMI 2.0: setupExperiment first), with the host's
+        tolerance if one is given."""
         if self.fmi3:
-            self.fmu.enterInitializationMode(startTime=start_time)
+            self.fmu.enterInitializationMode(tolerance=tolerance, startTime=start_time)
         else:
-            self.fmu.setupExperiment(startTime=start_time)
+            self.fmu.setupExperiment(tolerance=tolerance, startTime=start_time)
             self.fmu.enterInitializationMode()
 
-    def initialize(self, start_time: float = 0.0) -> None:
-        self.start_initialization(start_time)
+    def initialize(self, start_time: float = 0.0, tolerance: float | None = None) -> None:
+        self.start_initialization(start_time, tolerance)
         self.fmu.exitInitializationMode()
         if self.kind == "ME":
             if self.fmi3:

@@ -8,17 +8,14 @@ from __future__ import annotations
 
 import math
 import re
-import shutil
-import tempfile
 
 import numpy as np
 import pytest
-from fmpy import extract, read_model_description
+from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException, calloc
-from fmpy.fmi2 import FMU2Slave, fmi2CallbackAllocateMemoryTYPE
-from fmpy.fmi3 import FMU3Slave
+from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE
 
-from fmu_helpers import LogCapture, require_native
+from fmu_helpers import Instance, LogCapture, require_native
 
 DEG = math.pi / 180.0
 STEP = 1e-3
@@ -67,56 +64,24 @@ class Counting(LogCapture):
         self.callbacks.allocateMemory = self._allocate
 
 
-class Slave:
-    """One CS instance of FMI 2.0 or 3.0, up to the end of initialization."""
-
-    _unzipped: dict = {}
+class Slave(Instance):
+    """One CS instance of FMI 2.0 or 3.0 with a counting log, initialized at the host's
+    tolerance (None: none given), the log categories on."""
 
     def __init__(self, path: str, start_values: dict, tolerance: float | None = None,
                  categories: tuple = ()):
-        if path not in Slave._unzipped:
-            Slave._unzipped[path] = (extract(path, tempfile.mkdtemp()), read_model_description(path))
-        unzipdir, md = Slave._unzipped[path]
-        self.md, self.fmi3 = md, md.fmiVersion.startswith("3")
-        self.vars = {v.name: v for v in md.modelVariables}
-        self.log = Counting()
-        cls = FMU3Slave if self.fmi3 else FMU2Slave
-        self.fmu = cls(guid=md.guid, unzipDirectory=unzipdir,
-                       modelIdentifier=md.coSimulation.modelIdentifier, instanceName="rt")
-        if self.fmi3:
-            self.fmu.instantiate(loggingOn=bool(categories), logMessage=self.log.log3)
-        else:
-            self.fmu.instantiate(callbacks=self.log.callbacks, loggingOn=bool(categories))
+        super().__init__(path, "CS", logging_on=bool(categories), log=Counting())
         if categories:
             self.fmu.setDebugLogging(True, list(categories))
         self.set(start_values)
-        if self.fmi3:
-            self.fmu.enterInitializationMode(tolerance=tolerance, startTime=0.0)
-        else:
-            self.fmu.setupExperiment(tolerance=tolerance, startTime=0.0)
-            self.fmu.enterInitializationMode()
-        self.fmu.exitInitializationMode()
-        self.t = 0.0
+        self.initialize(tolerance=tolerance)
 
-    def set(self, values: dict) -> None:
-        for name, value in values.items():
-            v = self.vars[name]
-            if v.type in ("Real", "Float64"):
-                (self.fmu.setFloat64 if self.fmi3 else self.fmu.setReal)([v.valueReference], [float(value)])
-            else:
-                (self.fmu.setInt32 if self.fmi3 else self.fmu.setInteger)([v.valueReference], [int(value)])
-
-    def get(self, names: list) -> list:
-        vrs = [self.vars[n].valueReference for n in names]
-        return list((self.fmu.getFloat64 if self.fmi3 else self.fmu.getReal)(vrs))
+    def outputs(self, names: list) -> list:
+        return list(np.atleast_1d(self.get(*names)))
 
     def step(self, h: float) -> None:
-        self.fmu.doStep(self.t, h)
-        self.t += h
-
-    def free(self) -> None:
-        self.fmu.terminate()
-        self.fmu.freeInstance()
+        self.fmu.doStep(self.time, h)
+        self.time += h
 
 
 def run_regime(path, params, inputs, steps, tolerance=None, categories=(), h=STEP):
@@ -126,7 +91,7 @@ def run_regime(path, params, inputs, steps, tolerance=None, categories=(), h=STE
     for n in range(steps):
         s.set(inputs[(n // SWITCH) % 2])
         s.step(h)
-        out.append(s.get(OUTPUT[s.md.modelName]))
+        out.append(s.outputs(OUTPUT[s.md.modelName]))
     return s, np.array(out)
 
 
@@ -164,7 +129,7 @@ def test_a_step_allocates_nothing(fmu_dir, regime, fixed_steps):
             s.fmu.setDebugLogging(True, ["logAll"])
         s.set(inputs[(n // SWITCH) % 2])
         s.step(STEP)
-        s.get(OUTPUT[name])
+        s.outputs(OUTPUT[name])
     assert s.log.allocations == created, f"{s.log.allocations - created} allocations in 400 steps"
     s.free()
 
@@ -261,12 +226,11 @@ def test_stick_slip_mode_changes_in_fixed_steps_follow_the_lock(fmu_dir):
     flags = {}
     for key, extra, tol in (("ref", {}, 1e-13), ("fixed", {"fixedSteps": 1}, None)):
         s = Slave(path, {**params, **extra, **inputs[0]}, tol)
-        vr = [s.vars["locked"].valueReference]
         seen = []
         for n in range(400):
             s.set(inputs[(n // SWITCH) % 2])
             s.step(STEP)
-            seen.append(bool(s.fmu.getBoolean(vr)[0]))
+            seen.append(bool(s.get("locked")))
         s.free()
         flags[key] = np.array(seen)
     assert flags["ref"].any() and not flags["ref"].all()   # the run locks and slips
@@ -286,7 +250,7 @@ def coarse_run(path, tolerance, steps=20, h=0.05):
     out = []
     for _ in range(steps):
         s.step(h)
-        out.append(s.get(["w_S", "E_loss", "phi_S"]))
+        out.append(s.outputs(["w_S", "E_loss", "phi_S"]))
     s.free()
     return np.array(out), sum(e[0] for e in step_statistics(s.log))
 
@@ -327,43 +291,27 @@ def test_a_tolerance_below_the_floor_is_raised_to_it(fmu_dir):
     assert any("tolerance 1e-14 (the least it can reach)" in m for _, _, m in s.log.records)
 
 
-def fresh_fmi2(path: str):
-    """An FMI 2.0 CS instance just instantiated, with a counting log."""
-    log = Counting()
-    unzipdir = extract(path, tempfile.mkdtemp())
-    md = read_model_description(path)
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir,
-                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="bad")
-    fmu.instantiate(callbacks=log.callbacks)
-    return fmu, md, log, unzipdir
-
-
 @pytest.mark.parametrize("tolerance", [-1e-6, 1.0, 5.0, math.nan, math.inf])
 def test_a_bad_tolerance_is_an_error_naming_it(fmu_dir, tolerance):
     path = str(fmu_dir / "WormDrive.fmu")
     require_native(path, "the co-simulation integrator")
-    fmu, _, log, unzipdir = fresh_fmi2(path)
-    with pytest.raises(FMICallException):
-        fmu.setupExperiment(tolerance=tolerance, startTime=0.0)
-    fmu.freeInstance()
-    shutil.rmtree(unzipdir, ignore_errors=True)
-    assert f"tolerance = {tolerance:g} is out of range" in log.text and "< 1" in log.text
+    with Instance(path, "CS") as inst:
+        with pytest.raises(FMICallException):
+            inst.fmu.setupExperiment(tolerance=tolerance, startTime=0.0)
+    text = inst.log.text
+    assert f"tolerance = {tolerance:g} is out of range" in text and "< 1" in text
 
 
 @pytest.mark.parametrize("value", [-1, 10001])
 def test_bad_fixed_steps_is_an_error_naming_the_range(fmu_dir, value):
     path = str(fmu_dir / "TorsenT1.fmu")
     require_native(path, "fixedSteps")
-    fmu, md, log, unzipdir = fresh_fmi2(path)
-    vr = next(v.valueReference for v in md.modelVariables if v.name == "fixedSteps")
-    fmu.setInteger([vr], [value])
-    fmu.setupExperiment(startTime=0.0)
-    fmu.enterInitializationMode()
-    with pytest.raises(FMICallException):
-        fmu.exitInitializationMode()
-    fmu.freeInstance()
-    shutil.rmtree(unzipdir, ignore_errors=True)
-    assert f"fixedSteps = {value} is out of range" in log.text and "1 to 10000" in log.text
+    with Instance(path, "CS", {"fixedSteps": value}) as inst:
+        inst.start_initialization()
+        with pytest.raises(FMICallException):
+            inst.fmu.exitInitializationMode()
+    text = inst.log.text
+    assert f"fixedSteps = {value} is out of range" in text and "1 to 10000" in text
 
 
 def test_the_fmu_documentation_states_the_integrator_settings(paths):
