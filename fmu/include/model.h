@@ -44,6 +44,14 @@ void model_error(ModelEnv *env, const char *format, ...)
 #endif
     ;
 
+/* Implemented by the FMI layer: an informational message under category logEvents (which
+ * law a model runs, a mode it starts in); dropped inside an integrator's trial stages. */
+void model_info(ModelEnv *env, const char *format, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+
 #include "model_data.h"
 
 /* Generated: the variable table (N_VARIABLES rows, row i has vr == i) and start values. */

@@ -262,6 +262,15 @@ void model_error(ModelEnv *env, const char *format, ...)
     va_end(args);
 }
 
+void model_info(ModelEnv *env, const char *format, ...)
+{
+    va_list args;
+    if (env == NULL || env->magic != WGL_INSTANCE_MAGIC || env->capture) return;
+    va_start(args, format);
+    wgl_vlog(env, fmi2OK, WGL_LOG_EVENTS, format, args);
+    va_end(args);
+}
+
 static const char *wgl_state_name(unsigned int mode)
 {
     int i;

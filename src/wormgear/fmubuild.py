@@ -128,6 +128,7 @@ class Scalar:
     is_state: bool = False
     derivative_of: int | None = None   # 1-based index of the state (for der(x))
     event_indicator: bool = False
+    reinit: bool = False       # a state that event updates may change (FMI: reinit="true")
 
     @property
     def initial(self) -> str | None:
@@ -258,7 +259,8 @@ def _expand_declaration(name: str, models_dir: Path = MODELS_DIR) -> Declaration
                        v.get("unit") if v.get("unit") != "1" else None,
                        v.get("displayUnit"), comment, v.get("nominal"),
                        is_state=bool(v.get("state", False)),
-                       event_indicator=bool(v.get("event_indicator", False)))
+                       event_indicator=bool(v.get("event_indicator", False)),
+                       reinit=bool(v.get("reinit", False)))
             scalars.append(s)
             if s.is_state:
                 if base != "Real" or size is not None:
@@ -400,6 +402,8 @@ def _value_attributes(s, derivative) -> list[str]:
         out.append(f'nominal="{s.nominal!r}"')
     if derivative is not None:
         out.append(f'derivative="{derivative}"')
+    if s.reinit:
+        out.append('reinit="true"')
     if s.start is not None:
         out.append(f'start="{_fmt(float(s.start) if s.base_type == "Real" else s.start)}"')
     return out

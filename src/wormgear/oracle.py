@@ -129,7 +129,8 @@ def torsen_stick_slip(p: GearParameters) -> bool:
 
 
 def worm_drive_well_posed(p: GearParameters, J_P, J_S) -> bool:
-    """The WormDrive's mesh torque is unique in every state: J_S*g_min + J_P*R^2 > 0."""
+    """The smooth law's mesh torque of the WormDrive is unique in every state:
+    J_S*g_min + J_P*R^2 > 0. Where it is not, the WormDrive runs the limit law."""
     return J_S * reachable_slope_min(p) + J_P * p.ratio ** 2 > 0.0
 
 
@@ -369,6 +370,118 @@ def _torsen_sun_torques_from_balance(inputs, J_C, J_L, J_R, case_drive, a_d):
         M[1] -= 1.0 / J_C
         rhs[1] += inputs.get("tau_case", 0.0) / J_C
     return np.linalg.solve(M, rhs)
+
+
+def worm_drive_limit_forces(p: GearParameters, J_P, J_S, tau_worm, tau_sun, w_S, mode,
+                            T=None) -> dict:
+    """The limit law (p_th -> 0) of the WormDrive bench in a mode: 0 held (both inertias
+    still, any factor in [eta_GW, 1/eta_WG]), +1/-1 moving that way.
+
+    Moving, both factors are tried: each gives a linear system in the acceleration and the
+    sun mesh torque x; a candidate counts if its mesh power -x*mode has the sign of its
+    factor (>= 0 for 1/eta_WG, <= 0 for eta_GW) and if a stiff mesh compliance would not
+    diverge on it (J_S*f + J_P*R^2 > 0). No candidate: the gear jams ('consistent' False)."""
+    R = r_wg(p)
+    eta_WG, eta_GW = (float(e) for e in efficiencies(p, T))
+    w_S = float(w_S)
+    w_P = R * w_S
+    JR2 = J_P * R * R
+    out = dict(consistent=True, reserve=0.0, release=0)
+    if mode == 0:
+        tau_S, tau_P = tau_sun, tau_worm
+        x, y = tau_S - p.mu_SC * w_S, R * (tau_P - p.mu_WC * w_P)
+        lo, hi = sorted((-x * eta_GW, -x / eta_WG))
+        out.update(reserve=min(y - lo, hi - y), release=1 if y - lo > hi - y else -1,
+                   f=-y / x if x != 0 else 1.0, a_S=0.0)
+    else:
+        found = None
+        for f, sign in ((1.0 / eta_WG, 1.0), (eta_GW, -1.0)):
+            # J_S*a + x = tau_sun - mu_SC*w_S;  J_P*R^2*a - f*x = R*(tau_worm - mu_WC*w_P)
+            A = np.array([[J_S, 1.0], [JR2, -f]])
+            rhs = np.array([tau_sun - p.mu_SC * w_S, R * (tau_worm - p.mu_WC * w_P)])
+            if abs(np.linalg.det(A)) < 1e-300:
+                continue
+            a, x = np.linalg.solve(A, rhs)
+            if J_S * f + JR2 > 0 and sign * (-x * mode) >= 0:
+                found = (f, a, x)
+                break
+        if found is None:
+            out["consistent"] = False
+            found = (1.0 / eta_WG,) + tuple(np.linalg.solve(
+                np.array([[J_S, 1.0], [JR2, -1.0 / eta_WG]]),
+                np.array([tau_sun - p.mu_SC * w_S, R * (tau_worm - p.mu_WC * w_P)])))
+        f, a, x = found
+        tau_S = x + p.mu_SC * w_S
+        tau_P = -x * f / R + p.mu_WC * w_P
+        out.update(f=f, a_S=a)
+    out.update(tau_S=tau_S, tau_P=tau_P, P_loss=tau_S * w_S + tau_P * w_P,
+               p=-(tau_S - p.mu_SC * w_S) * w_S)
+    return out
+
+
+def simulate_worm_drive_limit(p: GearParameters, J_P, J_S, inputs, t_end, dt,
+                              w_S_start=0.0) -> dict:
+    """WormDrive bench under the limit law, non-thermal friction. inputs(t) gives
+    (tau_worm, tau_sun), held over each step of dt from its start (as a co-simulation host
+    holds them). RK4 within a mode; a mode change located by bisection to 1e-13 s; a stop
+    (the speed back at zero, or a jam) dissipates the kinetic energy left."""
+    R = r_wg(p)
+    J_all = J_S + J_P * R * R
+
+    def forces(x, mode, u):
+        return worm_drive_limit_forces(p, J_P, J_S, u[0], u[1], x[1], mode)
+
+    def rhs(x, mode, u):
+        fo = forces(x, mode, u)
+        return np.array([x[1], fo["a_S"], fo["P_loss"], u[0] * R * x[1] + u[1] * x[1]])
+
+    def rk4(x, mode, u, h):
+        k1 = rhs(x, mode, u); k2 = rhs(x + 0.5 * h * k1, mode, u)
+        k3 = rhs(x + 0.5 * h * k2, mode, u); k4 = rhs(x + h * k3, mode, u)
+        return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+    def changed(x, mode, u):
+        if mode == 0:
+            return forces(x, 0, u)["reserve"] < 0
+        return x[1] * mode <= 0 or not forces(x, mode, u)["consistent"]
+
+    def settle(x, mode, u):
+        if mode != 0 and not changed(x, mode, u):
+            return x, mode
+        x = x.copy()
+        x[2] += 0.5 * J_all * x[1] ** 2      # a stop: the kinetic energy is dissipated
+        x[1] = 0.0
+        held = forces(x, 0, u)
+        return x, (0 if held["reserve"] >= 0 else held["release"])
+
+    x = np.array([0.0, w_S_start, 0.0, 0.0])
+    mode = 0 if w_S_start == 0 else (1 if w_S_start > 0 else -1)
+    x, mode = settle(x, mode, inputs(0.0))
+    n = int(round(t_end / dt))
+    times, states, modes, us = [0.0], [x.copy()], [mode], [inputs(0.0)]
+    for i in range(n):
+        t, t_next = i * dt, (i + 1) * dt
+        u = inputs(t)
+        x, mode = settle(x, mode, u)        # new inputs at the step start
+        h_left = dt
+        while h_left > 0:
+            y = rk4(x, mode, u, h_left)
+            if not changed(y, mode, u):
+                x = y
+                break
+            lo, hi = 0.0, h_left
+            while hi - lo > 1e-13:
+                mid = 0.5 * (lo + hi)
+                (lo, hi) = (lo, mid) if changed(rk4(x, mode, u, mid), mode, u) else (mid, hi)
+            x, mode = settle(rk4(x, mode, u, hi), mode, u)
+            h_left -= hi
+        times.append(t_next), states.append(x.copy()), modes.append(mode), us.append(u)
+    xs = np.array(states)
+    fo = [forces(xi, mi, ui) for xi, mi, ui in zip(states, modes, us)]
+    out = {k: np.array([f[k] for f in fo]) for k in ("a_S", "tau_S", "tau_P", "P_loss", "f")}
+    out.update(time=np.array(times), phi_S=xs[:, 0], w_S=xs[:, 1], E_loss=xs[:, 2], W_in=xs[:, 3],
+               E_kin=0.5 * J_all * xs[:, 1] ** 2, held=np.array(modes) == 0)
+    return out
 
 
 def torsen_stick_slip_forces(p: GearParameters, x, inputs: dict, J_C, J_L, J_R, mode,
