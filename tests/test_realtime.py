@@ -29,6 +29,10 @@ REGIMES = {
                                   ({"tau_worm": 1.0, "tau_sun": -2.0}, {"tau_worm": -0.2, "tau_sun": 3.0})),
     "worm-self-locking-creep": ("WormDrive", {"lambda": 3 * DEG, "k": 0.06, "p_th": 1e-3},
                                 ({"tau_worm": 0.0, "tau_sun": -50.0}, {"tau_worm": 0.5, "tau_sun": -50.0})),
+    # a 100 kg.m^2 drum on a self-locking worm (the limit law): lift, let go (stop and hold)
+    "worm-heavy-self-locking-hoist": ("WormDrive", {"lambda": 3 * DEG, "k": 0.06, "J_S": 100.0},
+                                      ({"tau_worm": 60.0, "tau_sun": -500.0},
+                                       {"tau_worm": 0.0, "tau_sun": -500.0})),
     "torsen-smooth": ("TorsenT1", {},
                       ({"tau_case": 200.0, "tau_left": -20.0, "tau_right": -150.0},
                        {"tau_case": -100.0, "tau_left": -60.0, "tau_right": -10.0})),

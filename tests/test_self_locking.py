@@ -2,8 +2,8 @@
 "Well-posedness").
 
 A self-locking Torsen is a solid axle in drive and coast; a near-locking one locks below
-its bias ratio and slips at it above; the WormDrive rejects the parameter sets whose mesh
-torque would not be unique; derivatives are a function of (t, x, u); stiff creep is
+its bias ratio and slips at it above; the WormDrive runs the limit law with modes where
+the smooth law's mesh torque would not be unique; derivatives are a function of (t, x, u); stiff creep is
 integrated by the implicit method; Model Exchange at the declared default tolerance agrees
 with Co-Simulation; a trial point without a solution is discarded, not an error.
 """
@@ -171,41 +171,39 @@ def test_unlock_direction_agrees_with_the_slip_acceleration(fmu_paths, seed):
 
 # --------------------------------------------------------------------------- WormDrive
 
-def test_three_root_worm_drive_is_rejected_naming_the_parameters(fmu_paths, capfd):
+def test_three_root_worm_drive_runs_the_limit_law_and_holds(fmu_paths):
     """eta_WG 0.45, eta_GW -0.22, J_S 2.5, J_P 0.001, ratio 25: J_S*f_min + J_P*R^2 > 0 but
-    the mesh torque has three roots at some states; the condition that excludes that is
-    J_S*g_min + J_P*R^2 > 0."""
+    the smooth law's mesh torque has three roots at some states (J_S*g_min + J_P*R^2 < 0).
+    The set is accepted and runs the limit law: the self-locking mesh holds a sun torque at
+    rest exactly, and a worm torque beyond the band lifts it."""
     p = oracle.GearParameters(eta_WG=0.45, eta_GW=-0.22)
     assert not oracle.worm_drive_well_posed(p, 0.001, 2.5)
-    with Instance(fmu_paths["WormDrive"], "ME", dict(eta_WG=0.45, eta_GW=-0.22, J_S=2.5, J_P=0.001)) as inst:
-        failed = initialization_errors(inst, capfd)
-        assert failed is not None
-        text = "\n".join(failed[1])
-        names = ["J_S = 2.5", "J_P = 0.001", "ratio = 25", "J_S*g_min + J_P*ratio^2 <= 0"]
-        if is_native(fmu_paths["WormDrive"]):  # ours also states the efficiencies
-            names += ["eta_WG = 0.45", "eta_GW = -0.22"]
-        for name in names:
-            assert name in text, text
+    sv = dict(eta_WG=0.45, eta_GW=-0.22, J_S=2.5, J_P=0.001)
+    r = co_simulate(fmu_paths["WormDrive"], sv, dict(tau_sun=-20.0, tau_worm=0.0), 0.5, 0.01,
+                    ["w_S", "held", "limit_law"])
+    assert np.all(r["limit_law"]) and np.all(r["held"]) and np.all(r["w_S"] == 0.0)
+    lift = 1.2 * 20.0 / (0.45 * 25.0)   # 20% above the worm torque that lifts the load
+    r = co_simulate(fmu_paths["WormDrive"], sv, dict(tau_sun=-20.0, tau_worm=lift), 0.5, 0.01,
+                    ["w_S", "held", "a_S"])
+    a = (-20.0 + 0.45 * 25.0 * lift) / (2.5 + 0.45 * 0.001 * 25.0 ** 2)
+    assert not r["held"][-1] and r["a_S"][-1] == pytest.approx(a, rel=1e-12)
 
 
 @pytest.mark.parametrize("eta_WG,eta_GW", [(0.45, -0.22), (0.9, -1.0), (0.5, 0.05), (0.3, 0.9)])
-def test_worm_drive_accepts_exactly_the_unique_sets(fmu_paths, eta_WG, eta_GW):
-    """The acceptance boundary of the FMU sits where the oracle's g_min puts it (to 1e-6)."""
+def test_worm_drive_switches_law_where_the_smooth_one_stops_being_unique(fmu_paths, eta_WG, eta_GW):
+    """The limit law takes over exactly where the oracle's g_min puts the end of the smooth
+    law's uniqueness (to 1e-6): no set is refused on either side."""
     g_min = oracle.mesh_slope_min(eta_WG, eta_GW)
     J_S, ratio = 2.0, 25.0
-    for margin, accepted in ((1e-6, True), (-1e-6, False)):
+    for margin, smooth in ((1e-6, True), (-1e-6, False)):
         # J_P*R^2 = -J_S*g_min*(1 + margin) for g_min < 0; a tiny J_P otherwise
         J_P = max(-J_S * g_min * (1 + margin), 0.0) / ratio ** 2 if g_min < 0 else 1e-9
-        if g_min >= 0 and not accepted:
+        if g_min >= 0 and not smooth:
             continue
         with Instance(fmu_paths["WormDrive"], "CS", dict(eta_WG=eta_WG, eta_GW=eta_GW, J_S=J_S,
                                                          J_P=J_P, ratio=ratio)) as inst:
-            inst.start_initialization()
-            if accepted:
-                inst.fmu.exitInitializationMode()
-            else:
-                with pytest.raises(Exception):
-                    inst.fmu.exitInitializationMode()
+            inst.initialize()
+            assert inst.get("limit_law") == (not smooth), (eta_WG, eta_GW, margin)
 
 
 def test_stiff_creep_is_exact_and_cheap(fmu_paths):
