@@ -564,7 +564,15 @@ top-level.</p>
     extends WormGear.Icons.Package;
 
     model SunPlanetWormGear "Sun-planet worm gear: carrier, worm (planet) and sun, with meshing and viscous losses and an optional thermal model"
-      extends WormGear.Interfaces.PartialSunPlanetWormGear;
+      extends WormGear.Interfaces.PartialSunPlanetWormGear(final limitLaw = meshLaw == Types.MeshLaw.Limit
+        and frictionModel <> Types.FrictionModel.NoMeshingLosses);
+      parameter Types.MeshLaw meshLaw = Types.MeshLaw.Smooth
+        "Smooth: event-free (unique while J_S*g_min + J_P*ratio^2 > 0 for the connected inertias); Limit: p_th -> 0 with modes, unique for heavy loads"
+        annotation (Evaluate=true, Dialog(tab="Meshing losses", group="Mesh law",
+        enable=frictionModel <> Types.FrictionModel.NoMeshingLosses));
+      parameter Boolean jamHandled = false
+        "= true, if the enclosing model stops the connected inertias where held becomes true (reinit); false: a jam of the limit law is an error"
+        annotation (Evaluate=true, Dialog(tab="Meshing losses", group="Mesh law", enable=meshLaw == Types.MeshLaw.Limit));
       parameter Boolean useHeatPort = temperatureDependent
         "= true, if the heat port and the thermal mass C_th are enabled (default: with temperature-dependent efficiency)"
         annotation (Evaluate=true, HideResult=true, choices(checkBox=true), Dialog(tab="Thermal"));
@@ -578,6 +586,12 @@ top-level.</p>
     equation
       assert(not useHeatPort or C_th > 0, getInstanceName() + ": parameter C_th = " + String(C_th)
         + " is out of range: the thermal mass must be > 0.");
+      assert(jamHandled or not jammed, getInstanceName() + ": the limit law jams at t = " + String(time)
+        + ": the sun would have to drive the self-locking worm (eta_GW = " + String(eta_GW_eff)
+        + "), and the connected inertias are too heavy for that (J_S*eta_GW + J_P*ratio^2 <= 0), so the "
+        + "rigid gear must stop them at once, which a gear cannot do to inertias it does not own. "
+        + "Keep the worm driving while the load moves, or stop the inertias in the enclosing model "
+        + "(reinit their speeds where held becomes true, as Examples.HeavySelfLockingHoist does) and set jamHandled = true.");
       // thermal model
       if useHeatPort then
         C_th*der(T) = P_loss + Q_flow;
@@ -967,26 +981,30 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
       output Types.Torque tau_C = gear.tau_C "Torque acting on the gear at the carrier flange (from the fixed mount)";
       output Types.Power P_loss = gear.P_loss "Dissipated power: meshing plus viscous (>= 0)";
       output Types.Power p_mesh = gear.p_mesh "Mesh power flow indicator p (> 0: worm drives the sun)";
-      output Real f_mesh(final unit="1") = gear.f_mesh "Smooth efficiency factor f of the mesh law";
+      output Real f_mesh(final unit="1") = gear.f_mesh "Efficiency factor f of the mesh law R_WG*tau_Pm = -tau_Sm*f: smooth law f(p); limit law 1/eta_WG (worm drives), eta_GW (sun drives), or while held the factor the hold needs";
       output Types.Efficiency eta_WG_eff = gear.eta_WG_eff "Worm-to-sun efficiency in effect";
       output Types.Efficiency eta_GW_eff = gear.eta_GW_eff "Sun-to-worm efficiency in effect";
       output Types.Energy E_kin = 0.5*J_P*w_P^2 + 0.5*J_S*w_S^2 "Kinetic energy of both inertias";
       output Types.Temperature T = gear.T "Gear temperature (constant T_start unless friction is temperature-dependent)";
-      output Types.Energy E_loss(start=0, fixed=true) "Dissipated energy, integral of P_loss";
+      output Types.Energy E_loss(start=0, fixed=true) "Dissipated energy, integral of P_loss (plus the kinetic energy a stop of the limit law takes)";
       output Types.Energy E_heat(start=0, fixed=true) "Heat received through the heat port, integral of Q_flow (thermal model only)";
       output Types.Energy W_in(start=0, fixed=true) "Work done by tau_worm and tau_sun";
+      output Boolean limit_law = gear.limitLaw "True where the mesh law runs in its limit p_th -> 0 with modes (the smooth law's mesh torque is not unique for these inertias and efficiencies: J_S*g_min + J_P*ratio^2 <= 0); false: the smooth law";
+      output Boolean held = gear.held "True while the limit law holds the gear at rest (self-locking, or the friction band of the mesh); always false under the smooth law";
 
       BaseClasses.SunPlanetWormGear gear(final ratio=ratio, final threadType=threadType,
         final frictionModel=frictionModel, final frictionParameterization=frictionParameterization,
         final alpha=alpha, final lambda=lambda, final k=k, final eta_WG=eta_WG, final eta_GW=eta_GW,
         final T_table=T_table, final eta_WG_table=eta_WG_table, final eta_GW_table=eta_GW_table,
         final nTable=nTable, final p_th=p_th, final mu_WC=mu_WC, final mu_SC=mu_SC,
-        final C_th=C_th, final T_start=T_start, Q_flow_port=Q_flow) annotation (Placement(transformation(extent={{-10,-10},{10,10}})));
+        final C_th=C_th, final T_start=T_start, Q_flow_port=Q_flow,
+        final J_S_bench=J_S, final J_P_bench=J_P) annotation (Placement(transformation(extent={{-10,-10},{10,10}})));
     protected
       Components.Fixed fixed(final phi0=phi_S_start) "Carrier mount: at phi_S_start, so that the worm angle starts at 0"
         annotation (Placement(transformation(extent={{-50,-30},{-30,-10}})));
       Components.Inertia wormInertia(final J=J_P) annotation (Placement(transformation(extent={{-10,30},{10,50}})));
-      Components.Inertia sunInertia(final J=J_S, phi(start=phi_S_start, fixed=true), w(start=w_S_start, fixed=true))
+      Components.Inertia sunInertia(final J=J_S, phi(start=phi_S_start, fixed=true), w(start=w_S_start, fixed=true),
+        final stateSelect=StateSelect.always)
         annotation (Placement(transformation(extent={{30,-10},{50,10}})));
       Sources.Torque wormTorque(tau=tau_worm) annotation (Placement(transformation(extent={{-50,30},{-30,50}})));
       Sources.Torque sunTorque(tau=tau_sun) annotation (Placement(transformation(extent={{80,-10},{60,10}})));
@@ -995,10 +1013,12 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
         + " is out of range: the worm inertia must be > 0.");
       assert(J_S > 0, getInstanceName() + ": parameter J_S = " + String(J_S)
         + " is out of range: the sun inertia must be > 0.");
-      assert(not (J_P > 0 and J_S > 0) or J_S*gear.slopeMin + J_P*ratio^2 > 0, getInstanceName()
-        + ": parameters J_S, J_P, ratio (J_S = " + String(J_S) + ", J_P = " + String(J_P) + ", ratio = "
-        + String(ratio) + "; least mesh-law slope g_min = " + String(gear.slopeMin) + ") give J_S*g_min + J_P*ratio^2 <= 0: "
-        + "it must be > 0, or the mesh torque has several or no solutions (raise J_P or lower J_S).");
+      // the limit law stops the drive (the speed back at zero, or a jam): the kinetic energy
+      // left is dissipated, as in the FMU
+      when held then
+        reinit(sunInertia.w, 0);
+        reinit(E_loss, E_loss + E_kin);
+      end when;
       der(E_loss) = P_loss;
       der(E_heat) = if temperatureDependent then Q_flow else 0;
       der(W_in) = tau_worm*w_P + tau_sun*w_S;
@@ -1132,7 +1152,9 @@ twin, it has no effect.</p></html>"));
       end NativeSolverParameters;
 
       model SunPlanetWormGear "The gear with a temperature state for every friction model and the heat flow an input"
-        extends WormGear.Interfaces.PartialSunPlanetWormGear;
+        extends WormGear.Interfaces.PartialSunPlanetWormGear(final limitLaw = J_S_bench*slopeMin + J_P_bench*ratio^2 <= 0);
+        parameter Types.Inertia J_S_bench = 0 "Sun inertia of the bench the gear is part of (0: none; the smooth law)";
+        parameter Types.Inertia J_P_bench = 1 "Worm inertia of the bench the gear is part of";
         input Types.HeatFlowRate Q_flow_port "Heat flow into the gear (acts with temperature-dependent friction only)";
       initial equation
         T = T_start;
@@ -1373,23 +1395,52 @@ friction model.</p></html>"));
     partial model PartialSunPlanetWormGear "Mechanics and losses of the sun-planet worm gear; the extending model adds the thermal model"
       extends PartialSunPlanetGear;
       extends PartialMeshEfficiency;
+      parameter Boolean limitLaw = false
+        "= true: the limit p_th -> 0 of the mesh law with modes (held, worm drives, sun drives); false: the smooth law"
+        annotation (Dialog(tab="Meshing losses", group="Mesh law"));
 
       Types.AngularVelocity w_P "Worm speed relative to the carrier";
       Types.AngularVelocity w_C "Carrier speed";
       Types.AngularVelocity w_S "Sun speed";
+      Types.AngularVelocity w_rel = w_S - w_C "Sun speed relative to the carrier";
       Types.Torque tau_P "Torque acting on the gear at the worm flange";
       Types.Torque tau_C "Torque acting on the gear at the carrier flange";
       Types.Torque tau_S "Torque acting on the gear at the sun flange";
       Types.Torque tau_Pm "Mesh part of the worm torque";
       Types.Torque tau_Sm "Mesh part of the sun torque";
       Types.Power p_mesh "Mesh power flow indicator p (> 0: the worm drives the sun)";
-      Real f_mesh(final unit="1") "Smooth efficiency factor f of the mesh law";
+      Real f_mesh(final unit="1")
+        "Efficiency factor f of the mesh law R_WG*tau_Pm = -tau_Sm*f (limit law held: the factor the hold needs)";
       Types.Efficiency eta_WG_eff "Worm-to-sun efficiency in effect";
       Types.Efficiency eta_GW_eff "Sun-to-worm efficiency in effect";
       Types.Power P_loss "Dissipated power: meshing plus viscous (>= 0)";
       Types.Temperature T(start=T_start)
         "Gear temperature (T_start unless the efficiency depends on temperature)";
       Types.HeatFlowRate Q_flow "Heat flowing into the gear through the heat port";
+      Integer moveDir(start=0)
+        "Limit law: 0 while held, +1 or -1 while the sun turns that way relative to the carrier; smooth law: 0";
+      Integer flank
+        "Limit law, moving: +1 while the worm drives (f = 1/eta_WG), -1 while the sun drives (f = eta_GW)";
+      Boolean held = limitLaw and moveDir == 0 "= true, while the limit law holds the gear at rest";
+      Boolean jammed
+        "= true at the instant the limit law finds that the sun would have to drive a self-locking worm the connected inertias cannot back-drive (J_S*eta_GW + J_P*R^2 <= 0): the rigid gear stops at once";
+      Types.Torque holdReserve = if heldMode then Functions.holdReserve(tau_Sm, R_WG*tau_Pm, eta_GW_eff,
+        Functions.drivenFactor(eta_WG_eff)) else 0
+        "Limit law: worm torque (sun side) the hold has in reserve while held (>= 0 while it holds); 0 otherwise";
+    protected
+      // The equations take the modes from pre(): a new mode acts from the next event
+      // iteration on, and the when-equations stay outside the algebraic loop of the torques.
+      Boolean heldMode = limitLaw and pre(moveDir) == 0 "The mode the equations use";
+      Real f_law(final unit="1") "The factor of the law in effect (1 while held: the path variable takes the imbalance)";
+      Types.Torque s "Path variable: the worm torque imbalance the hold takes while held, unitInertia*der(w_rel) while moving";
+      Types.AngularAcceleration a_rel "der(w_rel) under the limit law; 0 under the smooth law";
+      constant Types.Inertia unitInertia = 1 "Gives the path variable one unit in both modes";
+      discrete Real flankTime "Time of the last change of flank";
+    initial equation
+      // the mode at the start follows the start motion; a start at rest decides at initial()
+      pre(moveDir) = if limitLaw and w_rel > 0 then 1 elseif limitLaw and w_rel < 0 then -1 else 0;
+      pre(flank) = 1;
+      pre(flankTime) = time;
     equation
       // kinematics, exact at position level (phi_P is measured relative to the carrier)
       R_WG*(sun.phi - carrier.phi) = worm.phi;
@@ -1403,16 +1454,52 @@ friction model.</p></html>"));
       tau_S = sun.tau;
       tau_C = -tau_S;
       tau_P = tau_Pm + mu_WC*w_P;
-      tau_S = tau_Sm + mu_SC*(w_S - w_C);
+      tau_S = tau_Sm + mu_SC*w_rel;
+      p_mesh = -tau_Sm*w_rel;
 
-      // smooth, event-free mesh law
-      p_mesh = -tau_Sm*(w_S - w_C);
-      // (if-expressions, not if-equations, on the friction model: a tool must not pick a
-      // branch at translation, the choice stays a parameter of an exported FMU)
-      f_mesh = if frictionModel == Types.FrictionModel.NoMeshingLosses then 1
-        else Functions.meshFactor(p_mesh, eta_WG_eff, eta_GW_eff, p_th);
-      R_WG*tau_Pm = -tau_Sm*f_mesh;
-      P_loss = p_mesh*(f_mesh - 1) + mu_SC*(w_S - w_C)^2 + mu_WC*w_P^2;
+      // (limitLaw is a parameter: the if-equation keeps both laws in an exported FMU; the
+      // friction model is an if-expression so that it stays a parameter of an FMU)
+      if limitLaw then
+        // held: w_rel stays, the mesh takes any imbalance within its band; moving: the factor
+        // of the flank in effect (tau_Sm*f is continuous where the flank changes, at tau_Sm = 0)
+        f_law = if heldMode then 1 elseif pre(flank) > 0 then Functions.drivenFactor(eta_WG_eff) else eta_GW_eff;
+        R_WG*tau_Pm + tau_Sm*f_law = if heldMode then s else 0;
+        a_rel = der(w_rel);
+        a_rel = if heldMode then 0 else s/unitInertia;
+      else
+        // smooth, event-free mesh law
+        f_law = if frictionModel == Types.FrictionModel.NoMeshingLosses then 1
+          else Functions.meshFactor(p_mesh, eta_WG_eff, eta_GW_eff, p_th);
+        R_WG*tau_Pm = -tau_Sm*f_law;
+        s = 0;
+        a_rel = 0;
+      end if;
+      f_mesh = if heldMode then (if noEvent(abs(tau_Sm) > 0) then -R_WG*tau_Pm/tau_Sm else 1) else f_law;
+      P_loss = p_mesh*(f_mesh - 1) + mu_SC*w_rel^2 + mu_WC*w_P^2;
+
+      // limit law, the flank: each must carry a mesh torque of its own sign (worm drives:
+      // tau_Sm*moveDir <= 0). Every start tries the worm flank first; a sun flank that fails
+      // at the instant it was entered leaves no consistent motion: a jam.
+      flank = if heldMode or not limitLaw then 1
+        elseif pre(flank) > 0 and tau_Sm*pre(moveDir) > 0 then -1
+        elseif pre(flank) < 0 and tau_Sm*pre(moveDir) < 0 and time > pre(flankTime) then 1
+        else pre(flank);
+      jammed = limitLaw and not heldMode and pre(flank) < 0 and tau_Sm*pre(moveDir) < 0
+        and time <= pre(flankTime);
+      when change(flank) then
+        flankTime = time;
+      end when;
+      // limit law, the motion: a hold releases when its reserve is used up (decided at
+      // initial() too: a load applied from the start), the way the worm torque leaves the
+      // band; a motion stops where the speed passes zero while slowing down, or at a jam
+      when {initial(), heldMode and holdReserve < 0,
+            not heldMode and w_rel*pre(moveDir) < 0 and a_rel*pre(moveDir) < 0, jammed} then
+        moveDir = if not limitLaw then 0
+          elseif heldMode then (if holdReserve < 0 then Functions.releaseDirection(tau_Sm, R_WG*tau_Pm,
+            eta_GW_eff, Functions.drivenFactor(eta_WG_eff)) else 0)
+          elseif jammed or w_rel*pre(moveDir) < 0 and a_rel*pre(moveDir) < 0 then 0
+          else pre(moveDir);
+      end when;
     end PartialSunPlanetWormGear;
 
     partial model PartialTorsenT1 "Kinematics, mesh torques, stick/slip and losses of the Torsen T-1; the extending model adds the thermal model"
@@ -1749,6 +1836,29 @@ both sides of the mesh then have unique mesh torques (see the User's Guide,
       direction := if min(tau_SL*f_lo, tau_SL*f_hi) > max(tau_SR*f_lo, tau_SR*f_hi) then 1 else -1;
     end unlockDirection;
 
+    function holdReserve "Worm torque a held sun-planet worm gear has in reserve (>= 0: the hold holds)"
+      extends WormGear.Icons.Function;
+      input Types.Torque tau_Sm "Mesh part of the sun torque";
+      input Types.Torque y "Mesh part of the worm torque on the sun side, R_WG*tau_Pm";
+      input Real f_lo(final unit="1") "Least mesh factor, eta_GW";
+      input Real f_hi(final unit="1") "Largest mesh factor, 1/eta_WG";
+      output Types.Torque reserve "Distance of y inside the band -tau_Sm*[f_lo, f_hi] the mesh holds";
+    algorithm
+      reserve := min(y - min(-tau_Sm*f_lo, -tau_Sm*f_hi), max(-tau_Sm*f_lo, -tau_Sm*f_hi) - y);
+    end holdReserve;
+
+    function releaseDirection "Direction in which a held sun-planet worm gear whose hold no longer holds starts to turn"
+      extends WormGear.Icons.Function;
+      input Types.Torque tau_Sm "Mesh part of the sun torque";
+      input Types.Torque y "Mesh part of the worm torque on the sun side, R_WG*tau_Pm";
+      input Real f_lo(final unit="1") "Least mesh factor, eta_GW";
+      input Real f_hi(final unit="1") "Largest mesh factor, 1/eta_WG";
+      output Integer direction "+1: the sun turns positive relative to the carrier, -1: negative";
+    algorithm
+      // the way the worm torque leaves the band
+      direction := if y - min(-tau_Sm*f_lo, -tau_Sm*f_hi) > max(-tau_Sm*f_lo, -tau_Sm*f_hi) - y then 1 else -1;
+    end releaseDirection;
+
     function lockingPower "Mesh power p* < 0 at which the mesh factor of a self-locking gear vanishes"
       extends WormGear.Icons.Function;
       input Types.Efficiency eta_WG "Worm-to-sun efficiency";
@@ -1895,6 +2005,10 @@ torque <code>tau_0</code> is <code>|p*|/|tau_0|</code>.</p></html>"));
     type FrictionParameterization = enumeration(
         FrictionCoefficientAndGeometry "Efficiencies from friction coefficient, pressure angle and lead angle",
         Efficiencies "Efficiencies eta_WG and eta_GW given directly") "How constant efficiencies are given";
+    type MeshLaw = enumeration(
+        Smooth "Smooth, event-free law (efficiency regularized to unity below p_th); unique for the connected inertias while J_S*g_min + J_P*R^2 > 0",
+        Limit "Its limit p_th -> 0 with modes: held at rest within the friction band, worm drives, sun drives; for heavy loads and self-locking")
+      "Mesh law of a sun-planet worm gear";
     type CaseDrive = enumeration(
         Torque "The case has inertia J_C and is driven by the input tau_case",
         Speed "The case follows the input speed w_case (and acceleration a_case)") "How a differential case is driven";

@@ -47,6 +47,11 @@ void model_error(ModelEnv *env, const char *format, ...)
     if (env) env->errors++;
 }
 
+void model_info(ModelEnv *env, const char *format, ...)
+{
+    (void)env, (void)format;
+}
+
 static ModelEnv env;
 static ModelData m;
 
@@ -74,6 +79,11 @@ double h_get(const char *name)
 {
     const VariableInfo *v = find(name);
     double x;
+    int i;
+    if (v->type != VT_REAL) {
+        memcpy(&i, (char *)&m + v->offset, sizeof(int));
+        return i;
+    }
     memcpy(&x, (char *)&m + v->offset, sizeof(double));
     return x;
 }
@@ -224,9 +234,12 @@ def test_exact_step_agrees_with_the_integrator(drive):
         x = d.states()
         ref, powers = d.reference(x0, h, samples=50)
         assert_agrees(x, ref, x0)
-        # the power never left the saturated branch on the way
+        # the power never left the saturated branch on the way (the limit law: its branch,
+        # or held, where nothing moves)
         u = 4.0 * powers / case["p_th"]
-        if case["frictionModel"] == 2:
+        if d.get("limit_law"):
+            assert len(set(np.sign(powers))) == 1
+        elif case["frictionModel"] == 2:
             assert np.all(np.abs(u) >= SATURATED_U * (1 - 1e-9)) and len(set(np.sign(u))) == 1
     # both outcomes occur, the closed form often: the test is not vacuous
     assert taken >= 100 and declined >= 20, (taken, declined)

@@ -43,7 +43,6 @@ MODEL_BAD = {
     "WormDrive": [
         ("J_P_zero", {"J_P": 0.0}, "J_P"),
         ("J_S_negative", {"J_S": -1.0}, "J_S"),
-        ("reduced_inertia", {**EFFICIENCIES, "eta_GW": -1.0, "J_S": 10.0}, "J_S"),
     ],
     "TorsenT1": [
         ("caseDrive", {"caseDrive": 3}, "caseDrive"),

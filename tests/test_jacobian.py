@@ -60,6 +60,34 @@ def worm_drive_point(rng, friction, thread):
     return gear_parameters(rng, friction, thread), states, inputs
 
 
+# WormDrive under the limit law (J_S*g_min + J_P*R^2 < 0: a self-locking mesh, or a heavy
+# sun on a low back-driving efficiency), in each mode
+def worm_drive_limit_point(rng, friction, thread, mode="worm-drives"):
+    p = {**gear_parameters(rng, friction, thread), "mu_WC": rng.uniform(0.0, 1e-3),
+         "J_S": 2.5, "J_P": 0.001, "ratio": 25.0}
+    f_least = -0.15
+    if friction == "thermal":
+        p.update({"eta_WG_table": [0.4, 0.45, 0.5], "eta_GW_table": [0.02, 0.03, 0.05], "J_S": 20.0})
+        f_least = 0.1
+    else:
+        p.update(frictionModel=2, frictionParameterization=2, eta_WG=rng.uniform(0.4, 0.6),
+                 eta_GW=-0.22)
+    R = 25.0 if thread == "right" else -25.0
+    s = sign(rng)
+    states = {"phi_S": rng.uniform(-3.0, 3.0), "w_S": 0.0 if mode == "held" else s * rng.uniform(0.5, 3.0)}
+    if friction == "thermal":
+        states["T"] = rng.uniform(260.0, 380.0)
+    if mode == "worm-drives":      # the load opposes the motion, the worm pushes with it
+        tau_sun, y = -s * rng.uniform(1.0, 30.0), s * rng.uniform(12.0, 75.0)
+    elif mode == "sun-drives":     # the load pushes with the motion, the worm holds back a little
+        tau_sun, y = s * rng.uniform(1.0, 30.0), -s * rng.uniform(0.0, 0.1)
+    else:                          # at rest, the worm torque inside the band the mesh holds
+        tau_sun = sign(rng) * rng.uniform(1.0, 30.0)
+        y = -tau_sun * rng.uniform(f_least, 1.5)
+    inputs = {"tau_worm": y / R, "tau_sun": tau_sun, "Q_flow": rng.uniform(-10.0, 10.0)}
+    return p, states, inputs
+
+
 # Torsen formulations: the smooth law, the stick/slip limit slipping, and locked
 def torsen_point(rng, friction, thread, formulation="smooth", case_drive=1):
     p = {**gear_parameters(rng, friction, thread), "caseDrive": case_drive,
@@ -85,6 +113,9 @@ def torsen_point(rng, friction, thread, formulation="smooth", case_drive=1):
 
 CASES = ([("SunPlanetWormGear", worm_gear_point, f, t, {}) for f in FRICTION for t in THREADS]
          + [("WormDrive", worm_drive_point, f, t, {}) for f in FRICTION for t in THREADS]
+         + [("WormDrive", worm_drive_limit_point, f, t, {"mode": mode})
+            for f in ("efficiencies", "thermal") for t in THREADS
+            for mode in ("worm-drives", "sun-drives", "held")]
          + [("TorsenT1", torsen_point, f, t, {"formulation": form, "case_drive": drive})
             for f in FRICTION for t in THREADS for form in ("smooth", "slipping")
             for drive in (1, 2)]
@@ -156,6 +187,9 @@ def test_columns_match_central_differences(fmu_paths, case):
         parameters, states, inputs = make_point(rng, friction, thread, **extra)
         with ModelExchangePoint(fmu_paths[name], parameters, states, inputs) as p:
             assert p.exact, "the FMU must declare its directional derivatives"
+            if "mode" in extra:
+                assert p.fmu.getBoolean([p.vr("limit_law")])[0]
+                assert p.fmu.getBoolean([p.vr("held")])[0] == (extra["mode"] == "held")
             if name == "TorsenT1" and extra["formulation"] != "smooth":
                 assert p.fmu.getBoolean([p.vr("locked")])[0] == (extra["formulation"] == "locked")
             assert column_problems(p) == [], (parameters, states, inputs)

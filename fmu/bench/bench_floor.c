@@ -35,6 +35,11 @@ void model_error(ModelEnv *env, const char *format, ...)
     if (env) env->errors++;
 }
 
+void model_info(ModelEnv *env, const char *format, ...)
+{
+    (void)env, (void)format;   /* the floor measures the physics, not its log */
+}
+
 static const VariableInfo *floor_variable(const char *name)
 {
     int i;
