@@ -509,6 +509,71 @@ differential locks again, now with the larger torque on the left axle.</p>
 </html>"));
     end TorsenSlipAndRelock;
 
+    model HeavySelfLockingHoist "A 100 kg.m^2 drum on a self-locking worm (limit law): held, lifted, stopped by the worm, lowered, and stopped by a jam"
+      extends WormGear.Icons.Example;
+      parameter Types.Inertia J_S = 100 "Drum inertia on the sun (a heavy load)";
+      parameter Types.Inertia J_P = 0.001 "Worm and motor inertia";
+      parameter Types.Torque tau_load = -500 "Load torque on the drum (gravity; lifting is positive)";
+      Components.SunPlanetWormGear gear(ratio=25,
+        frictionParameterization=Types.FrictionParameterization.FrictionCoefficientAndGeometry,
+        lambda=0.05235987755982988, k=0.06, meshLaw=Types.MeshLaw.Limit, jamHandled=true)
+        "Lead angle 3 deg, friction 0.06: eta_WG = 0.45, eta_GW = -0.22 (self-locking)"
+        annotation (Placement(transformation(extent={{-10,-10},{10,10}})));
+      Components.Fixed fixed annotation (Placement(transformation(extent={{-50,-30},{-30,-10}})));
+      Components.Inertia wormInertia(J=J_P) annotation (Placement(transformation(extent={{-10,30},{10,50}})));
+      Components.Inertia drum(J=J_S, phi(start=0, fixed=true), w(start=0, fixed=true),
+        stateSelect=StateSelect.always) annotation (Placement(transformation(extent={{30,-10},{50,10}})));
+      Sources.Torque motor(tau=if time < 0.5 then 0 elseif time < 1.5 then 60 elseif time < 2.5 then 0
+        elseif time < 3.5 then -6.5 else 0) "Hold, lift, let go, lower (pushing the worm down), let go"
+        annotation (Placement(transformation(extent={{-50,30},{-30,50}})));
+      Sources.ConstantTorque load(tau_constant=tau_load) annotation (Placement(transformation(extent={{80,-10},{60,10}})));
+      Types.AngularVelocity w_S = drum.w "Drum speed";
+      Boolean held = gear.held "= true, while the self-locking mesh holds the drum";
+      final parameter Types.Efficiency eta_WG = Functions.wormToSunEfficiency(gear.alpha, gear.lambda, gear.k)
+        "Worm-to-sun efficiency of the thread";
+      final parameter Types.AngularAcceleration a_lift = (tau_load + eta_WG*gear.ratio*60)
+        /(J_S + eta_WG*J_P*gear.ratio^2) "Drum acceleration while lifting (closed form)";
+      Types.Energy E_kin = 0.5*(J_S*drum.w^2 + J_P*wormInertia.w^2) "Kinetic energy";
+      Types.Energy W_in(start=0, fixed=true) "Work of motor and load";
+      Types.Energy E_loss(start=0, fixed=true) "Dissipated energy, with the kinetic energy the stops take";
+      Types.Energy energyError = W_in - E_kin - E_loss "Energy balance residual (zero)";
+    equation
+      der(W_in) = motor.tau*wormInertia.w + tau_load*drum.w;
+      der(E_loss) = gear.P_loss;
+      // the limit law stops the drum where it holds again (the speed back at zero, or a jam):
+      // the rigid gear takes the drum's momentum, its kinetic energy is dissipated
+      when held then
+        reinit(drum.w, 0);
+        reinit(E_loss, E_loss + E_kin);
+      end when;
+      connect(fixed.flange, gear.carrier) annotation (Line(points={{-40,-20},{-40,0},{-10,0}}));
+      connect(motor.flange, wormInertia.flange_a) annotation (Line(points={{-30,40},{-10,40}}));
+      connect(wormInertia.flange_b, gear.worm) annotation (Line(points={{10,40},{0,40},{0,10}}));
+      connect(gear.sun, drum.flange_a) annotation (Line(points={{10,0},{30,0}}));
+      connect(load.flange, drum.flange_b) annotation (Line(points={{60,0},{50,0}}));
+      annotation (experiment(StopTime=4, Interval=0.01, Tolerance=1e-8), Documentation(info="<html>
+<p>A hoist whose drum (100 kg.m<sup>2</sup>, 500 N.m of load) is far heavier than the worm
+reflected through the ratio (<code>J_P*ratio^2 = 0.625 kg.m<sup>2</sup></code>): the smooth mesh
+law has no unique mesh torque here, so the gear runs the limit law
+(<code>meshLaw = Limit</code>, see <a href=\"modelica://WormGear.UsersGuide.WellPosedness\">Well-posedness</a>).</p>
+<ul>
+<li>0 to 0.5 s: the self-locking mesh holds the load at rest exactly (<code>held</code>).</li>
+<li>0.5 to 1.5 s: 60 N.m on the worm lifts it at <code>a_lift</code>.</li>
+<li>From 1.5 s the motor lets go: the worm still drives while the drum slows down, and the
+mesh holds the drum where its speed reaches zero.</li>
+<li>2.5 to 3.5 s: the motor pushes the worm down with 6.5 N.m, more than the
+<code>|eta_GW|*500/25 = 4.4 N.m</code> that releases the hold; the worm leads the drum down.</li>
+<li>From 3.5 s the motor lets go again: the drum would now have to drive the self-locking
+worm, which a drum this heavy cannot (<code>J_S*eta_GW + J_P*ratio^2 &lt; 0</code>): the mesh
+jams and stops the drum at once.</li>
+</ul>
+<p>A stop takes the drum's momentum through the carrier: this model, which owns the drum,
+reinitializes its speed to zero where <code>held</code> becomes true and books the kinetic
+energy as dissipated (<code>jamHandled = true</code> on the gear). <code>energyError</code>
+checks the energy balance through every mode change.</p>
+</html>"));
+    end HeavySelfLockingHoist;
+
     model PowerFlowRegimes "Prescribed worm and carrier motion and sun torque sweep the gear through every power-flow regime"
       extends WormGear.Icons.Example;
       Components.SunPlanetWormGear gear(ratio=25, eta_WG=0.9, eta_GW=0.7, p_th=1,
@@ -1435,12 +1500,14 @@ friction model.</p></html>"));
       Types.Torque s "Path variable: the worm torque imbalance the hold takes while held, unitInertia*der(w_rel) while moving";
       Types.AngularAcceleration a_rel "der(w_rel) under the limit law; 0 under the smooth law";
       constant Types.Inertia unitInertia = 1 "Gives the path variable one unit in both modes";
-      discrete Real flankTime "Time of the last change of flank";
+      Boolean enteredSunFlank "The flank changes to the sun's at this event iteration";
+      Boolean wormFlankFails "Moving on the worm flank, the mesh torque has the sun flank's sign";
+      Boolean sunFlankFails "Moving on the sun flank, the mesh torque has the worm flank's sign";
     initial equation
       // the mode at the start follows the start motion; a start at rest decides at initial()
       pre(moveDir) = if limitLaw and w_rel > 0 then 1 elseif limitLaw and w_rel < 0 then -1 else 0;
       pre(flank) = 1;
-      pre(flankTime) = time;
+      pre(enteredSunFlank) = false;
     equation
       // kinematics, exact at position level (phi_P is measured relative to the carrier)
       R_WG*(sun.phi - carrier.phi) = worm.phi;
@@ -1480,15 +1547,12 @@ friction model.</p></html>"));
       // limit law, the flank: each must carry a mesh torque of its own sign (worm drives:
       // tau_Sm*moveDir <= 0). Every start tries the worm flank first; a sun flank that fails
       // at the instant it was entered leaves no consistent motion: a jam.
-      flank = if heldMode or not limitLaw then 1
-        elseif pre(flank) > 0 and tau_Sm*pre(moveDir) > 0 then -1
-        elseif pre(flank) < 0 and tau_Sm*pre(moveDir) < 0 and time > pre(flankTime) then 1
+      wormFlankFails = limitLaw and not heldMode and pre(flank) > 0 and tau_Sm*pre(moveDir) > 0;
+      sunFlankFails = limitLaw and not heldMode and pre(flank) < 0 and tau_Sm*pre(moveDir) < 0;
+      flank = if heldMode or not limitLaw then 1 elseif wormFlankFails then -1 elseif sunFlankFails then 1
         else pre(flank);
-      jammed = limitLaw and not heldMode and pre(flank) < 0 and tau_Sm*pre(moveDir) < 0
-        and time <= pre(flankTime);
-      when change(flank) then
-        flankTime = time;
-      end when;
+      enteredSunFlank = pre(flank) > 0 and flank < 0;
+      jammed = sunFlankFails and pre(enteredSunFlank);
       // limit law, the motion: a hold releases when its reserve is used up (decided at
       // initial() too: a load applied from the start), the way the worm torque leaves the
       // band; a motion stops where the speed passes zero while slowing down, or at a jam
