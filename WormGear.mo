@@ -644,6 +644,8 @@ top-level.</p>
       Interfaces.HeatPort_a heatPort(final T=T, final Q_flow=Q_flow) if useHeatPort
         "Thermal port at the gear temperature (useHeatPort = true)"
         annotation (Placement(transformation(extent={{-10,-110},{10,-90}})));
+    protected
+      Integer jams(start=0, fixed=true) "Jams of the limit law so far";
     initial equation
       if useHeatPort and fixedStartTemperature then
         T = T_start;
@@ -651,7 +653,10 @@ top-level.</p>
     equation
       assert(not useHeatPort or C_th > 0, getInstanceName() + ": parameter C_th = " + String(C_th)
         + " is out of range: the thermal mass must be > 0.");
-      assert(jamHandled or not jammed, getInstanceName() + ": the limit law jams at t = " + String(time)
+      when jammed then
+        jams = pre(jams) + 1;
+      end when;
+      assert(jamHandled or jams == 0, getInstanceName() + ": the limit law jams at t = " + String(time)
         + ": the sun would have to drive the self-locking worm (eta_GW = " + String(eta_GW_eff)
         + "), and the connected inertias are too heavy for that (J_S*eta_GW + J_P*ratio^2 <= 0), so the "
         + "rigid gear must stop them at once, which a gear cannot do to inertias it does not own. "

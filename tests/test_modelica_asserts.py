@@ -55,7 +55,6 @@ CASES = [
     ("T_start", THERMAL, "gear(T_start=-1)", "parameter T_start = -1 is out of range"),
     ("J_P", WORM_DRIVE, "J_P=0, ", "parameter J_P = 0 is out of range"),
     ("J_S", WORM_DRIVE, "J_S=-1, ", "parameter J_S = -1 is out of range"),
-    ("J_S, J_P, ratio", WORM_DRIVE, "eta_GW=-1, J_S=1, J_P=0.001, ", "J_S*g_min + J_P*ratio^2 <= 0"),
     ("eta_GW", TORSEN, "eta_GW=-0.1, w_d_start=1, ", "parameter eta_GW = -0.1 makes the differential self-locking"),
     ("J_C", TORSEN, "J_C=0, ", "parameter J_C = 0 is out of range"),
     ("J_L", TORSEN, "J_L=0, ", "parameter J_L = 0 is out of range"),

@@ -551,3 +551,62 @@ def test_a_lock_that_must_fail_from_a_zero_reserve_slips(fmu_paths):
     _, r = wm.run_source(RAMPED_NEAR_LOCKING_TORSEN, dict(StopTime=2.0, Interval=0.01, Tolerance=1e-8))
     assert np.abs(r["differential.w_d"]).max() > 30.0
     assert r["leftAxle.w"][-1] == pytest.approx(ramped_near_locking_w_L(fmu_paths["TorsenT1"]), rel=1e-3)
+
+
+# ------------------------------------------------------------------ heavy loads: the limit law
+
+def hoist_inputs(t: float) -> tuple[float, float]:
+    """The motor torque of Examples.HeavySelfLockingHoist and its load, as (tau_worm, tau_sun)."""
+    tau_worm = (0.0 if t < 0.5 else 60.0 if t < 1.5 else 0.0 if t < 2.5 else -6.5 if t < 3.5 else 0.0)
+    return tau_worm, -500.0
+
+
+def test_heavy_self_locking_hoist_agrees_with_the_oracle():
+    """The gear's limit law (meshLaw = Limit) through hold, lift, stop, hold, lower and jam
+    agrees with the oracle's independent limit law (whose inputs change at the steps of the
+    output grid, as the example's do), holds the drum at exactly zero speed, lifts at the
+    closed form and keeps the energy balance across the stops."""
+    model, r = wm.example_run("HeavySelfLockingHoist")
+    p = oracle.GearParameters(ratio=25.0, frictionParameterization=oracle.GEOMETRY,
+                              lambda_=param(model, "gear.lambda"), k=param(model, "gear.k"))
+    J_S, J_P = param(model, "J_S"), param(model, "J_P")
+    o = oracle.simulate_worm_drive_limit(p, J_P, J_S, hoist_inputs, 4.0, 0.01)
+    # the model's rows at the grid points, before the events there (the oracle's inputs
+    # change in the step that follows a grid point)
+    rows = np.searchsorted(r["time"], o["time"] - 1e-9, side="left")
+    assert np.abs(r["w_S"][rows] - o["w_S"]).max() < 1e-6 * np.abs(o["w_S"]).max()
+    held = r["held"][rows].astype(bool)
+    assert np.mean(held == o["held"]) > 0.98 and np.all(r["w_S"][rows][held] == 0.0)
+    eta_WG = oracle.efficiencies(p)[0]
+    a_lift = (-500.0 + eta_WG * 25.0 * 60.0) / (J_S + eta_WG * J_P * 25.0 ** 2)
+    lifting = (r["time"] > 0.6) & (r["time"] < 1.4)
+    assert np.abs(r["drum.a"][lifting] - a_lift).max() < 1e-9 * abs(a_lift)
+    assert np.abs(r["energyError"]).max() < 1e-6 * r["W_in"].max()
+    assert r["E_loss"][-1] == pytest.approx(o["E_loss"][-1], rel=1e-6)
+
+
+def test_a_jam_the_model_does_not_handle_is_an_error_naming_it():
+    """Without jamHandled the gear cannot stop inertias it does not own: the jam at 3.5 s
+    stops the simulation with the assert's message instead of a wrong motion."""
+    import rumoca
+    model = wm.load_variant(EX + "HeavySelfLockingHoist", "gear(jamHandled=false)",
+                            wm.unique_name("Jam"), wm.shared_session())
+    with pytest.raises(rumoca.SimulationError) as err:
+        wm.simulate(model, dict(StopTime=4.0, Interval=0.01, Tolerance=1e-8))
+    assert "the limit law jams" in str(err.value) and "jamHandled" in str(err.value)
+
+
+def test_limit_law_near_self_locking_hoist_back_drives_at_the_closed_form():
+    """The 600 kg hoist (eta_GW = +0.027, J_S = 20 kg.m^2, where the smooth law's mesh torque is
+    not unique) with the gear's limit law: the drum back-drives at
+    a_S = eta_GW*T_S/(eta_GW*J_S + J_P*R^2), the value MSL 4.0.0's LossyGear gives."""
+    mods = ("J_S=20, J_P=0.001, tau_0=-196.2, gear(ratio=30, meshLaw=WormGear.Types.MeshLaw.Limit, "
+            "frictionParameterization=WormGear.Types.FrictionParameterization.FrictionCoefficientAndGeometry, "
+            "k=0.08, lambda=0.08726646259971647)")
+    model, r = wm.run_variant(EX + "SunBackDrivesWorm", mods)
+    p = oracle.GearParameters(ratio=30.0, frictionParameterization=oracle.GEOMETRY,
+                              lambda_=0.08726646259971647, k=0.08)
+    eta_GW = oracle.efficiencies(p)[1]
+    a = eta_GW * -196.2 / (eta_GW * 20.0 + 0.001 * 30.0 ** 2)
+    assert a == pytest.approx(-3.65416, rel=1e-5)
+    assert r["sunInertia.a"][-1] == pytest.approx(a, rel=1e-9)
