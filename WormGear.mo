@@ -656,7 +656,7 @@ top-level.</p>
       when jammed then
         jams = pre(jams) + 1;
       end when;
-      assert(jamHandled or jams == 0, getInstanceName() + ": the limit law jams at t = " + String(time)
+      assert(jamHandled or jams == 0, getInstanceName() + ": parameter jamHandled = false, and the limit law jams at t = " + String(time)
         + ": the sun would have to drive the self-locking worm (eta_GW = " + String(eta_GW_eff)
         + "), and the connected inertias are too heavy for that (J_S*eta_GW + J_P*ratio^2 <= 0), so the "
         + "rigid gear must stop them at once, which a gear cannot do to inertias it does not own. "
@@ -1042,7 +1042,7 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
       input Types.Torque tau_sun "Torque applied to the sun shaft (load)";
       input Types.HeatFlowRate Q_flow "Heat flow into the gear through its heat port (temperature-dependent friction only)";
       output Types.Angle phi_S = sunInertia.phi "Sun angle";
-      output Types.AngularVelocity w_S = sunInertia.w "Sun speed";
+      output Types.AngularVelocity w_S = sunInertia.w "Sun speed (the limit law sets it to 0 where the gear stops or jams)";
       output Types.Angle phi_P = wormInertia.phi "Worm angle (R_WG*(phi_S - phi_S_start))";
       output Types.AngularVelocity w_P = wormInertia.w "Worm speed";
       output Types.AngularAcceleration a_S = sunInertia.a "Sun angular acceleration";
@@ -1068,7 +1068,7 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
         final T_table=T_table, final eta_WG_table=eta_WG_table, final eta_GW_table=eta_GW_table,
         final nTable=nTable, final p_th=p_th, final mu_WC=mu_WC, final mu_SC=mu_SC,
         final C_th=C_th, final T_start=T_start, Q_flow_port=Q_flow,
-        final J_S_bench=J_S, final J_P_bench=J_P) annotation (Placement(transformation(extent={{-10,-10},{10,10}})));
+        final limitLaw=J_S*gear.slopeMin + J_P*ratio^2 <= 0) annotation (Placement(transformation(extent={{-10,-10},{10,10}})));
     protected
       Components.Fixed fixed(final phi0=phi_S_start) "Carrier mount: at phi_S_start, so that the worm angle starts at 0"
         annotation (Placement(transformation(extent={{-50,-30},{-30,-10}})));
@@ -1222,9 +1222,7 @@ twin, it has no effect.</p></html>"));
       end NativeSolverParameters;
 
       model SunPlanetWormGear "The gear with a temperature state for every friction model and the heat flow an input"
-        extends WormGear.Interfaces.PartialSunPlanetWormGear(final limitLaw = J_S_bench*slopeMin + J_P_bench*ratio^2 <= 0);
-        parameter Types.Inertia J_S_bench = 0 "Sun inertia of the bench the gear is part of (0: none; the smooth law)";
-        parameter Types.Inertia J_P_bench = 1 "Worm inertia of the bench the gear is part of";
+        extends WormGear.Interfaces.PartialSunPlanetWormGear;
         input Types.HeatFlowRate Q_flow_port "Heat flow into the gear (acts with temperature-dependent friction only)";
       initial equation
         T = T_start;

@@ -287,13 +287,27 @@ def test_bad_scenario_files_say_what_is_wrong(capsys, native_fmu_dir, tmp_path, 
 
 
 def test_fmu_error_message_reaches_the_user(capsys, native_fmu_dir, tmp_path):
-    """A self-locking WormDrive whose mesh torque would not be unique: the FMU's own
-    fmi2Error log line, naming the parameters and the condition, is what the user reads."""
+    """A WormDrive with an invalid sun inertia: the FMU's own fmi2Error log line, naming
+    the parameter and its range, is what the user reads."""
     code, _, err = run(capsys, "simulate", "worm-drive-self-locking", "--fmu-dir", native_fmu_dir,
-                       "--out", tmp_path, "--set", "J_S=5")
+                       "--out", tmp_path, "--set", "J_S=-5")
     assert code == 2
     assert "WormDrive stopped the scenario 'worm-drive-self-locking'" in err
-    assert "J_S = 5" in err and "J_S*g_min + J_P*ratio^2" in err
+    assert "J_S = -5" in err and "must be > 0" in err
+
+
+def test_heavy_self_locking_hoist_runs_the_limit_law(capsys, native_fmu_dir, tmp_path):
+    """The shipped self-locking scenario with a 100 kg.m^2 drum (refused before): it runs,
+    holds the load exactly for the first second, and says which law ran."""
+    code, out, err = run(capsys, "simulate", "worm-drive-self-locking", "--fmu-dir", native_fmu_dir,
+                         "--out", tmp_path, "--set", "J_S=100", "--set", "tau_sun=-5000")
+    assert code == 0, err
+    csv = next(tmp_path.glob("*.csv"))
+    import numpy as np
+    names = [n.strip() for n in csv.read_text().splitlines()[0].lstrip("# ").split(",")]
+    data = np.genfromtxt(csv, delimiter=",", comments="#", skip_header=1)
+    t, w_S = data[:, names.index("time")], data[:, names.index("w_S")]
+    assert np.all(w_S[t < 1.0] == 0.0)
 
 
 # --------------------------------------------------------------------------- map

@@ -55,6 +55,9 @@ CASES = [
     ("T_start", THERMAL, "gear(T_start=-1)", "parameter T_start = -1 is out of range"),
     ("J_P", WORM_DRIVE, "J_P=0, ", "parameter J_P = 0 is out of range"),
     ("J_S", WORM_DRIVE, "J_S=-1, ", "parameter J_S = -1 is out of range"),
+    # a drum lowering at the start with no worm torque: the self-locking mesh jams at t = 0
+    ("jamHandled", "WormGear.Examples.HeavySelfLockingHoist",
+     "gear(jamHandled=false), drum(w(start=-1, fixed=true))", "the limit law jams"),
     ("eta_GW", TORSEN, "eta_GW=-0.1, w_d_start=1, ", "parameter eta_GW = -0.1 makes the differential self-locking"),
     ("J_C", TORSEN, "J_C=0, ", "parameter J_C = 0 is out of range"),
     ("J_L", TORSEN, "J_L=0, ", "parameter J_L = 0 is out of range"),

@@ -490,9 +490,10 @@ def _calculation_model(name: str, args):
     """The model a closed-form command reads its parameters from: the FMU where one is built
     (or --fmu-dir names one), else the FMU's declaration (nothing to build for a formula)."""
     from . import scenarios
-    path = _fmu_dir(args) / f"{name}.fmu"
-    if path.exists() or args.fmu_dir is not None:
-        return scenarios.FmuModel.open(scenarios.resolve_fmu(name, _fmu_dir(args)))
+    folder = _fmu_dir(args)
+    folders = [folder] if folder is not None else [fmubuild.DEFAULT_OUT, fmubuild.PACKAGED_FMUS]
+    if args.fmu_dir is not None or any((f / f"{name}.fmu").exists() for f in folders):
+        return scenarios.FmuModel.open(scenarios.resolve_fmu(name, folder))
     return scenarios.FmuModel.from_declaration(name)
 
 
@@ -806,20 +807,32 @@ def cmd_operating_point(args) -> int:
         if args.load is None:
             raise UserError("worm-drive needs --load N.m (the torque on the sun, e.g. -50)")
         r = operating_point.worm_drive(p, args.load, args.speed)
+        law = operating_point.worm_drive_law(p, value("J_P"), value("J_S"), args.load)
         at = "at rest" if args.speed == 0 else f"in steady motion at |w_S| = {args.speed:g} rad/s"
         lines = [f"worm drive, sun load {args.load:g} N.m, {at}: eta_WG {r['eta_WG']:.4f}, "
                  f"eta_GW {r['eta_GW']:.4f}, R_WG {r['R_WG']:g}",
                  f"  lift (the worm drives the load):      tau_worm = {r['lift']:.6g} N.m"]
         if r["self_locking"]:
-            lines += ["  self-locking (eta_GW <= 0): the load cannot drive the worm; it holds "
+            lines += ["  the gear self-locks (eta_GW <= 0): the load cannot drive the worm; it holds "
                       "with no worm torque,",
                       f"  and lowering it takes tau_worm = {r['lower']:.6g} N.m (the worm drives it down)"]
         else:
-            lines += [f"  hold (the load starts to drive the worm back below): "
+            lines += ["  the gear does not self-lock (eta_GW > 0): without a worm torque the load "
+                      "drives the worm back;",
+                      f"  hold (the load starts to drive the worm back below): "
                       f"tau_worm = {r['lower']:.6g} N.m",
                       f"  the worm holds still for worm torques in [{r['hold_range'][0]:.6g}, "
                       f"{r['hold_range'][1]:.6g}] N.m" if args.speed == 0 else
                       "  (lowering at that speed: the worm torque above)"]
+        lines.append(f"  WormDrive with J_S = {law['J_S']:g}, J_P = {law['J_P']:g} kg.m2: "
+                     f"J_S*g_min + J_P*ratio^2 = {law['margin']:.4g}")
+        if law["limit_law"]:
+            lines.append("  -> the limit law with modes: a held load stays at exactly zero speed")
+        elif law["creep_speed"] is not None:
+            lines.append(f"  -> the smooth law: a held load creeps at |w_S| = {law['creep_speed']:.4g} "
+                         f"rad/s (proportional to p_th = {p.p_th:g} W)")
+        else:
+            lines.append("  -> the smooth law")
         _say(*lines)
         return 0
     if value("caseDrive") != 1:

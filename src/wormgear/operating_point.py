@@ -50,6 +50,19 @@ def worm_drive(p: oracle.GearParameters, load: float, speed: float = 0.0, T=None
             "hold_range": tuple(sorted((lift, lower)))}
 
 
+def worm_drive_law(p: oracle.GearParameters, J_P: float, J_S: float, load: float, T=None) -> dict:
+    """Which mesh law the WormDrive runs with these inertias (the smooth one where its mesh
+    torque is unique, J_S*g_min + J_P*ratio^2 > 0, else the limit law with modes) and, for a
+    self-locking gear under the smooth law, the creep speed of a held load."""
+    margin = J_S * oracle.reachable_slope_min(p) + J_P * p.ratio ** 2
+    limit = not margin > 0.0
+    eta_GW = float(oracle.efficiencies(p, T)[1])
+    creep = None
+    if not limit and eta_GW <= 0.0 and p.frictionModel != oracle.NO_MESHING_LOSSES:
+        creep = abs(float(oracle.creep_speed(p, load, T)))
+    return {"J_P": J_P, "J_S": J_S, "margin": margin, "limit_law": limit, "creep_speed": creep}
+
+
 def torsen_lock(p: oracle.GearParameters, tau_case: float, tau_left: float, tau_right: float,
                 J_C: float, J_L: float, J_R: float, T=None) -> dict:
     """The locked Torsen (a_d = 0) under a case torque and road loads: axle torques, the
