@@ -27,6 +27,9 @@ class Regime:
 
 _SPLIT = {"tau_case": (0.0, 200.0), "tau_left": (0.0, -20.0), "tau_right": (0.0, -150.0)}
 _DRIVE = {"eta_WG": 0.8, "eta_GW": 0.6, "p_th": 20.0, "mu_WC": 1e-4, "mu_SC": 0.02}
+_GEOMETRY = {"frictionParameterization": 1, "alpha": 0.3490658503988659, "J_P": 0.001}
+_HOIST = _GEOMETRY | {"ratio": 30.0, "lambda": 0.08726646259971647, "k": 0.08}
+_LOCKING = _GEOMETRY | {"ratio": 25.0, "lambda": 0.05235987755982988, "k": 0.06}
 REGIMES = (
     Regime("gear", "SunPlanetWormGear", "SunPlanetWormGear, worm speed reversing against "
            "a sun torque", {}, {"w_P": (0.0, 100.0), "w_C": (0.0, 0.0), "tau_S": (50.0, 0.0)},
@@ -48,6 +51,13 @@ REGIMES = (
            {"frictionParameterization": 1, "alpha": 0.3490658503988659,
             "lambda": 0.05235987755982988, "k": 0.06, "p_th": 1e-3, "J_P": 0.001, "J_S": 0.5},
            {"tau_worm": (0.5, 0.5), "tau_sun": (-50.0, 0.0)}, "w_S"),
+    Regime("worm_heavy_hoist", "WormDrive", "WormDrive limit law: 600 kg hoist (ratio 30, "
+           "lambda 5 deg, k 0.08: eta_GW 0.027, J_S 6), worm torque 20 / 0 N.m against 196.2 N.m",
+           _HOIST | {"J_S": 6.0}, {"tau_worm": (10.0, 10.0), "tau_sun": (-196.2, 0.0)}, "w_S"),
+    Regime("worm_heavy_self_locking", "WormDrive", "WormDrive limit law: 100 kg.m2 drum on a "
+           "self-locking worm (lambda 3 deg, k 0.06), worm torque 60 / 0 N.m (lift, stop, hold) "
+           "against 500 N.m", _LOCKING | {"J_S": 100.0},
+           {"tau_worm": (30.0, 30.0), "tau_sun": (-500.0, 0.0)}, "w_S"),
 )
 
 
