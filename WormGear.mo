@@ -1663,8 +1663,11 @@ friction model.</p></html>"));
       // slowing down (a_d against the slip: an unlock leaves the integrator's residue of w_d,
       // of either sign, in a slip that speeds up; without this test a residue against the
       // new direction relocks at once, and the lock and unlock alternate in one event)
-      when lockReserve < 0 then
-        slipDirection = Functions.unlockDirection(tau_SL, tau_SR, eta_GW_eff, Functions.drivenFactor(eta_WG_eff));
+      // (initial(): a lock whose reserve is already used up at the start, loads applied from
+      // t = 0, has no crossing to fire on; it is left at once, as the FMUs do)
+      when {initial(), lockReserve < 0} then
+        slipDirection = if lockedMode and lockReserve < 0 then Functions.unlockDirection(tau_SL, tau_SR,
+          eta_GW_eff, Functions.drivenFactor(eta_WG_eff)) else pre(slipDirection);
       elsewhen pre(slipDirection) <> 0 and w_d*pre(slipDirection) < 0 and a_d*pre(slipDirection) < 0 then
         slipDirection = 0;
       end when;
