@@ -5,6 +5,7 @@ their messages; a heat port at a fixed temperature initialises; the export path 
 FMUs that fmpy accepts. Skipped, with the reason, where omc is not installed."""
 from __future__ import annotations
 
+import os
 import re
 import subprocess
 import sys
@@ -257,3 +258,60 @@ def test_a_crashing_probe_fails_its_test_and_the_suite_goes_on(exported):
     # on the terminal's width)
     failures = r.stdout.split("short test summary info")[0]
     assert failures.count("the test process crashed") == 3, failures[-3000:]
+
+
+MSL = os.environ.get("WORMGEAR_MSL")
+HOIST_AGAINST_LOSSY_GEAR = """
+model HoistLossy "The near-self-locking 600 kg hoist on MSL 4.0.0's LossyGear"
+  parameter Real eWG = WormGear.Functions.wormToSunEfficiency(0.3490658503988659, 0.08726646259971647, 0.08);
+  parameter Real eGW = WormGear.Functions.sunToWormEfficiency(0.3490658503988659, 0.08726646259971647, 0.08);
+  Modelica.Mechanics.Rotational.Sources.Torque motor(tau=if time < 0.5 then 20 elseif time < 1.5 then 0 else 3);
+  Modelica.Mechanics.Rotational.Components.Inertia worm(J=1e-3, phi(start=0, fixed=true), w(start=0, fixed=true));
+  Modelica.Mechanics.Rotational.Components.LossyGear gear(ratio=30, lossTable=[0, eWG, eGW, 0, 0]);
+  Modelica.Mechanics.Rotational.Components.Inertia drum(J=20);
+  Modelica.Mechanics.Rotational.Sources.ConstantTorque load(tau_constant=-196.2);
+equation
+  connect(motor.flange, worm.flange_a);
+  connect(worm.flange_b, gear.flange_a);
+  connect(gear.flange_b, drum.flange_a);
+  connect(load.flange, drum.flange_b);
+end HoistLossy;
+model HoistOurs "The same hoist on WormGear's gear with the limit law, between MSL parts"
+  WormGear.Components.SunPlanetWormGear gear(ratio=30, meshLaw=WormGear.Types.MeshLaw.Limit,
+    frictionParameterization=WormGear.Types.FrictionParameterization.FrictionCoefficientAndGeometry,
+    k=0.08, lambda=0.08726646259971647);
+  Modelica.Mechanics.Rotational.Components.Fixed fixed;
+  Modelica.Mechanics.Rotational.Sources.Torque motor(tau=if time < 0.5 then 20 elseif time < 1.5 then 0 else 3);
+  Modelica.Mechanics.Rotational.Components.Inertia worm(J=1e-3);
+  Modelica.Mechanics.Rotational.Components.Inertia drum(J=20, phi(start=0, fixed=true), w(start=0, fixed=true));
+  Modelica.Mechanics.Rotational.Sources.ConstantTorque load(tau_constant=-196.2);
+equation
+  connect(fixed.flange, gear.carrier);
+  connect(motor.flange, worm.flange_a);
+  connect(worm.flange_b, gear.worm);
+  connect(gear.sun, drum.flange_a);
+  connect(load.flange, drum.flange_b);
+end HoistOurs;
+"""
+
+
+@pytest.mark.skipif(MSL is None, reason="the Modelica Standard Library 4.0.0 is not at hand: "
+                    "set WORMGEAR_MSL to the folder holding its package.mo")
+def test_near_self_locking_hoist_agrees_with_the_msl_lossy_gear(tmp_path):
+    """The 600 kg hoist (eta_GW = 0.027, J_S = 20 kg.m^2) lifted, let go (it falls back) and
+    held by a worm torque within the friction band: the gear's limit law between MSL
+    inertias and MSL 4.0.0's LossyGear, an independent model of the same law, agree."""
+    (tmp_path / "hoist.mo").write_text(HOIST_AGAINST_LOSSY_GEAR)
+    results = {}
+    for model in ("HoistLossy", "HoistOurs"):
+        out = omc.run_script([f'loadFile("{Path(MSL) / "package.mo"}"); getErrorString();',
+                              f'loadFile("{omc.PACKAGE}"); getErrorString();',
+                              'loadFile("hoist.mo"); getErrorString();',
+                              f'r := simulate({model}, stopTime=3, numberOfIntervals=300, '
+                              'tolerance=1e-8); getErrorString();', "r.messages;"], tmp_path)
+        path = tmp_path / f"{model}_res.mat"
+        assert path.exists(), out
+        r = omc.read_result(path)
+        results[model] = np.interp(np.linspace(0.0, 3.0, 301), r["time"], r["drum.w"])
+    assert np.abs(results["HoistOurs"]).max() > 2.0
+    assert np.abs(results["HoistOurs"] - results["HoistLossy"]).max() < 1e-8
