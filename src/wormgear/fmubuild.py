@@ -14,6 +14,7 @@ import concurrent.futures
 import dataclasses
 import datetime
 import functools
+import html
 import os
 import shutil
 import subprocess
@@ -155,6 +156,7 @@ class Declaration:
     # whether Model Exchange hosts get the mode indicators as event indicators; without them
     # the FMU switches modes by step events (fmi2CompletedIntegratorStep), see fmi2_layer.c
     declare_event_indicators: bool = True
+    notes: str = ""       # what the FMU's documentation says of its physics ([model] notes)
 
     @property
     def nz_declared(self) -> int:
@@ -289,7 +291,8 @@ def _expand_declaration(name: str, models_dir: Path = MODELS_DIR) -> Declaration
                        float(model.get("tolerance", 1e-8)),
                        sum(1 for s in scalars if s.event_indicator),
                        enums, scalars, fields, states, derivatives,
-                       bool(model.get("declare_event_indicators", True)))
+                       bool(model.get("declare_event_indicators", True)),
+                       model.get("notes", "").strip())
 
 
 DEPENDENCY_KINDS = ("dependent", "constant", "fixed", "tunable", "discrete")
@@ -842,7 +845,8 @@ def _zip(work: Path, fmu_path: Path) -> None:
 def documentation_html(d: Declaration) -> str:
     """The FMU's documentation/index.html: what it is and how its co-simulation integrator
     is set (docs/realtime.md in more words)."""
-    return (f"<html><body><h1>{d.name}</h1><p>{d.description}</p>"
+    notes = "".join(f"<p>{html.escape(p.strip())}</p>" for p in d.notes.split("\n\n") if p.strip())
+    return (f"<html><body><h1>{d.name}</h1><p>{d.description}</p>{notes}"
             "<h2>Co-Simulation integrator</h2><ul>"
             "<li>Error-controlled and adaptive (parameter <code>fixedSteps</code> = 0, the "
             "default). Its tolerance is the host's: <code>fmi2SetupExperiment</code> or "
