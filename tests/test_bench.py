@@ -118,7 +118,8 @@ def test_step_time_rows(bench):
     lat = res["latency"]
     regimes = {r["key"] for r in lat["rows"]}
     assert regimes == {"gear", "torsen_smooth", "torsen_stick_slip", "torsen_self_locking",
-                       "torsen_stiff", "worm_drive", "worm_creep"}
+                       "torsen_stiff", "worm_drive", "worm_creep", "worm_heavy_hoist",
+                       "worm_heavy_self_locking"}
     assert {r["fmu"] for r in lat["rows"]} == set(MODELS)
     for r in lat["rows"]:
         q = [r[k] for k in ("median", "p99", "p99.9", "p99.99", "max")]

@@ -302,12 +302,8 @@ def test_heavy_self_locking_hoist_runs_the_limit_law(capsys, native_fmu_dir, tmp
     code, out, err = run(capsys, "simulate", "worm-drive-self-locking", "--fmu-dir", native_fmu_dir,
                          "--out", tmp_path, "--set", "J_S=100", "--set", "tau_sun=-5000")
     assert code == 0, err
-    csv = next(tmp_path.glob("*.csv"))
-    import numpy as np
-    names = [n.strip() for n in csv.read_text().splitlines()[0].lstrip("# ").split(",")]
-    data = np.genfromtxt(csv, delimiter=",", comments="#", skip_header=1)
-    t, w_S = data[:, names.index("time")], data[:, names.index("w_S")]
-    assert np.all(w_S[t < 1.0] == 0.0)
+    r = read_csv(next(tmp_path.glob("*.csv")))
+    assert all(w == 0.0 for t, w in zip(r["time"], r["w_S"]) if t < 1.0)
 
 
 # --------------------------------------------------------------------------- map

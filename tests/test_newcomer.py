@@ -454,7 +454,7 @@ def test_operating_point_worm_drive_cli_on_a_self_locking_gear(capsys, native_fm
     R = 25.0   # the WormDrive's default ratio
     lift = float(re.search(r"tau_worm = ([-\d.e]+) N.m", out).group(1))
     assert lift == pytest.approx(50.0 / (0.45 * R), rel=1e-5)
-    assert "self-locking" in out and f"{-0.2 * 50 / R:.6g}" in out
+    assert "self-locks" in out and f"{-0.2 * 50 / R:.6g}" in out
 
 
 def test_operating_point_lift_threshold_is_where_the_fmu_starts_to_move(native_fmu_dir):

@@ -253,12 +253,19 @@ def test_ordinary_values_get_no_unit_hint_and_percent_is_a_unit(capsys, native_f
 # --------------------------------------------------------------- 6. the geometry is blamed first
 
 def test_a_bad_geometry_is_named_before_the_inertias(capsys, native_fmu_dir, tmp_path):
+    code, _, err = run(capsys, "simulate", "worm-drive-startup", "--set", "lambda=30 deg",
+                       "--set", "k=2", "--fmu-dir", native_fmu_dir, "--out", tmp_path)
+    assert code == 2
+    assert "k = 2, lambda = 30 deg, alpha = 20 deg give eta_WG = -0.0488" in err
+    assert "the worm cannot drive the sun" in err and "J_S" not in err
+
+
+def test_an_extreme_self_locking_geometry_runs_the_limit_law(capsys, native_fmu_dir, tmp_path):
+    """lambda 0.5 deg, k 0.5: eta_WG 0.016, eta_GW -59.7, a valid (if extreme) self-locking
+    thread that the WormDrive refused before; it now runs and holds its load."""
     code, _, err = run(capsys, "simulate", "worm-drive-startup", "--set", "lambda=0.5 deg",
                        "--set", "k=0.5", "--fmu-dir", native_fmu_dir, "--out", tmp_path)
-    assert code == 2
-    assert "lambda = 0.5 deg, k = 0.5, alpha = 20 deg give eta_WG = 0.016" in err
-    assert "eta_GW = -59.69" in err and err.index("lambda = 0.5 deg") < err.index("J_S")
-    assert "raise lambda or lower k" in err
+    assert code == 0, err
 
 
 # --------------------------------------------------------------- 7. Ctrl-C and --resume

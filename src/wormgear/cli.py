@@ -821,9 +821,11 @@ def cmd_operating_point(args) -> int:
                       "drives the worm back;",
                       f"  hold (the load starts to drive the worm back below): "
                       f"tau_worm = {r['lower']:.6g} N.m",
-                      f"  the worm holds still for worm torques in [{r['hold_range'][0]:.6g}, "
-                      f"{r['hold_range'][1]:.6g}] N.m" if args.speed == 0 else
-                      "  (lowering at that speed: the worm torque above)"]
+                      (f"  the friction band: worm torques in [{r['hold_range'][0]:.6g}, "
+                       f"{r['hold_range'][1]:.6g}] N.m "
+                       + ("hold the gear still" if law["limit_law"] else
+                          "hold it still under the limit law; the smooth law creeps there"))
+                      if args.speed == 0 else "  (lowering at that speed: the worm torque above)"]
         lines.append(f"  WormDrive with J_S = {law['J_S']:g}, J_P = {law['J_P']:g} kg.m2: "
                      f"J_S*g_min + J_P*ratio^2 = {law['margin']:.4g}")
         if law["limit_law"]:
