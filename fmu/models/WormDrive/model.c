@@ -266,7 +266,10 @@ static int limit_evaluate(ModelEnv *env, ModelData *m, const WgMesh *mesh, int t
         const double F = moving_factor(m, mesh, e.b, s, &consistent);
         const double x = e.b / (e.J_S * F + e.JR2);
         wg_gear_with_factor(mesh, m->w_S, x, F, &gear);
-        m->mode_indicator = m->w_S * s;
+        /* the speed in the direction of motion; at the instant of a release, where it is
+         * still 0, the acceleration in that direction (> 0), so that the start of a motion
+         * is no sign change to locate */
+        m->mode_indicator = m->w_S != 0.0 ? m->w_S * s : (m->tau_sun - gear.tau_S) / m->J_S * s;
         /* a sun that cannot drive: the mode holds while the worm leads (x opposes the motion) */
         if (sun_cannot_drive(m, mesh)) m->mode_indicator = fmin(m->mode_indicator, -x * s);
     }
