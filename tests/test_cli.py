@@ -484,3 +484,33 @@ def test_parquet_table_or_a_clear_message(capsys, native_fmu_dir, tmp_path):
     assert code == 0, err
     table = pq.read_table(tmp_path / "t.parquet").to_pydict()
     assert table["k"] == [0.05, 0.08] and table["status"] == ["ok", "ok"]
+
+
+def test_result_header_records_how_the_run_was_integrated(capsys, native_fmu_dir, tmp_path):
+    """CSV and MAT name the interface, FMI version, tolerance (given or the FMU's default),
+    fixedSteps and the tool version: a loose run never passes for a default one."""
+    from wormgear import __version__
+    from scipy.io import loadmat
+    code, _, err = run(capsys, "simulate", "worm-drive-startup", "--fmu-dir", native_fmu_dir,
+                       "--out", tmp_path / "default")
+    assert code == 0, err
+    meta = scenarios.read_csv(tmp_path / "default" / "worm-drive-startup.csv")["metadata"]
+    assert meta["interface"] == "CoSimulation" and meta["fmi_version"] == "2.0"
+    assert meta["tolerance"] == "1e-10 (the FMU's DefaultExperiment)"
+    assert meta["fixedSteps"].startswith("0 ") and meta["wormgear"] == __version__
+    code, _, err = run(capsys, "simulate", "worm-drive-startup", "--fmu-dir", native_fmu_dir,
+                       "--out", tmp_path / "loose", "--rtol", "1e-4", "--mat")
+    assert code == 0, err
+    assert scenarios.read_csv(tmp_path / "loose" / "worm-drive-startup.csv")["metadata"]["tolerance"] == "0.0001"
+    mat = loadmat(str(tmp_path / "loose" / "worm-drive-startup.mat"), chars_as_strings=False)
+    first = "".join(mat["description"][:, 0]).rstrip("\0 ")
+    assert first.startswith("time [s]; interface CoSimulation") and "tolerance 0.0001" in first
+
+
+def test_an_inputs_file_that_starts_late_is_an_error(capsys, native_fmu_dir, tmp_path):
+    """A first row after t = 0 would be held back to the start silently: say so."""
+    late = tmp_path / "late.csv"
+    late.write_text("time,tau_worm,tau_sun\n0.5,13,-20\n2,13,-20\n")
+    code, _, err = run(capsys, "simulate", "worm-drive-startup", "--fmu-dir", native_fmu_dir,
+                       "--out", tmp_path / "out", "--inputs", late)
+    assert code == 2 and "first row is at t = 0.5 s" in err and "add a row at t = 0" in err

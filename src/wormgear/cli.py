@@ -220,11 +220,14 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--mat", action="store_true",
                    help="also write NAME.mat (MATLAB v4 result file: Dymola, OMEdit, MATLAB)")
     g.add_argument("--inputs", type=Path, metavar="FILE.csv",
-                   help="input signals from a CSV file (fmpy style: a 'time' column and one "
-                        "column per input, linear between rows; other columns are ignored)")
+                   help="input signals from a CSV file (fmpy style: a 'time' column from t = 0 "
+                        "and one column per input, linear between rows; columns of the FMU's "
+                        "outputs are skipped, any other column is an error)")
     g.add_argument("--rtol", type=float, metavar="TOL",
-                   help="relative tolerance: Model Exchange's CVode (default: the FMU's "
-                        "DefaultExperiment, 1e-8); co-simulation always integrates at 1e-10")
+                   help="relative tolerance of the integrator, Model Exchange's CVode or the "
+                        "FMU's own co-simulation solver (which takes the host's tolerance); "
+                        "default: the FMU's DefaultExperiment, 1e-10. The result's header "
+                        "records it")
     _add_fmu_dir(g)
     p.set_defaults(func=cmd_simulate)
 

@@ -537,6 +537,7 @@ class Result:
     units: dict
     inputs: tuple = ()          # recorded inputs (plotted, not metrics)
     parameters: dict = dataclasses.field(default_factory=dict)  # every parameter's value
+    settings: dict = dataclasses.field(default_factory=dict)    # how it ran (run_settings)
 
     def parameter(self, name: str, default=None):
         return self.start_values.get(name, self.parameters.get(name, default))
@@ -616,14 +617,33 @@ def simulate(model: FmuModel, scenario: Scenario, overrides: dict | None = None)
         at = f" at t = {float(where.group(1)):.6g} s" if where else ""
         raise SimulationError(
             f"{model.name}: the Model Exchange integrator (fmpy's CVode) gave up{at} in the "
-            f"scenario '{scenario.name}': loosen the tolerance (--rtol, default the FMU's 1e-8) "
+            f"scenario '{scenario.name}': loosen the tolerance (--rtol, default the FMU's 1e-10) "
             "or run it as CoSimulation, whose own solver handles stiff phases",
             [str(e)]) from None
     units = {n: (model.variables[n].unit or "") if n in model.variables else "s"
              for n in data.dtype.names}
     return Result(scenario, model.name, data, start_values, units,
                   tuple(n for n in data.dtype.names if n in model.inputs),
-                  {n: model.default(n) for n in model.parameters})
+                  {n: model.default(n) for n in model.parameters},
+                  run_settings(model, scenario, start_values))
+
+
+def run_settings(model: FmuModel, scenario: Scenario, start_values: dict) -> dict:
+    """What decides how a run was integrated, for the result's header: the interface, the
+    FMI version, the tolerance (the scenario's or --rtol, else the FMU's DefaultExperiment,
+    which fmpy passes to both interfaces), fixedSteps (Co-Simulation) and the tool."""
+    from . import __version__
+    declared = model.md.defaultExperiment.tolerance if model.md.defaultExperiment else None
+    out = {"interface": scenario.fmi_type, "fmi_version": model.md.fmiVersion,
+           "tolerance": (f"{scenario.rtol:g}" if scenario.rtol is not None
+                         else f"{float(declared):g} (the FMU's DefaultExperiment)" if declared
+                         else "the host's default")}
+    if scenario.fmi_type == "CoSimulation" and "fixedSteps" in model.variables:
+        fixed = int(start_values.get("fixedSteps", model.default("fixedSteps")))
+        out["fixedSteps"] = f"{fixed}" + (" (adaptive, error-controlled)" if fixed == 0 else
+                                          " (fixed steps per communication step)")
+    out["wormgear"] = __version__
+    return out
 
 
 def concise_errors(messages: list[str]) -> list[str]:
@@ -649,7 +669,8 @@ def write_mat(result: Result, path: Path) -> None:
     params = sorted((k, float(v)) for k, v in result.start_values.items()
                     if isinstance(v, (int, float)) and not isinstance(v, bool))
     all_names = names + [k for k, _ in params]
-    descriptions = [("time [s]" if n == "time" else
+    run = "; ".join(f"{k} {v}" for k, v in result.settings.items())
+    descriptions = [((f"time [s]; {run}" if run else "time [s]") if n == "time" else
                      f"{n} [{result.units.get(n, '')}]" if result.units.get(n) else n)
                     for n in names] + [f"{k} (start value)" for k, _ in params]
 
@@ -694,7 +715,7 @@ def write_csv(result: Result, path: Path, metadata: dict | None = None) -> None:
     table = np.column_stack([result.data[n].astype(float) for n in names])
     s = result.scenario
     head = {"scenario": s.name, "fmu": f"{result.model}.fmu ({s.fmi_type})",
-            "stop_time": f"{s.stop_time:g} s", "step": f"{s.step:g} s",
+            "stop_time": f"{s.stop_time:g} s", "step": f"{s.step:g} s", **result.settings,
             "start_values": json.dumps(result.start_values, sort_keys=True)}
     head.update(metadata or {})
     with open(path, "w") as f:
@@ -751,6 +772,10 @@ def inputs_from_csv(model: FmuModel, path: Path) -> dict:
     t = table["time"]
     if np.any(np.diff(t) < 0) or not np.all(np.isfinite(t)):
         raise UserError(f"inputs file {path}: 'time' must be finite and must not decrease")
+    if len(t) and t[0] > 0.0:
+        raise UserError(f"inputs file {path}: its first row is at t = {t[0]:g} s, after the start "
+                        "of the run (t = 0), which would hold that row back to t = 0: add a row "
+                        "at t = 0 with the values the inputs have before it")
     return {n: {"time": t.tolist(), "value": table[n].tolist()} for n in used}
 
 
