@@ -639,20 +639,23 @@ top-level.</p>
         "= true, if the enclosing model stops the connected inertias where held becomes true (reinit); false: a jam of the limit law is an error"
         annotation (Evaluate=true, Dialog(tab="Meshing losses", group="Mesh law", enable=meshLaw == Types.MeshLaw.Limit));
       parameter Boolean useHeatPort = temperatureDependent
-        "= true, if the heat port and the thermal mass C_th are enabled (default: with temperature-dependent efficiency)"
+        "= true, if the heat port is enabled (default: with temperature-dependent efficiency)"
         annotation (Evaluate=true, HideResult=true, choices(checkBox=true), Dialog(tab="Thermal"));
+      parameter Boolean useThermalMass = true
+        "= true: an own thermal mass C_th (an unconnected port is adiabatic); false: none, as the MSL's conditional heat ports: the connected thermal parts hold the energy and set T"
+        annotation (Evaluate=true, HideResult=true, choices(checkBox=true), Dialog(tab="Thermal", enable=useHeatPort));
       Interfaces.HeatPort_a heatPort(final T=T, final Q_flow=Q_flow) if useHeatPort
         "Thermal port at the gear temperature (useHeatPort = true)"
         annotation (Placement(transformation(extent={{-10,-110},{10,-90}})));
     protected
       Integer jams(start=0, fixed=true) "Jams of the limit law so far";
     initial equation
-      if useHeatPort and fixedStartTemperature then
+      if useHeatPort and useThermalMass and fixedStartTemperature then
         T = T_start;
       end if;
     equation
-      assert(not useHeatPort or C_th > 0, getInstanceName() + ": parameter C_th = " + String(C_th)
-        + " is out of range: the thermal mass must be > 0.");
+      assert(not (useHeatPort and useThermalMass) or C_th > 0, getInstanceName() + ": parameter C_th = "
+        + String(C_th) + " is out of range: the thermal mass must be > 0 (useThermalMass = false: none).");
       when jammed then
         jams = pre(jams) + 1;
       end when;
@@ -663,8 +666,10 @@ top-level.</p>
         + "Keep the worm driving while the load moves, or stop the inertias in the enclosing model "
         + "(reinit their speeds where held becomes true, as Examples.HeavySelfLockingHoist does) and set jamHandled = true.");
       // thermal model
-      if useHeatPort then
+      if useHeatPort and useThermalMass then
         C_th*der(T) = P_loss + Q_flow;
+      elseif useHeatPort then
+        0 = P_loss + Q_flow;   // all the loss leaves through the port, at the port's temperature
       else
         T = T_start;
         Q_flow = 0;
@@ -745,7 +750,11 @@ MSL) the gear has the heat port and the thermal mass <code>C_th</code>:
 <code>C_th*der(T) = P_loss + Q_flow</code>. The port's temperature is the gear temperature
 <code>T</code>; <code>Q_flow &gt; 0</code> flows into the gear; an unconnected port is
 adiabatic. Connected to a fixed or prescribed temperature, set
-<code>fixedStartTemperature = false</code>. With <code>useHeatPort = false</code> the
+<code>fixedStartTemperature = false</code>. With <code>useThermalMass = false</code> the gear
+has no thermal mass of its own, as the MSL's conditional heat ports: all the loss leaves
+through the port, whose connected parts (an MSL <code>HeatCapacitor</code> with a fixed start,
+a fixed temperature, convection) hold the energy and set <code>T</code>; the port must then
+be connected. With <code>useHeatPort = false</code> the
 temperature stays <code>T_start</code> (temperature-dependent efficiencies then act at
 <code>T_start</code>) and the loss leaves the model.</p>
 
@@ -761,21 +770,26 @@ temperature stays <code>T_start</code> (temperature-dependent efficiencies then 
     model TorsenT1 "Torsen T-1 differential: two sun-planet worm gears on one case, worms coupled 1:1 reversing"
       extends WormGear.Interfaces.PartialTorsenT1;
       parameter Boolean useHeatPort = temperatureDependent
-        "= true, if the heat port and the thermal mass C_th are enabled (default: with temperature-dependent efficiency)"
+        "= true, if the heat port is enabled (default: with temperature-dependent efficiency)"
         annotation (Evaluate=true, HideResult=true, choices(checkBox=true), Dialog(tab="Thermal"));
+      parameter Boolean useThermalMass = true
+        "= true: an own thermal mass C_th (an unconnected port is adiabatic); false: none, as the MSL's conditional heat ports: the connected thermal parts hold the energy and set T"
+        annotation (Evaluate=true, HideResult=true, choices(checkBox=true), Dialog(tab="Thermal", enable=useHeatPort));
       Interfaces.HeatPort_a heatPort(final T=T, final Q_flow=Q_flow) if useHeatPort
         "Thermal port of the differential (useHeatPort = true)"
         annotation (Placement(transformation(extent={{-10,-110},{10,-90}})));
     initial equation
-      if useHeatPort and fixedStartTemperature then
+      if useHeatPort and useThermalMass and fixedStartTemperature then
         T = T_start;
       end if;
     equation
-      assert(not useHeatPort or C_th > 0, getInstanceName() + ": parameter C_th = " + String(C_th)
-        + " is out of range: the thermal mass must be > 0.");
+      assert(not (useHeatPort and useThermalMass) or C_th > 0, getInstanceName() + ": parameter C_th = "
+        + String(C_th) + " is out of range: the thermal mass must be > 0 (useThermalMass = false: none).");
       // thermal model: one capacity for the whole differential
-      if useHeatPort then
+      if useHeatPort and useThermalMass then
         C_th*der(T) = P_loss + Q_flow;
+      elseif useHeatPort then
+        0 = P_loss + Q_flow;   // all the loss leaves through the port, at the port's temperature
       else
         T = T_start;
         Q_flow = 0;
@@ -1179,7 +1193,7 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
     initial equation
       leftAxle.phi = caseInertia.phi;
       w_d = w_d_start;
-      pre(smoothSlipping) = not differential.stickSlip and w_d_start <> 0;   // the start motion
+      pre(smoothSlipping) = not differential.stickSlip and abs(w_d_start) > 0;   // the start motion
     equation
       assert(Integer(caseDrive) >= 1 and Integer(caseDrive) <= 2, getInstanceName() + ": parameter caseDrive = "
         + String(Integer(caseDrive)) + " is out of range: it must be 1 (Torque) or 2 (Speed).");
@@ -1479,11 +1493,7 @@ friction model.</p></html>"));
       Types.Power p_mesh "Mesh power flow indicator p (> 0: the worm drives the sun)";
       Real f_mesh(final unit="1")
         "Efficiency factor f of the mesh law R_WG*tau_Pm = -tau_Sm*f (limit law held: the factor the hold needs)";
-      Types.Efficiency eta_WG_eff "Worm-to-sun efficiency in effect";
-      Types.Efficiency eta_GW_eff "Sun-to-worm efficiency in effect";
       Types.Power P_loss "Dissipated power: meshing plus viscous (>= 0)";
-      Types.Temperature T(start=T_start)
-        "Gear temperature (T_start unless the efficiency depends on temperature)";
       Types.HeatFlowRate Q_flow "Heat flowing into the gear through the heat port";
       Integer moveDir(start=0)
         "Limit law: 0 while held, +1 or -1 while the sun turns that way relative to the carrier; smooth law: 0";

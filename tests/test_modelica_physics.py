@@ -651,3 +651,33 @@ def test_torsen_loaded_from_the_start_agrees_with_the_fmu(case, native_fmu_dir):
     assert bool(r["differential.locked"][-1]) == bool(f["locked"][-1])
     assert bool(r["differential.locked"][1]) == bool(f["locked"][1])
     assert r["differential.w_d"][-1] == pytest.approx(f["w_d"][-1], rel=1e-6, abs=1e-9)
+
+
+NO_THERMAL_MASS_GEAR = """
+model {name} "The gear without a thermal mass of its own, on a fixed temperature through a conductor"
+  WormGear.Components.SunPlanetWormGear gear(useHeatPort=true, useThermalMass=false, C_th=0);
+  WormGear.Components.Fixed carrier;
+  WormGear.Sources.Speed worm(w_ref=100);
+  WormGear.Sources.ConstantTorque load(tau_constant=-5);
+  WormGear.Thermal.ThermalConductor housing(G=2);
+  WormGear.Thermal.FixedTemperature ambient(T=313.15);
+equation
+  connect(carrier.flange, gear.carrier);
+  connect(worm.flange, gear.worm);
+  connect(load.flange, gear.sun);
+  connect(gear.heatPort, housing.port_a);
+  connect(housing.port_b, ambient.port);
+end {name};
+"""
+
+
+def test_a_gear_without_its_own_thermal_mass_is_set_by_its_port():
+    """useThermalMass = false (the MSL's pattern, C_th = 0 accepted): no temperature state of
+    its own, every watt of loss leaves through the port, and the gear sits where the
+    conductor carries it away, T = T_ambient + P_loss/G. (Constant efficiency here: rumoca
+    0.10.2 does not initialize the implicit loop through temperature-dependent tables;
+    omc does, tests/test_openmodelica.py.)"""
+    _, r = wm.run_source(NO_THERMAL_MASS_GEAR, dict(StopTime=1.0, Interval=0.01, Tolerance=1e-8))
+    np.testing.assert_allclose(r["gear.Q_flow"], -r["gear.P_loss"], rtol=1e-12)
+    np.testing.assert_allclose(r["gear.T"], 313.15 + r["gear.P_loss"] / 2.0, rtol=1e-9)
+    assert r["gear.P_loss"].min() > 1.0

@@ -333,3 +333,48 @@ def test_near_self_locking_hoist_agrees_with_the_msl_lossy_gear(tmp_path):
         results[model] = np.interp(np.linspace(0.0, 3.0, 301), r["time"], r["drum.w"])
     assert np.abs(results["HoistOurs"]).max() > 2.0
     assert np.abs(results["HoistOurs"] - results["HoistLossy"]).max() < 1e-8
+
+
+GEAR_ON_MSL_CAPACITOR = """
+model GearOnCapacitor "The gear without its own thermal mass on an MSL capacitor with convection"
+  WormGear.Components.SunPlanetWormGear gear(
+    frictionModel=WormGear.Types.FrictionModel.TemperatureDependentEfficiency,
+    useThermalMass=false, C_th=0);
+  WormGear.Components.Fixed carrier;
+  WormGear.Sources.Speed worm(w_ref=100);
+  WormGear.Sources.ConstantTorque load(tau_constant=-5);
+  Modelica.Thermal.HeatTransfer.Components.HeatCapacitor oil(C=50, T(start=293.15, fixed=true));
+  Modelica.Thermal.HeatTransfer.Components.ThermalConductor housing(G=2);
+  Modelica.Thermal.HeatTransfer.Sources.FixedTemperature ambient(T=293.15);
+equation
+  connect(carrier.flange, gear.carrier);
+  connect(worm.flange, gear.worm);
+  connect(load.flange, gear.sun);
+  connect(gear.heatPort, oil.port);
+  connect(oil.port, housing.port_a);
+  connect(housing.port_b, ambient.port);
+end GearOnCapacitor;
+"""
+
+
+@pytest.mark.skipif(MSL is None, reason="the Modelica Standard Library 4.0.0 is not at hand: "
+                    "set WORMGEAR_MSL to the folder holding its package.mo")
+def test_a_gear_without_its_own_thermal_mass_warms_an_msl_capacitor(tmp_path):
+    """useThermalMass = false with an MSL HeatCapacitor (T fixed at the start) and
+    convection: it initializes without an over-specified start, T is the capacitor's, and
+    the capacitor's energy is the loss minus what the conductor carried away."""
+    (tmp_path / "cap.mo").write_text(GEAR_ON_MSL_CAPACITOR)
+    out = omc.run_script([f'loadFile("{Path(MSL) / "package.mo"}"); getErrorString();',
+                          f'loadFile("{omc.PACKAGE}"); getErrorString();',
+                          'loadFile("cap.mo"); getErrorString();',
+                          'r := simulate(GearOnCapacitor, stopTime=20, numberOfIntervals=2000, '
+                          'tolerance=1e-8); getErrorString();', "r.messages;"], tmp_path)
+    path = tmp_path / "GearOnCapacitor_res.mat"
+    assert path.exists() and "over specified" not in out and "inconsistent" not in out, out
+    r = omc.read_result(path)
+    np.testing.assert_allclose(r["gear.T"], r["oil.T"], rtol=0, atol=1e-9)
+    t = r["time"]
+    stored = 50.0 * (r["oil.T"][-1] - 293.15)
+    carried = np.trapezoid(2.0 * (r["oil.T"] - 293.15), t)
+    assert stored > 1.0
+    assert stored == pytest.approx(np.trapezoid(r["gear.P_loss"], t) - carried, rel=1e-3)
