@@ -78,7 +78,8 @@ def test_build_writes_a_valid_fmu(capsys, tmp_path):
     code, out, _ = run(capsys, "build", "--out", tmp_path, "--model", "SunPlanetWormGear")
     assert code == 0
     fmu = tmp_path / "SunPlanetWormGear.fmu"
-    assert fmu.exists() and "built 1 FMU(s)" in out and "SunPlanetWormGear" in out
+    assert fmu.exists() and "built 1 FMU(s), 2 files (FMI 2.0 and 3.0)" in out and "SunPlanetWormGear" in out
+    assert "(FMI 3.0)" in out
     assert validate_fmu(str(fmu)) == []
 
 

@@ -550,9 +550,17 @@ def cmd_build(args) -> int:
     if args.tool == "native":
         folders = ", ".join(t.folder for t in (targets or [fmubuild.native_platform()]))
         _say(f"binaries: {folders}")
+    files = 0
     for r in results:
         _say(f"{r.name:20s} {r.path}  {r.size / 1024:7.1f} kB  {r.seconds:6.2f} s")
-    _say(f"built {len(results)} FMU(s) in {sum(r.seconds for r in results):.2f} s")
+        files += 1
+        fmi3 = fmubuild.fmi3_dir(r.path.parent) / r.path.name
+        if args.tool == "native" and fmi3.exists():
+            _say(f"{'':20s} {fmi3}  {fmi3.stat().st_size / 1024:7.1f} kB  (FMI 3.0)")
+            files += 1
+    versions = "FMI 2.0 and 3.0" if files > len(results) else "FMI 2.0"
+    _say(f"built {len(results)} FMU(s), {files} files ({versions}), in "
+         f"{sum(r.seconds for r in results):.2f} s")
     return 0
 
 
