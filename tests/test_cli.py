@@ -515,3 +515,12 @@ def test_an_inputs_file_that_starts_late_is_an_error(capsys, native_fmu_dir, tmp
     code, _, err = run(capsys, "simulate", "worm-drive-startup", "--fmu-dir", native_fmu_dir,
                        "--out", tmp_path / "out", "--inputs", late)
     assert code == 2 and "first row is at t = 0.5 s" in err and "add a row at t = 0" in err
+
+
+def test_info_reads_the_fmu_of_a_folder(capsys, native_fmu_dir, tmp_path):
+    """`wormgear info` takes --fmu-dir as every other command does."""
+    code, out, err = run(capsys, "info", "WormDrive", "--fmu-dir", native_fmu_dir)
+    assert code == 0, err
+    assert "limit_law" in out and "held" in out
+    code, _, err = run(capsys, "info", "WormDrive", "--fmu-dir", tmp_path)
+    assert code == 2 and "WormDrive.fmu is missing" in err

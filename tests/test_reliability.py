@@ -198,7 +198,9 @@ def clang_fuzzer_ok(tmp_path_factory):
                                "{(void)d;(void)n;return 0;}\n")
     r = rel.run([cc, "-fsanitize=fuzzer", probe / "p.c", "-o", probe / "p"], timeout=120)
     if r.returncode != 0:
-        message = f"clang has no libFuzzer runtime (install libclang-rt-dev):\n{r.stderr}"
+        # one line for pytest's summary: the linker's first complaint, not its whole output
+        first = next((ln.strip() for ln in r.stderr.splitlines() if ln.strip()), "no message")
+        message = f"clang has no libFuzzer runtime (install libclang-rt-dev): {first[:160]}"
         if STRICT:
             pytest.fail(message)
         pytest.skip(message)

@@ -121,7 +121,8 @@ def test_fuzzer_finds_a_planted_crash(torsen, tmp_path, fmi):
     try:
         fuzzer = rel.compile_fuzzer(src, tmp_path / "fuzz_mutant", mutant=True, cc=cc)
     except RuntimeError as e:
-        (pytest.fail if STRICT else pytest.skip)(str(e))
+        # the first line of the compiler's complaint: pytest's summary keeps one line a skip
+        (pytest.fail if STRICT else pytest.skip)(str(e).strip().splitlines()[0][:200])
     corpus = tmp_path / "corpus"
     corpus.mkdir()
     # it stops at the crash: after about 5e4 inputs for FMI 2.0, 1e5 for FMI 3.0 (more kinds

@@ -1,6 +1,8 @@
 """WormGear: a sun-planet worm gear (Torsen T-1 type) for system simulation.
 
-Subpackages: oracle (the physics in numpy), fmubuild (building the FMUs).
+Modules: cli (the `wormgear` command), scenarios (scenario files, simulation, results),
+oracle (the physics in numpy), operating_point, linearize, maps, sweep, plotting,
+fmubuild (building the FMUs), modelica (WormGear.mo from Python).
 """
 from pathlib import Path as _Path
 

@@ -303,6 +303,9 @@ def build_parser() -> argparse.ArgumentParser:
     g = p.add_argument_group("info")
     g.add_argument("model", metavar="MODEL", help=f"{', '.join(fmubuild.MODEL_NAMES)} or an .fmu file")
     g.add_argument("--markdown", action="store_true", help="print a Markdown table")
+    g.add_argument("--fmu-dir", type=Path, default=None, metavar="DIR",
+                   help="read MODEL's variables from the FMU in that folder (default: the "
+                        "FMU's declaration, which every build of this version shares)")
     p.set_defaults(func=cmd_info)
 
     # operating-point
@@ -906,8 +909,11 @@ def cmd_plot(args) -> int:
 
 
 def cmd_info(args) -> int:
-    from . import docs_tables
-    rows = docs_tables.variable_rows(args.model)
+    from . import docs_tables, scenarios
+    model = args.model
+    if args.fmu_dir is not None and model in fmubuild.MODEL_NAMES:
+        model = str(scenarios.resolve_fmu(model, args.fmu_dir))
+    rows = docs_tables.variable_rows(model)
     if args.markdown:
         _say(docs_tables.markdown_table(rows))
         return 0
