@@ -6,6 +6,7 @@ package data."""
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -137,3 +138,33 @@ def test_fmus_are_found_in_the_asked_folder_else_the_build_else_the_package(tmp_
         scenarios.resolve_fmu("WormDrive", asked)
     with pytest.raises(UserError, match="built.*TorsenT1.fmu is missing"):
         scenarios.resolve_fmu("TorsenT1")
+
+
+# The documented commands that need no checkout (tests/test_documented_commands.py runs
+# them all in one), as a pip user types them: no compiler on PATH, an empty HOME.
+WHEEL_COMMANDS = [
+    "simulate --list",
+    "simulate torsen-split-traction",
+    "simulate worm-drive-startup --set k=0.1 --set 'lambda=6 deg' --stop-time 1",
+    "simulate torsen-bias-study --set eta_GW=0.3 --mat --plot w_L+w_R,bias_ratio",
+    "operating-point worm-drive --load -50",
+    "operating-point torsen --scenario torsen-split-traction",
+    "map all --alpha 20",
+    "info TorsenT1",
+    "linearize WormDrive --state w_S=2 --set tau_worm=2 --mat",
+    "sweep torsen-bias-study --grid eta_GW=0.3:0.7:5 --jobs 2",
+]
+
+
+@pytest.mark.parametrize("command", WHEEL_COMMANDS)
+def test_documented_command_runs_from_the_wheel_without_a_compiler(installed, command):
+    import shlex
+    assert not [c for c in COMPILERS if shutil.which(c, path=installed.path)]
+    out = installed(*shlex.split(command))
+    for token in re.findall(r"wrote (.+)", out):
+        for part in re.split(r",\s*| and ", token):
+            name = part.strip().split(" (")[0]
+            if re.search(r"\.(csv|png|mat)$", name):
+                path = Path(name) if Path(name).is_absolute() else installed.workdir / name
+                assert path.is_file(), (command, path)
+    assert not list(installed.home.rglob("*.fmu")), "an FMU was built or cached"
