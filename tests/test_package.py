@@ -168,3 +168,14 @@ def test_documented_command_runs_from_the_wheel_without_a_compiler(installed, co
                 path = Path(name) if Path(name).is_absolute() else installed.workdir / name
                 assert path.is_file(), (command, path)
     assert not list(installed.home.rglob("*.fmu")), "an FMU was built or cached"
+
+
+def test_build_without_a_compiler_says_the_prebuilt_fmus_already_work(installed):
+    """`wormgear build` with no compiler on PATH: how to get one, and that no build is
+    needed to simulate with the package's own FMUs."""
+    bindir = Path(installed.path)
+    p = subprocess.run([str(bindir / "wormgear"), "build"], cwd=installed.workdir,
+                       env={"PATH": installed.path, "HOME": str(installed.home)},
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 2, p.stdout + p.stderr
+    assert "is not installed" in p.stderr and "You need no build to simulate" in p.stderr

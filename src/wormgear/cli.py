@@ -22,7 +22,8 @@ PROG = "wormgear"
 MAIN_HELP = """\
 Sun-planet worm gear (Torsen T-1) FMUs from the command line.
 
-Typical session:
+Typical session (an installed package carries its FMUs prebuilt: `build` is for a
+checkout, or to rebuild from the package's C sources):
 
     wormgear build                                   # compile the three FMUs
     wormgear simulate --list                         # the named scenarios

@@ -25,8 +25,13 @@ def compiler_help(cc: str, platform: str = sys.platform) -> str:
     else:
         how = ("on Debian or Ubuntu: sudo apt-get install gcc (or build-essential); on other "
                "Linux distributions, install gcc or clang with the package manager")
+    prebuilt = ""
+    if fmubuild.INSTALLED and (fmubuild.PACKAGED_FMUS / "WormDrive.fmu").exists():
+        prebuilt = (" You need no build to simulate: the FMUs that came with the package "
+                    f"({fmubuild.PACKAGED_FMUS}) are used whenever none is built, so "
+                    "`wormgear simulate`, `map`, `sweep` and `linearize` run as they are.")
     return (f"the C compiler '{cc}' is not installed (or not on PATH): {how}; "
-            "or name another compiler with the CC environment variable")
+            "or name another compiler with the CC environment variable." + prebuilt)
 
 
 def check_compiler(platform: fmubuild.Platform | None = None) -> None:
