@@ -17,12 +17,10 @@ a step allocated.
 import argparse
 import sys
 import tempfile
-import zipfile
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from wgbench import build, common, latency  # noqa: E402
-from wormgear import fmubuild  # noqa: E402
 
 GEOMETRY = {"frictionParameterization": 1, "alpha": 0.3490658503988659, "J_P": 0.001}
 HOIST = GEOMETRY | {"ratio": 30.0, "lambda": 0.08726646259971647, "k": 0.08}
@@ -48,11 +46,7 @@ def main(argv=None) -> int:
     parser.add_argument("--fmu-dir", type=Path, default=common.REPO / "fmu" / "build" / "fmus")
     args = parser.parse_args(argv)
     work = Path(tempfile.mkdtemp(prefix="wormgear-limit-"))
-    unzipped = {}
-    for name in fmubuild.MODEL_NAMES:
-        with zipfile.ZipFile(args.fmu_dir / f"{name}.fmu") as z:
-            z.extractall(work / name)
-        unzipped[name] = work / name
+    unzipped = build.unzip_fmus(args.fmu_dir, work)
     exe = build.compile_drivers(work, unzipped)
     m = common.ModelInfo("WormDrive", unzipped["WormDrive"])
     print(f"{'case':38} {'median':>8} {'p99.9':>8} {'p99.99':>8} {'max':>8} {'evals':>6} {'alloc':>6}")

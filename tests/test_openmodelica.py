@@ -279,6 +279,19 @@ def test_a_crashing_probe_fails_its_test_and_the_suite_goes_on(exported):
 
 
 MSL = os.environ.get("WORMGEAR_MSL")
+
+
+def simulate_with_msl(source: str, model: str, cwd: Path, stop: float, intervals: int):
+    """omc with the MSL (WORMGEAR_MSL), WormGear.mo and `source`: (the output, the result)."""
+    (cwd / "models.mo").write_text(source)
+    out = omc.run_script([f'loadFile("{Path(MSL) / "package.mo"}"); getErrorString();',
+                          f'loadFile("{omc.PACKAGE}"); getErrorString();',
+                          'loadFile("models.mo"); getErrorString();',
+                          f'r := simulate({model}, stopTime={stop!r}, numberOfIntervals={intervals}, '
+                          'tolerance=1e-8); getErrorString();', "r.messages;"], cwd)
+    path = cwd / f"{model}_res.mat"
+    assert path.exists(), out
+    return out, omc.read_result(path)
 HOIST_AGAINST_LOSSY_GEAR = """
 model HoistLossy "The near-self-locking 600 kg hoist on MSL 4.0.0's LossyGear"
   parameter Real eWG = WormGear.Functions.wormToSunEfficiency(0.3490658503988659, 0.08726646259971647, 0.08);
@@ -319,17 +332,9 @@ def test_near_self_locking_hoist_agrees_with_the_msl_lossy_gear(tmp_path):
     """The 600 kg hoist (eta_GW = 0.027, J_S = 20 kg.m^2) lifted, let go (it falls back) and
     held by a worm torque within the friction band: the gear's limit law between MSL
     inertias and MSL 4.0.0's LossyGear, an independent model of the same law, agree."""
-    (tmp_path / "hoist.mo").write_text(HOIST_AGAINST_LOSSY_GEAR)
     results = {}
     for model in ("HoistLossy", "HoistOurs"):
-        out = omc.run_script([f'loadFile("{Path(MSL) / "package.mo"}"); getErrorString();',
-                              f'loadFile("{omc.PACKAGE}"); getErrorString();',
-                              'loadFile("hoist.mo"); getErrorString();',
-                              f'r := simulate({model}, stopTime=3, numberOfIntervals=300, '
-                              'tolerance=1e-8); getErrorString();', "r.messages;"], tmp_path)
-        path = tmp_path / f"{model}_res.mat"
-        assert path.exists(), out
-        r = omc.read_result(path)
+        out, r = simulate_with_msl(HOIST_AGAINST_LOSSY_GEAR, model, tmp_path, stop=3.0, intervals=300)
         results[model] = np.interp(np.linspace(0.0, 3.0, 301), r["time"], r["drum.w"])
     assert np.abs(results["HoistOurs"]).max() > 2.0
     assert np.abs(results["HoistOurs"] - results["HoistLossy"]).max() < 1e-8
@@ -363,15 +368,9 @@ def test_a_gear_without_its_own_thermal_mass_warms_an_msl_capacitor(tmp_path):
     """useThermalMass = false with an MSL HeatCapacitor (T fixed at the start) and
     convection: it initializes without an over-specified start, T is the capacitor's, and
     the capacitor's energy is the loss minus what the conductor carried away."""
-    (tmp_path / "cap.mo").write_text(GEAR_ON_MSL_CAPACITOR)
-    out = omc.run_script([f'loadFile("{Path(MSL) / "package.mo"}"); getErrorString();',
-                          f'loadFile("{omc.PACKAGE}"); getErrorString();',
-                          'loadFile("cap.mo"); getErrorString();',
-                          'r := simulate(GearOnCapacitor, stopTime=20, numberOfIntervals=2000, '
-                          'tolerance=1e-8); getErrorString();', "r.messages;"], tmp_path)
-    path = tmp_path / "GearOnCapacitor_res.mat"
-    assert path.exists() and "over specified" not in out and "inconsistent" not in out, out
-    r = omc.read_result(path)
+    out, r = simulate_with_msl(GEAR_ON_MSL_CAPACITOR, "GearOnCapacitor", tmp_path, stop=20.0,
+                               intervals=2000)
+    assert "over specified" not in out and "inconsistent" not in out, out
     np.testing.assert_allclose(r["gear.T"], r["oil.T"], rtol=0, atol=1e-9)
     t = r["time"]
     stored = 50.0 * (r["oil.T"][-1] - 293.15)
