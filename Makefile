@@ -27,8 +27,9 @@ $(FMU_STAMP): $(STAMP) $(FMU_SOURCES)
 run: fmus
 	$(VENV)/bin/wormgear simulate torsen-split-traction --out out
 
+# in parallel on the cores there are (pytest-xdist), a test module per worker at a time
 test: $(STAMP)
-	$(PY) -m pytest $(PYTEST_ARGS)
+	$(PY) -m pytest -n auto --dist loadfile $(PYTEST_ARGS)
 
 # The benchmark (a few minutes): writes docs/benchmark.md. BENCH_ARGS=--quick for a smoke run.
 bench: $(STAMP)

@@ -80,6 +80,10 @@ def test_every_fmu_reports_the_version_and_carries_the_license(native_fmu_dir, f
         assert md.copyright == "Copyright (c) 2026, The WormGear developers"
         with zipfile.ZipFile(fmu) as z:
             assert z.read(fmubuild.LICENSE_IN_FMU).decode() == LICENSE, name
+            # FMI 3.0 2.5.1.1.1: "the entry point ... license.spdx, license.txt or
+            # license.html" (case-sensitive ZIP names); nothing else in that folder
+            licenses = [n for n in z.namelist() if n.startswith("documentation/licenses/")]
+            assert licenses == ["documentation/licenses/license.txt"], (name, licenses)
 
 
 # --------------------------------------------------------------------------- license

@@ -52,7 +52,9 @@ BUILD_ROOT = _user_cache() if INSTALLED else FMU_ROOT / "build"
 DEFAULT_OUT = BUILD_ROOT / "fmus"
 # The FMUs a wheel carries prebuilt (setup.py builds them), used where none has been built.
 PACKAGED_FMUS = PACKAGE_DATA / "fmus"
-LICENSE_IN_FMU = "documentation/licenses/LICENSE.txt"   # where FMI 3.0 puts it; FMI 2.0 too
+# FMI 3.0 (2.5.1.1.1) names the entry point of documentation/licenses/ license.spdx,
+# license.txt or license.html (ZIP names are case sensitive); FMI 2.0 the same folder
+LICENSE_IN_FMU = "documentation/licenses/license.txt"
 LICENSE_SPDX = "BSD-3-Clause"   # pyproject.toml's license (a test holds them equal)
 MODEL_NAMES = ("SunPlanetWormGear", "WormDrive", "TorsenT1")
 
