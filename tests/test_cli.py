@@ -524,3 +524,20 @@ def test_info_reads_the_fmu_of_a_folder(capsys, native_fmu_dir, tmp_path):
     assert "limit_law" in out and "held" in out
     code, _, err = run(capsys, "info", "WormDrive", "--fmu-dir", tmp_path)
     assert code == 2 and "WormDrive.fmu is missing" in err
+
+
+def test_operating_point_of_a_borderline_gear_says_it_does_not_self_lock(capsys, native_fmu_dir):
+    """eta_GW = +0.027 (ratio 30, lead 5 deg, friction 0.08): "does not self-lock" in words,
+    and the friction band is where the smooth law creeps, not where the gear holds still."""
+    code, out, err = run(capsys, "operating-point", "worm-drive", "--load", "-196.2", "--set",
+                         "ratio=30", "--set", "frictionParameterization=FrictionCoefficientAndGeometry",
+                         "--set", "lambda=5 deg", "--set", "k=0.08", "--fmu-dir", native_fmu_dir)
+    assert code == 0, err
+    assert "does not self-lock (eta_GW > 0)" in out
+    assert "the smooth law creeps there" in out and "-> the smooth law" in out
+    code, out, err = run(capsys, "operating-point", "worm-drive", "--load", "-196.2", "--set",
+                         "ratio=30", "--set", "frictionParameterization=FrictionCoefficientAndGeometry",
+                         "--set", "lambda=5 deg", "--set", "k=0.08", "--set", "J_S=20",
+                         "--fmu-dir", native_fmu_dir)
+    assert code == 0, err
+    assert "hold the gear still" in out and "-> the limit law with modes" in out

@@ -209,3 +209,17 @@ def test_shipped_images_are_what_the_script_draws_today(native_fmu_dir, tmp_path
         assert a.shape == b.shape, f"{shipped}: stale (size), run scripts/make_doc_images.py"
         differing = np.mean(np.any(np.abs(a - b) > 1 / 255, axis=-1))
         assert differing < 1e-4, f"{shipped}: stale ({differing:.2%} of the pixels differ)"
+
+
+def test_no_page_has_a_stray_line_in_its_prose():
+    """A line of one character outside code blocks is a leftover (README once had an 'X'
+    in the middle of a sentence)."""
+    stray = []
+    for page in PAGES:
+        fenced = False
+        for n, line in enumerate(page.read_text().splitlines(), start=1):
+            if line.startswith("```"):
+                fenced = not fenced
+            elif not fenced and len(line.strip()) == 1 and line.strip() not in "|-*":
+                stray.append(f"{page.name}:{n}: {line!r}")
+    assert stray == []
