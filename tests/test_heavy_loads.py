@@ -201,3 +201,21 @@ def test_limit_law_step_is_explicit_and_its_hold_is_free(fmu_paths):
 
 
 STATS = re.compile(r"(\d+) model evaluations?, ")
+
+
+def test_model_exchange_host_may_set_a_state_by_value_reference(fmu_paths):
+    """FMI 2.0.4 3.2.3 (fmi2SetReal in Continuous-Time Mode: "continuous-time states") and
+    FMI 3.0 3.2.1: a state set with fmi2SetReal/fmi3SetFloat64 there is the state the
+    derivatives then see, as after fmi2SetContinuousStates; in Co-Simulation it stays an
+    output the host cannot set."""
+    sv = dict(LOCKING, J_S=2.0)
+    with Instance(fmu_paths["WormDrive"], "ME", sv) as inst:
+        inst.set(dict(tau_sun=-10.0, tau_worm=3.0))
+        inst.initialize()                # ends in Continuous-Time Mode
+        inst.set(dict(w_S=1.5))
+        # the derivative of the angle is the speed just set
+        assert inst.get("w_S") == 1.5 and inst.get("der(phi_S)") == 1.5
+    with Instance(fmu_paths["WormDrive"], "CS", sv) as inst:
+        inst.initialize()
+        with pytest.raises(Exception):
+            inst.set(dict(w_S=1.5))

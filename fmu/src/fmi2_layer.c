@@ -510,9 +510,15 @@ static const char *wgl_not_settable(const ModelEnv *inst, const VariableInfo *v)
     case CA_CALCULATED_PARAMETER:
         return "it is a calculated parameter";
     case CA_OUTPUT:
+        /* FMI 2.0.4 3.2.3 (the table's footnote) and FMI 3.0 3.2.1: a Model Exchange host
+         * may set a continuous-time state in Continuous-Time Mode, as with
+         * fmi2SetContinuousStates */
+        if (v->is_state && inst->type == fmi2ModelExchange && (mode & WGL_CONTINUOUS_TIME)) {
+            return NULL;
+        }
         if (v->is_state) {
-            return "it is an output (a state: Model Exchange hosts set it with "
-                   "fmi2SetContinuousStates)";
+            return "it is an output (a state: Model Exchange hosts set it in Continuous-Time "
+                   "Mode, or with fmi2SetContinuousStates)";
         }
         return "it is an output";
     case CA_LOCAL:
