@@ -50,7 +50,7 @@ carry a friction torque at <code>p = 0</code>.</li>
 </html>"));
     end SeedCorrections;
 
-    class WellPosedness "Self-locking: unique mesh torques for every accepted parameter set"
+    class WellPosedness "Self-locking and heavy loads: one motion for every parameter set"
       extends WormGear.Icons.Information;
       annotation (Documentation(info="<html>
 <p>The mesh law makes the friction torque depend on the torque the mesh carries, through the
@@ -64,7 +64,15 @@ every self-locking gear and for <code>eta_GW</code> below about 0.2.</p>
 <li><b>Worm drive with inertias</b> (<code>WormGear.FMU.WormDrive</code>): the mesh torque
 <code>x</code> solves <code>x*(J_S*f + J_P*R^2) = b</code>, whose left side rises with slope
 <code>J_S*g + J_P*R^2</code>. It is unique for every state and input exactly when
-<code>J_S*g_min + J_P*ratio^2 &gt; 0</code>; the bench asserts that.</li>
+<code>J_S*g_min + J_P*ratio^2 &gt; 0</code>, where the bench runs the smooth law; elsewhere
+(heavy loads, low back-driving efficiency, self-locking) it runs the law's limit
+<code>p_th -&gt; 0</code> with modes: held at rest within the friction band, the worm or the
+sun driving with the full efficiencies, and a jam where a sun too heavy to back-drive a
+self-locking worm would have to (the bench stops its inertias). No valid set is refused.</li>
+<li><b>The gear between inertias of your own</b>
+(<code>Components.SunPlanetWormGear</code>): choose <code>meshLaw = Limit</code> where the
+connected inertias break the condition above
+(<a href=\"modelica://WormGear.Examples.HeavySelfLockingHoist\">HeavySelfLockingHoist</a>).</li>
 <li><b>Torsen T-1</b> (massless worms, <code>Components.TorsenT1</code>): the worm coupling
 rises along the inertia relation with slope of at least <code>(1 + aL/aR)*g_min</code>.
 With <code>g_min &gt; 0</code> the smooth law is used unchanged. Otherwise the differential
