@@ -54,8 +54,8 @@ def worm_drive_law(p: oracle.GearParameters, J_P: float, J_S: float, load: float
     """Which mesh law the WormDrive runs with these inertias (the smooth one where its mesh
     torque is unique, J_S*g_min + J_P*ratio^2 > 0, else the limit law with modes) and, for a
     self-locking gear under the smooth law, the creep speed of a held load."""
-    margin = J_S * oracle.reachable_slope_min(p) + J_P * p.ratio ** 2
-    limit = not margin > 0.0
+    margin = oracle.worm_drive_margin(p, J_P, J_S)
+    limit = not oracle.worm_drive_well_posed(p, J_P, J_S)
     eta_GW = float(oracle.efficiencies(p, T)[1])
     creep = None
     if not limit and eta_GW <= 0.0 and p.frictionModel != oracle.NO_MESHING_LOSSES:

@@ -128,10 +128,16 @@ def torsen_stick_slip(p: GearParameters) -> bool:
     return reachable_slope_min(p) <= 0.0
 
 
+def worm_drive_margin(p: GearParameters, J_P, J_S) -> float:
+    """J_S*g_min + J_P*R^2 of the WormDrive: > 0 where the smooth law's mesh torque is
+    unique in every state."""
+    return J_S * reachable_slope_min(p) + J_P * p.ratio ** 2
+
+
 def worm_drive_well_posed(p: GearParameters, J_P, J_S) -> bool:
-    """The smooth law's mesh torque of the WormDrive is unique in every state:
-    J_S*g_min + J_P*R^2 > 0. Where it is not, the WormDrive runs the limit law."""
-    return J_S * reachable_slope_min(p) + J_P * p.ratio ** 2 > 0.0
+    """The smooth law's mesh torque of the WormDrive is unique in every state. Where it is
+    not, the WormDrive runs the limit law."""
+    return worm_drive_margin(p, J_P, J_S) > 0.0
 
 
 def creep_power(eta_WG, eta_GW, p_th):

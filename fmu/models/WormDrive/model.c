@@ -134,6 +134,8 @@ static void stop_gear(ModelData *m)
     m->w_S = 0.0;
 }
 
+static DriveEquation drive_equation(const ModelData *m, const WgMesh *mesh);
+
 static int limit_event_update(ModelData *m)
 {
     const WgParameters g = WG_PARAMETERS_OF(m);
@@ -142,10 +144,8 @@ static int limit_event_update(ModelData *m)
     int s = m->move_dir, changed = 0, next;
     if (s == 0 && m->w_S != 0.0) s = m->w_S > 0.0 ? 1 : -1;   /* a host set the speed */
     if (s != 0) {
-        const double b = m->J_P * R * R * (m->tau_sun - mesh.mu_SC * m->w_S)
-                       - m->J_S * R * (m->tau_worm - mesh.mu_WC * R * m->w_S);
         int consistent;
-        moving_factor(m, &mesh, b, s, &consistent);
+        moving_factor(m, &mesh, drive_equation(m, &mesh).b, s, &consistent);
         if (m->w_S * s > 0.0 && consistent) {
             changed = (m->move_dir != s);
             m->move_dir = s;
