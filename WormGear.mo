@@ -347,7 +347,7 @@ driven by <code>+tau_0</code>, with worm speed and worm torque negated.</p>
       Components.SunPlanetWormGear gear(ratio=25,
         frictionModel=Types.FrictionModel.TemperatureDependentEfficiency,
         T_table={253.15, 293.15, 373.15}, eta_WG_table={0.8, 0.9, 0.92},
-        eta_GW_table={0.6, 0.75, 0.8}, p_th=1, C_th=500, T_start=293.15)
+        eta_GW_table={0.6, 0.75, 0.8}, p_th=1, useThermalMass=true, C_th=500, T_start=293.15)
         annotation (Placement(transformation(extent={{-10,-10},{10,10}})));
       Components.Fixed fixed annotation (Placement(transformation(extent={{-50,-30},{-30,-10}})));
       Sources.ConstantSpeed wormSpeed(w_fixed=w_worm) annotation (Placement(transformation(extent={{-40,30},{-20,50}})));
@@ -371,7 +371,9 @@ driven by <code>+tau_0</code>, with worm speed and worm torque negated.</p>
       connect(convection.port_b, ambient.port) annotation (Line(points={{30,-40},{40,-40}}));
       annotation (experiment(StopTime=3000, Interval=5, Tolerance=1e-8), Documentation(info="<html>
 <p>The worm turns at constant speed against a constant sun load. The dissipated power
-heats the thermal mass <code>C_th</code>; the efficiencies follow the temperature tables
+heats the gear's own thermal mass <code>C_th</code> (<code>useThermalMass = true</code>;
+without it the gear would leave its heat to a capacitor of the user's, as the MSL's parts
+do); the efficiencies follow the temperature tables
 and the convective link returns heat to ambient:</p>
 <pre>  C_th*der(T) = P_loss + Q_flow</pre>
 <p>At the start (<code>T = T_ambient</code>, no heat exchange yet) the temperature rises at
@@ -408,7 +410,7 @@ and the convective link returns heat to ambient:</p>
       der(W_in) = tau_case*caseInertia.w + tau_left*leftAxle.w + tau_right*rightAxle.w;
       der(E_loss) = P_loss;
       connect(caseTorque.flange, caseInertia.flange_a) annotation (Line(points={{-30,40},{-10,40}}));
-      connect(caseInertia.flange_b, differential.housing) annotation (Line(points={{10,40},{0,40},{0,10}}));
+      connect(caseInertia.flange_b, differential.carrier) annotation (Line(points={{10,40},{0,40},{0,10}}));
       connect(leftLoad.flange, leftAxle.flange_a) annotation (Line(points={{-70,0},{-50,0}}));
       connect(leftAxle.flange_b, differential.left) annotation (Line(points={{-30,0},{-10,0}}));
       connect(differential.right, rightAxle.flange_a) annotation (Line(points={{10,0},{30,0}}));
@@ -451,7 +453,7 @@ torques settle at the bias ratio</p>
       der(W_in) = caseTorque.tau*caseInertia.w + leftLoad.tau*leftAxle.w + rightLoad.tau*rightAxle.w;
       der(E_loss) = differential.P_loss;
       connect(caseTorque.flange, caseInertia.flange_a) annotation (Line(points={{-30,40},{-10,40}}));
-      connect(caseInertia.flange_b, differential.housing) annotation (Line(points={{10,40},{20,40},{20,20},{0,20},{0,10}}));
+      connect(caseInertia.flange_b, differential.carrier) annotation (Line(points={{10,40},{20,40},{20,20},{0,20},{0,10}}));
       connect(leftLoad.flange, leftAxle.flange_a) annotation (Line(points={{-70,0},{-50,0}}));
       connect(leftAxle.flange_b, differential.left) annotation (Line(points={{-30,0},{-10,0}}));
       connect(differential.right, rightAxle.flange_a) annotation (Line(points={{10,0},{30,0}}));
@@ -498,7 +500,7 @@ consistent mesh torque after these steps, so this set uses the stick/slip limit 
       der(W_in) = caseTorque.tau_constant*caseInertia.w + leftLoad.tau*leftAxle.w + rightLoad.tau_constant*rightAxle.w;
       der(E_loss) = differential.P_loss;
       connect(caseTorque.flange, caseInertia.flange_a) annotation (Line(points={{-30,40},{-10,40}}));
-      connect(caseInertia.flange_b, differential.housing) annotation (Line(points={{10,40},{20,40},{20,20},{0,20},{0,10}}));
+      connect(caseInertia.flange_b, differential.carrier) annotation (Line(points={{10,40},{20,40},{20,20},{0,20},{0,10}}));
       connect(leftLoad.flange, leftAxle.flange_a) annotation (Line(points={{-70,0},{-50,0}}));
       connect(leftAxle.flange_b, differential.left) annotation (Line(points={{-30,0},{-10,0}}));
       connect(differential.right, rightAxle.flange_a) annotation (Line(points={{10,0},{30,0}}));
@@ -637,8 +639,8 @@ top-level.</p>
     extends WormGear.Icons.Package;
 
     model SunPlanetWormGear "Sun-planet worm gear: carrier, worm (planet) and sun, with meshing and viscous losses and an optional thermal model"
-      extends WormGear.Interfaces.PartialSunPlanetWormGear(final limitLaw = meshLaw == Types.MeshLaw.Limit
-        and frictionModel <> Types.FrictionModel.NoMeshingLosses);
+      extends WormGear.Interfaces.PartialSunPlanetWormGear(final nTable=size(T_table, 1),
+        final limitLaw = meshLaw == Types.MeshLaw.Limit and frictionModel <> Types.FrictionModel.NoMeshingLosses);
       parameter Types.MeshLaw meshLaw = Types.MeshLaw.Smooth
         "Smooth: event-free (unique while J_S*g_min + J_P*ratio^2 > 0 for the connected inertias); Limit: p_th -> 0 with modes, unique for heavy loads"
         annotation (Evaluate=true, Dialog(tab="Meshing losses", group="Mesh law",
@@ -646,24 +648,9 @@ top-level.</p>
       parameter Boolean jamHandled = false
         "= true, if the enclosing model stops the connected inertias where held becomes true (reinit); false: a jam of the limit law is an error"
         annotation (Evaluate=true, Dialog(tab="Meshing losses", group="Mesh law", enable=meshLaw == Types.MeshLaw.Limit));
-      parameter Boolean useHeatPort = temperatureDependent
-        "= true, if the heat port is enabled (default: with temperature-dependent efficiency)"
-        annotation (Evaluate=true, HideResult=true, choices(checkBox=true), Dialog(tab="Thermal"));
-      parameter Boolean useThermalMass = true
-        "= true: an own thermal mass C_th (an unconnected port is adiabatic); false: none, as the MSL's conditional heat ports: the connected thermal parts hold the energy and set T"
-        annotation (Evaluate=true, HideResult=true, choices(checkBox=true), Dialog(tab="Thermal", enable=useHeatPort));
-      Interfaces.HeatPort_a heatPort(final T=T, final Q_flow=Q_flow) if useHeatPort
-        "Thermal port at the gear temperature (useHeatPort = true)"
-        annotation (Placement(transformation(extent={{-10,-110},{10,-90}})));
     protected
       Integer jams(start=0, fixed=true) "Jams of the limit law so far";
-    initial equation
-      if useHeatPort and useThermalMass and fixedStartTemperature then
-        T = T_start;
-      end if;
     equation
-      assert(not (useHeatPort and useThermalMass) or C_th > 0, getInstanceName() + ": parameter C_th = "
-        + String(C_th) + " is out of range: the thermal mass must be > 0 (useThermalMass = false: none).");
       when jammed then
         jams = pre(jams) + 1;
       end when;
@@ -673,15 +660,6 @@ top-level.</p>
         + "rigid gear must stop them at once, which a gear cannot do to inertias it does not own. "
         + "Keep the worm driving while the load moves, or stop the inertias in the enclosing model "
         + "(reinit their speeds where held becomes true, as Examples.HeavySelfLockingHoist does) and set jamHandled = true.");
-      // thermal model
-      if useHeatPort and useThermalMass then
-        C_th*der(T) = P_loss + Q_flow;
-      elseif useHeatPort then
-        0 = P_loss + Q_flow;   // all the loss leaves through the port, at the port's temperature
-      else
-        T = T_start;
-        Q_flow = 0;
-      end if;
       annotation (Icon(graphics={Text(extent={{-150,-110},{150,-140}}, textString="ratio=%ratio")}),
         Documentation(info="<html>
 <p>A two-degree-of-freedom planetary set of carrier <code>C</code>, worm <code>P</code> (the
@@ -776,32 +754,7 @@ temperature stays <code>T_start</code> (temperature-dependent efficiencies then 
     end SunPlanetWormGear;
 
     model TorsenT1 "Torsen T-1 differential: two sun-planet worm gears on one case, worms coupled 1:1 reversing"
-      extends WormGear.Interfaces.PartialTorsenT1;
-      parameter Boolean useHeatPort = temperatureDependent
-        "= true, if the heat port is enabled (default: with temperature-dependent efficiency)"
-        annotation (Evaluate=true, HideResult=true, choices(checkBox=true), Dialog(tab="Thermal"));
-      parameter Boolean useThermalMass = true
-        "= true: an own thermal mass C_th (an unconnected port is adiabatic); false: none, as the MSL's conditional heat ports: the connected thermal parts hold the energy and set T"
-        annotation (Evaluate=true, HideResult=true, choices(checkBox=true), Dialog(tab="Thermal", enable=useHeatPort));
-      Interfaces.HeatPort_a heatPort(final T=T, final Q_flow=Q_flow) if useHeatPort
-        "Thermal port of the differential (useHeatPort = true)"
-        annotation (Placement(transformation(extent={{-10,-110},{10,-90}})));
-    initial equation
-      if useHeatPort and useThermalMass and fixedStartTemperature then
-        T = T_start;
-      end if;
-    equation
-      assert(not (useHeatPort and useThermalMass) or C_th > 0, getInstanceName() + ": parameter C_th = "
-        + String(C_th) + " is out of range: the thermal mass must be > 0 (useThermalMass = false: none).");
-      // thermal model: one capacity for the whole differential
-      if useHeatPort and useThermalMass then
-        C_th*der(T) = P_loss + Q_flow;
-      elseif useHeatPort then
-        0 = P_loss + Q_flow;   // all the loss leaves through the port, at the port's temperature
-      else
-        T = T_start;
-        Q_flow = 0;
-      end if;
+      extends WormGear.Interfaces.PartialTorsenT1(final nTable=size(T_table, 1));
       annotation (Icon(graphics={
             Rectangle(extent={{-70,70},{70,-70}}, lineColor={64,64,64}, fillColor={215,215,215}, fillPattern=FillPattern.Solid),
             Rectangle(extent={{-100,8},{-70,-8}}, fillColor={160,160,164}, fillPattern=FillPattern.Solid),
@@ -810,8 +763,7 @@ temperature stays <code>T_start</code> (temperature-dependent efficiencies then 
             Ellipse(extent={{-60,30},{-20,-30}}, fillColor={255,255,255}, fillPattern=FillPattern.Solid),
             Ellipse(extent={{20,30},{60,-30}}, fillColor={255,255,255}, fillPattern=FillPattern.Solid),
             Line(points={{-40,40},{40,40}}, thickness=1),
-            Text(extent={{-150,150},{150,110}}, textString="%name", textColor={0,0,255}),
-            Text(extent={{-150,-110},{150,-140}}, textString="ratio=%ratio")}),
+            Text(extent={{-150,150},{150,110}}, textString="%name", textColor={0,0,255})}),
         Documentation(info="<html>
 <p>Two <a href=\"modelica://WormGear.Components.SunPlanetWormGear\">sun-planet worm gears</a>
 share the case as their carrier. The sun of the left gear drives the left axle, that of the
@@ -866,22 +818,6 @@ and one thermal mass <code>C_th</code>.</p>
         Documentation(info="<html><p><code>J*der(w) = flange_a.tau + flange_b.tau</code>, plug-compatible with the MSL inertia.</p></html>"));
     end Inertia;
 
-    model IdealGear "Ideal gear without inertia or loss: flange_a.phi = ratio*flange_b.phi"
-      parameter Real ratio(final unit="1", start=1) "Transmission ratio (flange_a.phi/flange_b.phi)";
-      Interfaces.Flange_a flange_a annotation (Placement(transformation(extent={{-110,-10},{-90,10}})));
-      Interfaces.Flange_b flange_b annotation (Placement(transformation(extent={{90,-10},{110,10}})));
-    equation
-      flange_a.phi = ratio*flange_b.phi;
-      0 = ratio*flange_a.tau + flange_b.tau;
-      annotation (Icon(graphics={
-            Rectangle(extent={{-40,60},{-20,-60}}, fillColor={255,255,255}, fillPattern=FillPattern.Solid),
-            Rectangle(extent={{20,30},{40,-30}}, fillColor={255,255,255}, fillPattern=FillPattern.Solid),
-            Line(points={{-100,0},{-40,0}}),
-            Line(points={{40,0},{100,0}}),
-            Text(extent={{-150,100},{150,60}}, textString="%name", textColor={0,0,255}),
-            Text(extent={{-150,-70},{150,-100}}, textString="ratio=%ratio")}));
-    end IdealGear;
-
     model Fixed "Flange fixed in the housing at a given angle"
       parameter Types.Angle phi0 = 0 "Fixed angle of the flange";
       Interfaces.Flange_b flange annotation (Placement(transformation(extent={{-10,-10},{10,10}})));
@@ -911,7 +847,8 @@ and one thermal mass <code>C_th</code>.</p>
     end ConstantTorque;
 
     model Torque "Torque given by an input, acting on the connected flange"
-      input Types.Torque tau "Torque applied to the connected flange";
+      Interfaces.RealInput tau(final quantity="Torque", final unit="N.m") "Torque applied to the connected flange"
+        annotation (Placement(transformation(extent={{-140,-20},{-100,20}})));
       Interfaces.Flange_b flange annotation (Placement(transformation(extent={{90,-10},{110,10}})));
     equation
       flange.tau = -tau;
@@ -933,7 +870,8 @@ and one thermal mass <code>C_th</code>.</p>
     end ConstantSpeed;
 
     model Speed "Flange following a speed input, from angle 0 (for massless loads: the input is differentiated if inertias are attached)"
-      input Types.AngularVelocity w_ref "Reference speed";
+      Interfaces.RealInput w_ref(final quantity="AngularVelocity", final unit="rad/s") "Reference speed"
+        annotation (Placement(transformation(extent={{-140,-20},{-100,20}})));
       Interfaces.Flange_b flange annotation (Placement(transformation(extent={{90,-10},{110,10}})));
       Types.Angle phi(start=0, fixed=true) "Angle of the flange";
       Types.AngularVelocity w "Speed of the flange";
@@ -944,25 +882,6 @@ and one thermal mass <code>C_th</code>.</p>
       annotation (Icon(graphics={Ellipse(extent={{-60,60},{60,-60}}),
             Text(extent={{-150,100},{150,70}}, textString="%name", textColor={0,0,255})}));
     end Speed;
-
-    model SpeedAndAcceleration "Flange following speed and acceleration inputs, from angle 0 (inertias may be attached)"
-      input Types.AngularVelocity w_ref "Reference speed";
-      input Types.AngularAcceleration a_ref "Reference acceleration, der(w_ref)";
-      Interfaces.Flange_b flange annotation (Placement(transformation(extent={{90,-10},{110,10}})));
-      Types.Angle phi(start=0, fixed=true) "Angle of the flange";
-      Types.AngularVelocity w "Speed of the flange";
-      Types.AngularAcceleration a "Acceleration of the flange";
-    equation
-      phi = flange.phi;
-      der(phi) = w;
-      w = Functions.followSpeed(w_ref, a_ref, time);
-      a = der(w);
-      annotation (Icon(graphics={Ellipse(extent={{-60,60},{60,-60}}), Line(points={{-40,0},{40,0}}, arrow={Arrow.None,Arrow.Filled}),
-            Text(extent={{-150,100},{150,70}}, textString="%name", textColor={0,0,255})}),
-        Documentation(info="<html><p>The speed follows <code>w_ref</code>; where a tool needs its
-derivative (inertias attached), it takes <code>a_ref</code> instead of differentiating the
-input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></html>"));
-    end SpeedAndAcceleration;
   end Sources;
 
   package Thermal "Thermal parts for the heat port"
@@ -992,8 +911,28 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
             Text(extent={{-150,-50},{150,-80}}, textString="G=%G")}));
     end ThermalConductor;
 
+    model HeatCapacitor "Lumped thermal mass: C*der(T) = port.Q_flow"
+      parameter Types.HeatCapacity C "Heat capacity (C > 0)";
+      Types.Temperature T(start=293.15) "Temperature of the mass";
+      Interfaces.HeatPort_a port annotation (Placement(transformation(extent={{-10,-110},{10,-90}})));
+    equation
+      assert(C > 0, getInstanceName() + ": parameter C = " + String(C) + " is out of range: the heat capacity must be > 0.");
+      T = port.T;
+      C*der(T) = port.Q_flow;
+      annotation (defaultComponentName="heatCapacitor", Icon(graphics={
+            Ellipse(extent={{-60,60},{60,-60}}, lineColor={191,0,0}, fillColor={255,170,85}, fillPattern=FillPattern.Solid),
+            Line(points={{0,-60},{0,-90}}, color={191,0,0}),
+            Text(extent={{-150,110},{150,70}}, textString="%name", textColor={0,0,255}),
+            Text(extent={{-150,-10},{150,-40}}, textString="C=%C")}),
+        Documentation(info="<html><p>A lumped thermal mass, plug-compatible with
+<code>Modelica.Thermal.HeatTransfer.Components.HeatCapacitor</code>: the thermal mass of a
+gear's housing and oil where the gear has none of its own (<code>useThermalMass = false</code>,
+the default). Fix its start with <code>T(start=..., fixed=true)</code>.</p></html>"));
+    end HeatCapacitor;
+
     model PrescribedHeatFlow "Heat flow given by an input, flowing into the connected component"
-      input Types.HeatFlowRate Q_flow "Heat flow into the connected component";
+      Interfaces.RealInput Q_flow(final quantity="Power", final unit="W") "Heat flow into the connected component"
+        annotation (Placement(transformation(extent={{-140,-20},{-100,20}})));
       Interfaces.HeatPort_b port annotation (Placement(transformation(extent={{90,-10},{110,10}})));
     equation
       port.Q_flow = -Q_flow;
@@ -1009,7 +948,8 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
       extends WormGear.Interfaces.PartialGearParameters(
         T_table={253.15, 293.15, 373.15, 393.15, 413.15, 433.15, 453.15, 473.15},
         eta_WG_table={0.8, 0.9, 0.92, 0.92, 0.92, 0.92, 0.92, 0.92},
-        eta_GW_table={0.6, 0.75, 0.8, 0.8, 0.8, 0.8, 0.8, 0.8}, nTable=3);
+        eta_GW_table={0.6, 0.75, 0.8, 0.8, 0.8, 0.8, 0.8, 0.8}, nTable=3,
+        final useHeatPort=true, final useThermalMass=true, final fixedStartTemperature=true);
       extends BaseClasses.NativeSolverParameters;
       input Types.AngularVelocity w_P "Worm speed relative to the carrier";
       input Types.AngularVelocity w_C "Carrier speed";
@@ -1032,12 +972,17 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
         final alpha=alpha, final lambda=lambda, final k=k, final eta_WG=eta_WG, final eta_GW=eta_GW,
         final T_table=T_table, final eta_WG_table=eta_WG_table, final eta_GW_table=eta_GW_table,
         final nTable=nTable, final p_th=p_th, final mu_WC=mu_WC, final mu_SC=mu_SC,
-        final C_th=C_th, final T_start=T_start, Q_flow_port=Q_flow) annotation (Placement(transformation(extent={{-10,-10},{10,10}})));
+        final C_th=if temperatureDependent then C_th else 1, final T_start=T_start) annotation (Placement(transformation(extent={{-10,-10},{10,10}})));
     protected
+      // the heat port input; without temperature-dependent friction the loss leaves at once, so
+      // that T stays T_start (the gear is then given C_th = 1: the FMU checks C_th only where used)
+      Thermal.PrescribedHeatFlow heatFlow(Q_flow=if temperatureDependent then Q_flow else -gear.P_loss)
+        annotation (Placement(transformation(extent={{-40,-50},{-20,-30}})));
       Sources.Speed wormSpeed(w_ref=w_P) annotation (Placement(transformation(extent={{-40,30},{-20,50}})));
       Sources.Speed carrierSpeed(w_ref=w_C) annotation (Placement(transformation(extent={{-50,-10},{-30,10}})));
       Sources.Torque sunTorque(tau=tau_S) annotation (Placement(transformation(extent={{50,-10},{30,10}})));
     equation
+      connect(heatFlow.port, gear.heatPort) annotation (Line(points={{-20,-40},{0,-40},{0,-10}}));
       der(E_loss) = P_loss;
       der(E_heat) = if temperatureDependent then Q_flow else 0;
       connect(wormSpeed.flange, gear.worm) annotation (Line(points={{-20,40},{0,40},{0,10}}));
@@ -1054,7 +999,8 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
       extends WormGear.Interfaces.PartialGearParameters(
         T_table={253.15, 293.15, 373.15, 393.15, 413.15, 433.15, 453.15, 473.15},
         eta_WG_table={0.8, 0.9, 0.92, 0.92, 0.92, 0.92, 0.92, 0.92},
-        eta_GW_table={0.6, 0.75, 0.8, 0.8, 0.8, 0.8, 0.8, 0.8}, nTable=3);
+        eta_GW_table={0.6, 0.75, 0.8, 0.8, 0.8, 0.8, 0.8, 0.8}, nTable=3,
+        final useHeatPort=true, final useThermalMass=true, final fixedStartTemperature=true);
       extends BaseClasses.NativeSolverParameters;
       parameter Types.Inertia J_P = 0.001 "Worm inertia (J_P > 0)" annotation (Dialog(group="Bench"));
       parameter Types.Inertia J_S = 0.5 "Sun (output shaft) inertia (J_S > 0)" annotation (Dialog(group="Bench"));
@@ -1089,9 +1035,13 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
         final alpha=alpha, final lambda=lambda, final k=k, final eta_WG=eta_WG, final eta_GW=eta_GW,
         final T_table=T_table, final eta_WG_table=eta_WG_table, final eta_GW_table=eta_GW_table,
         final nTable=nTable, final p_th=p_th, final mu_WC=mu_WC, final mu_SC=mu_SC,
-        final C_th=C_th, final T_start=T_start, Q_flow_port=Q_flow,
+        final C_th=if temperatureDependent then C_th else 1, final T_start=T_start,
         final limitLaw=J_S*gear.slopeMin + J_P*ratio^2 <= 0) annotation (Placement(transformation(extent={{-10,-10},{10,10}})));
     protected
+      // the heat port input; without temperature-dependent friction the loss leaves at once, so
+      // that T stays T_start (the gear is then given C_th = 1: the FMU checks C_th only where used)
+      Thermal.PrescribedHeatFlow heatFlow(Q_flow=if temperatureDependent then Q_flow else -gear.P_loss)
+        annotation (Placement(transformation(extent={{-40,-50},{-20,-30}})));
       Components.Fixed fixed(final phi0=phi_S_start) "Carrier mount: at phi_S_start, so that the worm angle starts at 0"
         annotation (Placement(transformation(extent={{-50,-30},{-30,-10}})));
       Components.Inertia wormInertia(final J=J_P) annotation (Placement(transformation(extent={{-10,30},{10,50}})));
@@ -1101,6 +1051,7 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
       Sources.Torque wormTorque(tau=tau_worm) annotation (Placement(transformation(extent={{-50,30},{-30,50}})));
       Sources.Torque sunTorque(tau=tau_sun) annotation (Placement(transformation(extent={{80,-10},{60,10}})));
     equation
+      connect(heatFlow.port, gear.heatPort) annotation (Line(points={{-20,-40},{0,-40},{0,-10}}));
       assert(J_P > 0, getInstanceName() + ": parameter J_P = " + String(J_P)
         + " is out of range: the worm inertia must be > 0.");
       assert(J_S > 0, getInstanceName() + ": parameter J_S = " + String(J_S)
@@ -1128,7 +1079,8 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
       extends WormGear.Interfaces.PartialGearParameters(ratio=4, eta_WG=0.75, eta_GW=0.5,
         T_table={253.15, 293.15, 373.15, 393.15, 413.15, 433.15, 453.15, 473.15},
         eta_WG_table={0.8, 0.9, 0.92, 0.92, 0.92, 0.92, 0.92, 0.92},
-        eta_GW_table={0.6, 0.75, 0.8, 0.8, 0.8, 0.8, 0.8, 0.8}, nTable=3);
+        eta_GW_table={0.6, 0.75, 0.8, 0.8, 0.8, 0.8, 0.8, 0.8}, nTable=3,
+        final useHeatPort=true, final useThermalMass=true, final fixedStartTemperature=true);
       extends BaseClasses.NativeSolverParameters;
       parameter Types.CaseDrive caseDrive = Types.CaseDrive.Torque "How the differential case is driven"
         annotation (Dialog(group="Bench"));
@@ -1174,8 +1126,12 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
         final alpha=alpha, final lambda=lambda, final k=k, final eta_WG=eta_WG, final eta_GW=eta_GW,
         final T_table=T_table, final eta_WG_table=eta_WG_table, final eta_GW_table=eta_GW_table,
         final nTable=nTable, final p_th=p_th, final mu_WC=mu_WC, final mu_SC=mu_SC,
-        final C_th=C_th, final T_start=T_start, Q_flow_port=Q_flow) annotation (Placement(transformation(extent={{-10,-10},{10,10}})));
+        final C_th=if temperatureDependent then C_th else 1, final T_start=T_start) annotation (Placement(transformation(extent={{-10,-10},{10,10}})));
     protected
+      // the heat port input; without temperature-dependent friction the loss leaves at once, so
+      // that T stays T_start (the gear is then given C_th = 1: the FMU checks C_th only where used)
+      Thermal.PrescribedHeatFlow heatFlow(Q_flow=if temperatureDependent then Q_flow else -differential.P_loss)
+        annotation (Placement(transformation(extent={{-40,-50},{-20,-30}})));
       // The case in either drive, with one structure: in speed drive its speed is the input
       // w_case with derivative a_case (followSpeed), in torque drive the state w_Ct, which
       // merely integrates a_case in speed drive.
@@ -1203,6 +1159,7 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
       w_d = w_d_start;
       pre(smoothSlipping) = not differential.stickSlip and abs(w_d_start) > 0;   // the start motion
     equation
+      connect(heatFlow.port, differential.heatPort) annotation (Line(points={{-20,-40},{0,-40},{0,-10}}));
       assert(Integer(caseDrive) >= 1 and Integer(caseDrive) <= 2, getInstanceName() + ": parameter caseDrive = "
         + String(Integer(caseDrive)) + " is out of range: it must be 1 (Torque) or 2 (Speed).");
       assert(not torqueDrive or J_C > 0, getInstanceName() + ": parameter J_C = " + String(J_C)
@@ -1219,7 +1176,7 @@ input. <code>a_ref</code> must be the derivative of <code>w_ref</code>.</p></htm
       der(E_heat) = if temperatureDependent then Q_flow else 0;
       der(W_in) = tau_case_drive*w_C + tau_left*w_L + tau_right*w_R;
       connect(caseTorque.flange, caseInertia.flange_a) annotation (Line(points={{-30,40},{-10,40}}));
-      connect(caseInertia.flange_b, differential.housing) annotation (Line(points={{10,40},{0,40},{0,10}}));
+      connect(caseInertia.flange_b, differential.carrier) annotation (Line(points={{10,40},{0,40},{0,10}}));
       connect(leftLoad.flange, leftAxle.flange_a) annotation (Line(points={{-70,0},{-50,0}}));
       connect(leftAxle.flange_b, differential.left) annotation (Line(points={{-30,0},{-10,0}}));
       connect(differential.right, rightAxle.flange_a) annotation (Line(points={{10,0},{30,0}}));
@@ -1243,37 +1200,22 @@ that their interface is that of the FMUs; in a Modelica simulation, or in an FMU
 twin, it has no effect.</p></html>"));
       end NativeSolverParameters;
 
-      model SunPlanetWormGear "The gear with a temperature state for every friction model and the heat flow an input"
-        extends WormGear.Interfaces.PartialSunPlanetWormGear;
-        input Types.HeatFlowRate Q_flow_port "Heat flow into the gear (acts with temperature-dependent friction only)";
-      initial equation
-        T = T_start;
-      equation
-        assert(not temperatureDependent or C_th > 0, getInstanceName() + ": parameter C_th = " + String(C_th)
-          + " is out of range: the thermal mass must be > 0.");
-        Q_flow = if temperatureDependent then Q_flow_port else 0;
-        der(T) = if temperatureDependent then (P_loss + Q_flow)/C_th else 0;
+      model SunPlanetWormGear "The gear with a temperature state and the heat port for every friction model"
+        extends WormGear.Interfaces.PartialSunPlanetWormGear(final useHeatPort=true, final useThermalMass=true,
+          final fixedStartTemperature=true);
         annotation (Documentation(info="<html><p>The equations of
 <a href=\"modelica://WormGear.Components.SunPlanetWormGear\">Components.SunPlanetWormGear</a>
-with the heat port replaced by the input <code>Q_flow_port</code> and the temperature a state
-in every friction model (constant without the thermal model), so that the friction model
-and its parameterization stay settable parameters of an exported FMU.</p></html>"));
+with a temperature state and the heat port in every friction model (the twin feeds the port
+and keeps <code>T</code> constant without temperature-dependent friction), so that the
+friction model and its parameterization stay settable parameters of an exported FMU.</p></html>"));
       end SunPlanetWormGear;
 
-      model TorsenT1 "The differential with a temperature state for every friction model and the heat flow an input"
-        extends WormGear.Interfaces.PartialTorsenT1;
-        input Types.HeatFlowRate Q_flow_port "Heat flow into the differential (acts with temperature-dependent friction only)";
-      initial equation
-        T = T_start;
-      equation
-        assert(not temperatureDependent or C_th > 0, getInstanceName() + ": parameter C_th = " + String(C_th)
-          + " is out of range: the thermal mass must be > 0.");
-        Q_flow = if temperatureDependent then Q_flow_port else 0;
-        der(T) = if temperatureDependent then (P_loss + Q_flow)/C_th else 0;
+      model TorsenT1 "The differential with a temperature state and the heat port for every friction model"
+        extends WormGear.Interfaces.PartialTorsenT1(final useHeatPort=true, final useThermalMass=true,
+          final fixedStartTemperature=true);
         annotation (Documentation(info="<html><p>The equations of
 <a href=\"modelica://WormGear.Components.TorsenT1\">Components.TorsenT1</a> with the heat
-port replaced by the input <code>Q_flow_port</code> and the temperature a state in every
-friction model.</p></html>"));
+port and a temperature state in every friction model, as the gear twin's.</p></html>"));
       end TorsenT1;
     end BaseClasses;
   end FMU;
@@ -1292,6 +1234,13 @@ friction model.</p></html>"));
       flow Types.Torque tau "Cut torque in the flange, acting on the component";
       annotation (Icon(graphics={Ellipse(extent={{-98,100},{102,-100}}, lineColor={0,0,0}, fillColor={255,255,255}, fillPattern=FillPattern.Solid)}));
     end Flange_b;
+
+    connector RealInput = input Real "Real input signal, plug-compatible with Modelica.Blocks.Interfaces.RealInput"
+      annotation (defaultComponentName="u", Icon(graphics={Polygon(points={{-100,100},{100,0},{-100,-100},{-100,100}},
+        lineColor={0,0,127}, fillColor={0,0,127}, fillPattern=FillPattern.Solid)}),
+        Documentation(info="<html><p>An input signal for the sources: a
+<code>Modelica.Blocks</code> output (a table, a step, a controller) connects to it in a
+diagram, or a modifier binds it to an expression.</p></html>"));
 
     connector HeatPort_a "Thermal port (filled), plug-compatible with Modelica.Thermal.HeatTransfer.Interfaces.HeatPort_a"
       Types.Temperature T "Port temperature";
@@ -1370,16 +1319,23 @@ friction model.</p></html>"));
         "Viscous coefficient of the worm-carrier bearing (>= 0)" annotation (Dialog(tab="Viscous losses"));
       parameter Types.RotationalDampingConstant mu_SC = 0
         "Viscous coefficient of the sun-carrier bearing (>= 0)" annotation (Dialog(tab="Viscous losses"));
+      parameter Boolean useHeatPort = temperatureDependent
+        "= true, if the heat port is enabled (default: with temperature-dependent efficiency)"
+        annotation (Evaluate=true, HideResult=true, choices(checkBox=true), Dialog(tab="Thermal", group="Heat port"));
+      parameter Boolean useThermalMass = false
+        "= true: a thermal mass C_th of its own (an unconnected port is then adiabatic); false: none, as the MSL's heat ports (the connected parts hold the energy and set T; connect the port)"
+        annotation (Evaluate=true, HideResult=true, choices(checkBox=true), Dialog(tab="Thermal", group="Heat port",
+        enable=useHeatPort));
       parameter Types.HeatCapacity C_th = 500
-        "Thermal mass of the gear (C_th > 0; temperature-dependent friction only)" annotation (Dialog(tab="Thermal",
-        enable=frictionModel == Types.FrictionModel.TemperatureDependentEfficiency));
+        "Thermal mass of the gear (C_th > 0; useThermalMass = true)" annotation (Dialog(tab="Thermal",
+        group="Thermal mass", enable=useHeatPort and useThermalMass));
       parameter Types.Temperature T_start = 293.15
-        "Initial gear temperature" annotation (Dialog(tab="Thermal",
-        enable=frictionModel == Types.FrictionModel.TemperatureDependentEfficiency));
+        "Gear temperature: at the start with a thermal mass, throughout without a heat port (T_start > 0)"
+        annotation (Dialog(tab="Thermal", group="Thermal mass", enable=not useHeatPort or useThermalMass));
       parameter Boolean fixedStartTemperature = true
-        "= true: T starts at T_start; false where the heat port is connected to a fixed or prescribed temperature, which then sets T"
-        annotation (Evaluate=true, Dialog(tab="Thermal", group="Initialization",
-        enable=frictionModel == Types.FrictionModel.TemperatureDependentEfficiency));
+        "= true: T starts at T_start; false: the connected parts set the start (e.g. a fixed temperature on the port)"
+        annotation (Evaluate=true, choices(checkBox=true), Dialog(tab="Thermal", group="Thermal mass",
+        enable=useHeatPort and useThermalMass));
       final parameter Real R_WG(final unit="1") = if threadType == Types.ThreadType.RightHand then ratio else -ratio
         "Signed gear ratio: +ratio for a right-hand worm, -ratio for a left-hand one";
       final parameter Boolean temperatureDependent = frictionModel == Types.FrictionModel.TemperatureDependentEfficiency
@@ -1389,30 +1345,33 @@ friction model.</p></html>"));
     partial model PartialMeshEfficiency "Gear parameters, their checks, and the efficiencies in effect at the gear temperature T"
       extends PartialGearParameters;
     protected
-      final parameter Boolean validGeometry = alpha > 0 and 2*alpha < halfTurn and lambda > 0
-        and 2*lambda < halfTurn and k > 0 "= true, if alpha, lambda and k are in range";
+      final parameter Boolean validGeometry = alpha > 0 and 2*alpha < Constants.pi and lambda > 0
+        and 2*lambda < Constants.pi and k > 0 "= true, if alpha, lambda and k are in range";
       final parameter Types.Efficiency eta_WG_geometry = if validGeometry then
         Functions.wormToSunEfficiency(alpha, lambda, k) else 1
         "Worm-to-sun efficiency from thread geometry and friction";
       final parameter Types.Efficiency eta_GW_geometry = if validGeometry then
         Functions.sunToWormEfficiency(alpha, lambda, k) else 1
         "Sun-to-worm efficiency from thread geometry and friction";
-      // compared with 2*angle: 180 deg prints exactly in 16 digits where a tool folds it into
-      // its code (omc 1.17 wrote 90 deg as 1.570796326794897, above pi/2 in double precision)
-      final parameter Types.Angle halfTurn = 2*asin(1.0) "180 deg";
+      // angles are compared as 2*angle < pi: omc 1.17 folds 90 deg into its code as
+      // 1.570796326794897, above pi/2 in double precision, where pi prints exactly
       final parameter Boolean fromGeometry = frictionModel == Types.FrictionModel.ConstantEfficiency
         and frictionParameterization == Types.FrictionParameterization.FrictionCoefficientAndGeometry;
       final parameter Boolean givenEfficiencies = frictionModel == Types.FrictionModel.ConstantEfficiency
         and frictionParameterization == Types.FrictionParameterization.Efficiencies;
 
     public
-      parameter Types.Efficiency eta_GW_start(fixed=false) "Sun-to-worm efficiency in effect at the start";
-      parameter Real slopeMin(final unit="1", fixed=false)
+      final parameter Types.Efficiency eta_GW_start(fixed=false) "Sun-to-worm efficiency in effect at the start";
+      final parameter Real slopeMin(final unit="1", fixed=false)
         "Least slope d(p*f)/dp of the mesh law over every efficiency the friction model reaches";
-      Types.Temperature T(start=T_start)
-        "Gear temperature (T_start unless the efficiency depends on temperature)";
+      // no start value of T_start: without a thermal mass of its own, T is the temperature of
+      // the connected parts (whose start values would conflict with it); with one, the
+      // initial equation fixes it
+      Types.Temperature T "Gear temperature: T_start without a heat port; the port's temperature";
       Types.Efficiency eta_WG_eff "Worm-to-sun efficiency in effect";
       Types.Efficiency eta_GW_eff "Sun-to-worm efficiency in effect";
+      Types.Power P_loss "Dissipated power (>= 0): it heats the gear";
+      Types.HeatFlowRate Q_flow "Heat flowing into the gear through its heat port";
     initial equation
       eta_GW_start = eta_GW_eff;
       slopeMin = Functions.reachableSlopeMin(frictionModel,
@@ -1436,9 +1395,9 @@ friction model.</p></html>"));
         + " is out of range: the viscous coefficient must be >= 0.");
       assert(frictionModel == Types.FrictionModel.NoMeshingLosses or p_th > 0, getInstanceName()
         + ": parameter p_th = " + String(p_th) + " is out of range: the power threshold must be > 0.");
-      assert(not fromGeometry or alpha > 0 and 2*alpha < halfTurn, getInstanceName()
+      assert(not fromGeometry or alpha > 0 and 2*alpha < Constants.pi, getInstanceName()
         + ": parameter alpha = " + String(alpha) + " rad is out of range: the normal pressure angle must be in (0, 90) deg.");
-      assert(not fromGeometry or lambda > 0 and 2*lambda < halfTurn, getInstanceName()
+      assert(not fromGeometry or lambda > 0 and 2*lambda < Constants.pi, getInstanceName()
         + ": parameter lambda = " + String(lambda) + " rad is out of range: the lead angle must be in (0, 90) deg.");
       assert(not fromGeometry or k > 0, getInstanceName() + ": parameter k = " + String(k)
         + " is out of range: the friction coefficient must be > 0.");
@@ -1482,9 +1441,50 @@ friction model.</p></html>"));
         else Functions.interpolateHeld(T, T_table, eta_GW_table, nTable);
 
     end PartialMeshEfficiency;
-    partial model PartialSunPlanetWormGear "Mechanics and losses of the sun-planet worm gear; the extending model adds the thermal model"
-      extends PartialSunPlanetGear;
+    partial model PartialThermalModel "The efficiencies and the conditional heat port, with or without a thermal mass of the gear's own"
       extends PartialMeshEfficiency;
+      Interfaces.HeatPort_a heatPort(final T=T, final Q_flow=Q_flow) if useHeatPort
+        "Thermal port at the gear temperature T (useHeatPort = true)"
+        annotation (Placement(transformation(extent={{-10,-110},{10,-90}})));
+    initial equation
+      if useHeatPort and useThermalMass and fixedStartTemperature then
+        T = T_start;
+      end if;
+    equation
+      assert(not (useHeatPort and useThermalMass) or C_th > 0, getInstanceName() + ": parameter C_th = "
+        + String(C_th) + " is out of range: the thermal mass must be > 0 (useThermalMass = false: none).");
+      if useHeatPort and useThermalMass then
+        C_th*der(T) = P_loss + Q_flow;
+      elseif useHeatPort then
+        0 = P_loss + Q_flow;   // all the loss leaves through the port, at the port's temperature
+      else
+        T = T_start;
+        Q_flow = 0;
+      end if;
+      annotation (Documentation(info="<html>
+<p>The thermal model every gear and differential of the package shares, as the MSL's
+conditional heat ports:</p>
+<ul>
+<li><code>useHeatPort = false</code>: no port; <code>T = T_start</code> throughout and the
+loss leaves the model.</li>
+<li><code>useHeatPort = true</code>, <code>useThermalMass = false</code> (default): no state of
+its own. All the loss leaves through the port, <code>Q_flow = -P_loss</code>, and the
+connected parts set <code>T</code>: an MSL <code>FixedTemperature</code>, a
+<code>HeatCapacitor</code> with a fixed start, a <code>ThermalConductor</code> or
+<code>Convection</code> to an ambient. The port must be connected: left open, nothing sets
+<code>T</code> and the tool reports a singular system.</li>
+<li><code>useHeatPort = true</code>, <code>useThermalMass = true</code>: a thermal mass
+<code>C_th*der(T) = P_loss + Q_flow</code>, starting at <code>T_start</code> (unless
+<code>fixedStartTemperature = false</code>). An unconnected port is adiabatic. Do not connect
+it straight to a fixed temperature or to a capacitor with a fixed start: two parts would fix
+one temperature (put a conductor between them).</li>
+</ul>
+</html>"));
+    end PartialThermalModel;
+
+    partial model PartialSunPlanetWormGear "Mechanics, losses and thermal model of the sun-planet worm gear"
+      extends PartialSunPlanetGear;
+      extends PartialThermalModel;
       parameter Boolean limitLaw = false
         "= true: the limit p_th -> 0 of the mesh law with modes (held, worm drives, sun drives); false: the smooth law"
         annotation (Dialog(tab="Meshing losses", group="Mesh law"));
@@ -1501,8 +1501,6 @@ friction model.</p></html>"));
       Types.Power p_mesh "Mesh power flow indicator p (> 0: the worm drives the sun)";
       Real f_mesh(final unit="1")
         "Efficiency factor f of the mesh law R_WG*tau_Pm = -tau_Sm*f (limit law held: the factor the hold needs)";
-      Types.Power P_loss "Dissipated power: meshing plus viscous (>= 0)";
-      Types.HeatFlowRate Q_flow "Heat flowing into the gear through the heat port";
       Integer moveDir(start=0)
         "Limit law: 0 while held, +1 or -1 while the sun turns that way relative to the carrier; smooth law: 0";
       Integer flank
@@ -1587,9 +1585,9 @@ friction model.</p></html>"));
       end when;
     end PartialSunPlanetWormGear;
 
-    partial model PartialTorsenT1 "Kinematics, mesh torques, stick/slip and losses of the Torsen T-1; the extending model adds the thermal model"
-      extends PartialMeshEfficiency(ratio=4, eta_WG=0.75, eta_GW=0.5);
-      Interfaces.Flange_a housing "Differential case: the carrier of both gears"
+    partial model PartialTorsenT1 "Kinematics, mesh torques, stick/slip, losses and thermal model of the Torsen T-1"
+      extends PartialThermalModel(ratio=4, eta_WG=0.75, eta_GW=0.5);
+      Interfaces.Flange_a carrier "Differential case: the carrier of both gears (driven by the ring gear)"
         annotation (Placement(transformation(extent={{-10,90},{10,110}})));
       Interfaces.Flange_b left "Left axle: the sun of the left gear"
         annotation (Placement(transformation(extent={{-110,-10},{-90,10}})));
@@ -1616,10 +1614,8 @@ friction model.</p></html>"));
       Types.Power p_mesh_R "Mesh power flow indicator of the right gear";
       Real f_L(final unit="1") "Mesh factor of the left gear";
       Real f_R(final unit="1") "Mesh factor of the right gear";
-      Types.Power P_loss "Dissipated power of both gears (>= 0)";
       Real bias_ratio(final unit="1") = Functions.biasRatio(if locked then 0 else w_d, tau_axle_L, tau_axle_R)
         "Torque bias ratio: slower over faster axle torque while slipping, larger over smaller without slip";
-      Types.HeatFlowRate Q_flow "Heat flowing into the differential through its heat port";
       Integer slipDirection(start=0)
         "Stick/slip limit: 0 while locked, +1 or -1 while slipping (w_d > 0 or < 0)";
       Boolean locked = stickSlip and slipDirection == 0 "= true, while the differential is locked";
@@ -1642,8 +1638,8 @@ friction model.</p></html>"));
     equation
 
       // kinematics: the suns turn at +w_d and -w_d relative to the case (worms coupled 1:1 reversing)
-      left.phi + right.phi = 2*housing.phi;
-      w_C = der(housing.phi);
+      left.phi + right.phi = 2*carrier.phi;
+      w_C = der(carrier.phi);
       w_L = der(left.phi);
       w_R = der(right.phi);
       w_d = 0.5*(w_L - w_R);
@@ -1652,7 +1648,7 @@ friction model.</p></html>"));
       // torques: massless gears, the case reacts both suns
       tau_SL = left.tau;
       tau_SR = right.tau;
-      housing.tau + tau_SL + tau_SR = 0;
+      carrier.tau + tau_SL + tau_SR = 0;
       tau_SLm = tau_SL - mu_SC*w_d;
       tau_SRm = tau_SR + mu_SC*w_d;
       p_mesh_L = -tau_SLm*w_d;
@@ -2066,6 +2062,13 @@ torque <code>tau_0</code> is <code>|p*|/|tau_0|</code>.</p></html>"));
     end followSpeed_der;
   end Functions;
 
+  package Constants "Mathematical constants"
+    extends WormGear.Icons.Package;
+    constant Real pi = 3.14159265358979323846 "Ratio of a circle's circumference to its diameter";
+    annotation (Documentation(info="<html><p>The one constant the package needs, so that it
+depends on no other library.</p></html>"));
+  end Constants;
+
   package Types "SI types and enumerations"
     extends WormGear.Icons.TypesPackage;
     type Angle = Real(final quantity="Angle", final unit="rad", displayUnit="deg");
@@ -2189,5 +2192,6 @@ it can be redistributed and/or modified under the terms of the BSD 3-Clause lice
 (SPDX: BSD-3-Clause). For the license text, see
 <a href=\"modelica://WormGear.UsersGuide.License\">WormGear.UsersGuide.License</a> or the
 file LICENSE shipped with the package.</i></p>
-</html>"));
+</html>"),
+    conversion(from(version="1.0.0", script="modelica://WormGear/Resources/Scripts/ConvertWormGear_from_1.0.0.mos")));
 end WormGear;

@@ -13,6 +13,8 @@ import pytest
 
 from wormgear import cli, docs_tables, fmubuild, modelica, scenarios
 
+import docs_models
+
 REPO = fmubuild.REPO
 DOCS = sorted((REPO / "docs").glob("*.md"))
 PAGES = DOCS + [REPO / "README.md"]
@@ -44,42 +46,23 @@ def test_python_blocks_run(page, native_fmu_dir, tmp_path, monkeypatch, capfd):
     assert "warning" not in (out + err).lower(), out + err
 
 
-MSL_TO_WORMGEAR = {
-    "Modelica.Mechanics.Rotational.Components.Inertia": "WormGear.Components.Inertia",
-    "Modelica.Mechanics.Rotational.Components.Fixed": "WormGear.Components.Fixed",
-    "Modelica.Mechanics.Rotational.Sources.ConstantTorque": "WormGear.Sources.ConstantTorque",
-    "Modelica.Mechanics.Rotational.Sources.Torque": "WormGear.Sources.Torque",
-    "Modelica.Thermal.HeatTransfer.Components.ThermalConductor": "WormGear.Thermal.ThermalConductor",
-    "Modelica.Thermal.HeatTransfer.Sources.FixedTemperature": "WormGear.Thermal.FixedTemperature",
-    "Modelica.Thermal.HeatTransfer.Sources.PrescribedHeatFlow": "WormGear.Thermal.PrescribedHeatFlow",
-}
+RUMOCA_DOCS_MODELS = {n: src for n, src in docs_models.models().items()
+                      if docs_models.with_wormgear_parts(src)}
 
 
-def example_models():
-    page = REPO / "docs" / "modelica-tools.md"
-    return [b for b in blocks(page, "modelica") if b.lstrip().startswith("model ")]
+def test_the_docs_show_every_heat_port_hookup():
+    assert set(docs_models.models()) == {"WormHoist", "GearAtFixedTemperature",
+                                          "GearCooledByConvection", "GearWithItsOwnMass"}
+    assert "GearCooledByConvection" not in RUMOCA_DOCS_MODELS     # MSL Convection: omc only
 
 
-def test_modelica_example_of_the_docs_simulates_and_obeys_its_law():
-    """The MSL example, with the MSL classes swapped for WormGear's plug-compatible
-    ones (rumoca has no MSL), compiles, simulates, and the drum accelerates as stated."""
-    (src,) = example_models()
-    for msl, own in MSL_TO_WORMGEAR.items():
-        src = src.replace(msl, own)
-    assert "Modelica." not in src.replace("WormGear.", ""), "an MSL class without a WormGear twin"
-    name = re.match(r"\s*model\s+(\w+)", src).group(1)
-    experiment = {k: float(v) for k, v in re.findall(r"(StopTime|Interval|Tolerance)=([\d.eE+-]+)", src)}
-    r = modelica.simulate(modelica.load_source(src, name), experiment)
-    t = r["time"]
-    assert t[-1] == pytest.approx(experiment["StopTime"])
-    later = t > 0.2
-    eta = r["gear.eta_WG_eff"][later]
-    a_law = (eta * 25 * 2.0 - 20.0) / (0.5 + eta * 25**2 * 1e-3)
-    # the worm bearing's viscous torque mu_WC*w_P is the only term the law leaves out
-    viscous = 1e-4 * 25 * r["drum.w"][later] * 25 * eta / (0.5 + eta * 25**2 * 1e-3)
-    assert np.allclose(r["drum.a"][later], a_law - viscous, rtol=1e-4, atol=1e-6)
-    assert np.all(r["gear.T"][1:] > r["gear.T"][0])        # the losses heat the gear
-    assert np.all(r["drum.w"][later] > 0)                 # the hoist lifts
+@pytest.mark.parametrize("name", sorted(RUMOCA_DOCS_MODELS))
+def test_modelica_example_of_the_docs_simulates_and_obeys_its_law(name):
+    """The MSL examples, with the MSL classes swapped for WormGear's plug-compatible
+    ones (rumoca has no MSL), compile, simulate, and do what the page says."""
+    src = docs_models.with_wormgear_parts(RUMOCA_DOCS_MODELS[name])
+    r = modelica.simulate(modelica.load_source(src, name), docs_models.experiment(src))
+    docs_models.check(name, r)
 
 
 def test_class_names_in_the_docs_exist():

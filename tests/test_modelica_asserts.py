@@ -49,8 +49,9 @@ CASES = [
     ("eta_GW_table", THERMAL, "gear(eta_GW_table={0.6, 0.75, -0.1})", "parameter eta_GW_table[3] is out of range"),
     ("eta_WG_table", THERMAL, "gear(eta_WG_table={0.8, 0.9})", "parameter eta_WG_table has 2 points, T_table has 3"),
     ("eta_GW_table", THERMAL, "gear(eta_GW_table={0.6, 0.7, 0.8, 0.8})", "parameter eta_GW_table has 4 points, T_table has 3"),
-    ("nTable", THERMAL, "gear(nTable=1)", "parameter nTable = 1 is out of range"),
-    ("nTable", THERMAL, "gear(nTable=4)", "parameter nTable = 4 is out of range"),
+    # nTable is the FMUs' (fixed-size tables); the components use every point (final)
+    ("nTable", WORM_DRIVE, "frictionModel=WormGear.Types.FrictionModel.TemperatureDependentEfficiency, nTable=1, ", "parameter nTable = 1 is out of range"),
+    ("nTable", WORM_DRIVE, "frictionModel=WormGear.Types.FrictionModel.TemperatureDependentEfficiency, nTable=9, ", "parameter nTable = 9 is out of range"),
     ("C_th", THERMAL, "gear(C_th=0)", "parameter C_th = 0 is out of range"),
     ("T_start", THERMAL, "gear(T_start=-1)", "parameter T_start = -1 is out of range"),
     ("J_P", WORM_DRIVE, "J_P=0, ", "parameter J_P = 0 is out of range"),
@@ -67,10 +68,11 @@ CASES = [
 # the same kind of value where the friction model (or drive) does not use the parameter
 ACCEPTED = [
     (GEAR, "gear(alpha=0, lambda=0, k=0)"),                                    # efficiencies given
-    (GEAR, "gear(C_th=0, T_start=-1, nTable=1, T_table={3, 2, 1})"),           # no thermal model
+    (GEAR, "gear(C_th=0, T_start=-1, T_table={3, 2, 1})"),                     # no thermal model
     (GEAR, "gear(frictionModel=WormGear.Types.FrictionModel.NoMeshingLosses, p_th=0, eta_WG=0)"),
     (THERMAL, "gear(eta_WG=0, eta_GW=5)"),                                     # tables in effect
-    (THERMAL, "gear(nTable=2, T_table={250, 300, 0}, eta_WG_table={0.8, 0.9, 7})"),  # only 2 points used
+    (WORM_DRIVE, "frictionModel=WormGear.Types.FrictionModel.TemperatureDependentEfficiency, nTable=2, T_table={{250, 300, 0, 0, 0, 0, 0, 0}}, "   # only 2 points used
+     "eta_WG_table={{0.8, 0.9, 7, 7, 7, 7, 7, 7}}, "),
     (TORSEN, "caseDrive=WormGear.Types.CaseDrive.Speed, J_C=0, "),              # speed drive needs no J_C
     (GEAR, "gear(eta_WG=1, eta_GW=-1)"),                                       # range ends included
 ]

@@ -351,7 +351,7 @@ def test_torsen_kinematics_and_power_balance():
     worm_R = -r["differential.tau_SRm"] * f_R / R
     np.testing.assert_allclose(worm_L, worm_R, rtol=0, atol=1e-10 * float(np.max(np.abs(worm_L))))
     # port powers of the massless differential: all of it is dissipated, never negative
-    ports = (r["differential.housing.tau"] * w_C + r["differential.left.tau"] * w_L
+    ports = (r["differential.carrier.tau"] * w_C + r["differential.left.tau"] * w_L
              + r["differential.right.tau"] * w_R)
     np.testing.assert_allclose(ports, r["differential.P_loss"], rtol=0,
                                atol=1e-9 * float(np.max(np.abs(r["differential.P_loss"]))))
@@ -437,7 +437,7 @@ def test_torsen_slips_on_ice_and_relocks_as_the_stick_slip_oracle():
 
 def test_torsen_thermal_mass_is_that_of_the_whole_differential():
     base = EX + "TorsenBiasRatio"
-    mods = "differential(frictionModel=WormGear.Types.FrictionModel.TemperatureDependentEfficiency, C_th=200)"
+    mods = "differential(frictionModel=WormGear.Types.FrictionModel.TemperatureDependentEfficiency, useThermalMass=true, C_th=200)"
     _, r = wm.run_variant(base, mods)
     p = wm.gear_parameters(base, "differential", modifiers=mods)
     rise = r["differential.T"] - p.T_start
@@ -449,10 +449,9 @@ def test_torsen_thermal_mass_is_that_of_the_whole_differential():
 
 
 FIXED_TEMPERATURE_GEAR = """
-model {name} "The gear's heat port held at 80 degC: T follows it from the start"
+model {name} "The gear's heat port held at 80 degC, default thermal settings: T is the port's"
   WormGear.Components.SunPlanetWormGear gear(
-    frictionModel=WormGear.Types.FrictionModel.TemperatureDependentEfficiency,
-    fixedStartTemperature=false, T_start=293.15, C_th=100);
+    frictionModel=WormGear.Types.FrictionModel.TemperatureDependentEfficiency);
   WormGear.Components.Fixed carrier;
   WormGear.Sources.Speed worm(w_ref=100);
   WormGear.Sources.ConstantTorque load(tau_constant=-5);
@@ -467,8 +466,9 @@ end {name};
 
 
 def test_a_heat_port_at_a_fixed_temperature_initialises():
-    """The temperature is not fixed twice: with fixedStartTemperature = false the port's
-    fixed temperature sets T, and all the loss leaves through the port."""
+    """The temperature is not fixed twice: with the default settings (no thermal mass of the
+    gear's own, as the MSL's heat ports) the port's fixed temperature sets T, and all the loss
+    leaves through the port."""
     _, r = wm.run_source(FIXED_TEMPERATURE_GEAR, dict(StopTime=1.0, Interval=0.01, Tolerance=1e-8))
     np.testing.assert_allclose(r["gear.T"], 353.15, rtol=0, atol=1e-9)
     np.testing.assert_allclose(r["gear.Q_flow"], -r["gear.P_loss"], rtol=1e-9, atol=1e-9)
@@ -478,7 +478,7 @@ def test_a_heat_port_at_a_fixed_temperature_initialises():
 HEAT_PORT_CHOICE = """
 model {name} "A worm at 100 rad/s against a sun load: useHeatPort = USE"
   WormGear.Components.SunPlanetWormGear gear(
-    frictionModel=WormGear.Types.FrictionModel.FRICTION, useHeatPort=USE,
+    frictionModel=WormGear.Types.FrictionModel.FRICTION, useHeatPort=USE, useThermalMass=true,
     T_table={{253.15, 293.15, 373.15}}, eta_WG_table={{0.6, 0.8, 0.9}}, eta_GW_table={{0.5, 0.6, 0.7}},
     T_start=300, C_th=2);
   WormGear.Components.Fixed carrier;
@@ -493,7 +493,7 @@ end {name};
 
 
 def test_the_heat_port_is_a_choice_for_every_friction_model():
-    """MSL style: useHeatPort = true gives a constant-efficiency gear its thermal mass (an
+    """MSL style: useHeatPort = true (with useThermalMass) gives a constant-efficiency gear its thermal mass (an
     unconnected port: adiabatic, C_th*der(T) = P_loss); useHeatPort = false keeps a
     temperature-dependent gear at T_start with the table values there."""
     src = HEAT_PORT_CHOICE.replace("USE", "true").replace("FRICTION", "ConstantEfficiency")
@@ -525,7 +525,7 @@ model {name} "A lock that must fail from a zero reserve"
   WormGear.Sources.Torque rightLoad(tau=-50*min(time/0.5, 1));
 equation
   connect(caseTorque.flange, caseInertia.flange_a);
-  connect(caseInertia.flange_b, differential.housing);
+  connect(caseInertia.flange_b, differential.carrier);
   connect(leftLoad.flange, leftAxle.flange_a);
   connect(leftAxle.flange_b, differential.left);
   connect(differential.right, rightAxle.flange_a);
@@ -625,7 +625,7 @@ model {name}
   WormGear.Sources.ConstantTorque rightLoad(tau_constant=%(tau_right)r);
 equation
   connect(caseTorque.flange, caseInertia.flange_a);
-  connect(caseInertia.flange_b, differential.housing);
+  connect(caseInertia.flange_b, differential.carrier);
   connect(leftLoad.flange, leftAxle.flange_a);
   connect(leftAxle.flange_b, differential.left);
   connect(differential.right, rightAxle.flange_a);

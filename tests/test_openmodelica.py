@@ -17,6 +17,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
 import make_reference_results  # noqa: E402
+import docs_models  # noqa: E402
 import omc_helpers as omc  # noqa: E402
 from test_modelica_physics import (FIXED_TEMPERATURE_GEAR, HEAT_PORT_CHOICE,  # noqa: E402
                                    RAMPED_NEAR_LOCKING_TORSEN, TORSEN_FROM_START,
@@ -377,3 +378,19 @@ def test_a_gear_without_its_own_thermal_mass_warms_an_msl_capacitor(tmp_path):
     carried = np.trapezoid(2.0 * (r["oil.T"] - 293.15), t)
     assert stored > 1.0
     assert stored == pytest.approx(np.trapezoid(r["gear.P_loss"], t) - carried, rel=1e-3)
+
+
+@pytest.mark.skipif(MSL is None, reason="the Modelica Standard Library 4.0.0 is not at hand: "
+                    "set WORMGEAR_MSL to the folder holding its package.mo")
+@pytest.mark.parametrize("name", sorted(docs_models.models()))
+def test_every_heat_port_hookup_of_the_docs_runs_with_the_msl_without_a_warning(name, tmp_path):
+    """docs/modelica-tools.md's models with the real MSL 4.0.0 parts, default thermal
+    settings: they initialize (nothing fixed twice, nothing inconsistent), simulate without a
+    warning, and do what the page says."""
+    source = docs_models.models()[name]
+    exp = docs_models.experiment(source)
+    out, r = simulate_with_msl(source, name, tmp_path, stop=exp["StopTime"],
+                               intervals=int(round(exp["StopTime"] / exp["Interval"])))
+    for word in ("Warning", "over specified", "overdetermined", "inconsistent", "Error"):
+        assert word not in out, out
+    docs_models.check(name, r)
