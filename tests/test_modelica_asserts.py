@@ -63,6 +63,8 @@ CASES = [
     ("J_C", TORSEN, "J_C=0, ", "parameter J_C = 0 is out of range"),
     ("J_L", TORSEN, "J_L=0, ", "parameter J_L = 0 is out of range"),
     ("J_R", TORSEN, "J_R=0, ", "parameter J_R = 0 is out of range"),
+    ("C", "model {{name}}\n  WormGear.Thermal.HeatCapacitor c({mods}T(fixed=true));\nend {{name}};\n", "C=0, ",
+     "parameter C = 0 is out of range"),
 ]
 
 # the same kind of value where the friction model (or drive) does not use the parameter
@@ -90,7 +92,7 @@ def build(base, modifiers):
 # the assert's message). The equations stay as documented (no guarded copies); tools that
 # check parameter asserts before the initial solve, OpenModelica among them, give the
 # message (test_openmodelica.py runs these cases in omc).
-RUMOCA_EVALUATES_FIRST = {"ratio:gear(ratio=0)", "C_th:gear(C_th=0)"}
+RUMOCA_EVALUATES_FIRST = {"ratio:gear(ratio=0)", "C_th:gear(C_th=0)", "C:C=0"}
 
 
 def case_id(case):

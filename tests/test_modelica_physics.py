@@ -13,6 +13,7 @@ import pytest
 
 from wormgear import modelica as wm
 from wormgear import oracle
+import torsen_from_start
 
 EX = "WormGear.Examples."
 
@@ -614,43 +615,16 @@ def test_limit_law_near_self_locking_hoist_back_drives_at_the_closed_form():
 
 # ------------------------------------------------------------------ loads from t = 0
 
-TORSEN_FROM_START = """
-model {name}
-  WormGear.Components.TorsenT1 differential(ratio=4, eta_WG=0.75, eta_GW=%(eta_GW)r);
-  WormGear.Components.Inertia caseInertia(J=0.1, phi(start=0, fixed=true), w(start=0, fixed=true));
-  WormGear.Components.Inertia leftAxle(J=1.2, phi(start=0, fixed=true), w(start=0, fixed=true));
-  WormGear.Components.Inertia rightAxle(J=1.2);
-  WormGear.Sources.ConstantTorque caseTorque(tau_constant=%(tau_case)r);
-  WormGear.Sources.ConstantTorque leftLoad(tau_constant=%(tau_left)r);
-  WormGear.Sources.ConstantTorque rightLoad(tau_constant=%(tau_right)r);
-equation
-  connect(caseTorque.flange, caseInertia.flange_a);
-  connect(caseInertia.flange_b, differential.carrier);
-  connect(leftLoad.flange, leftAxle.flange_a);
-  connect(leftAxle.flange_b, differential.left);
-  connect(differential.right, rightAxle.flange_a);
-  connect(rightLoad.flange, rightAxle.flange_b);
-end {name};
-"""
-
-
-@pytest.mark.parametrize("case", [
-    dict(eta_GW=0.15, tau_case=160.0, tau_left=-10.0, tau_right=-150.0),   # beyond the bias: slips
-    dict(eta_GW=0.15, tau_case=160.0, tau_left=-150.0, tau_right=-10.0),   # the other way
-    dict(eta_GW=0.15, tau_case=160.0, tau_left=-70.0, tau_right=-90.0),    # within: locked
-    dict(eta_GW=-0.1, tau_case=160.0, tau_left=-10.0, tau_right=-150.0),   # self-locking: locked
-], ids=["slip-left", "slip-right", "locked", "self-locking"])
-def test_torsen_loaded_from_the_start_agrees_with_the_fmu(case, native_fmu_dir):
-    """Loads applied from t = 0 (most vehicle models): a lock whose reserve is already used
-    up at the start slips at once, as the FMU's does; one that holds stays locked."""
-    from fmu_helpers import co_simulate
-    _, r = wm.run_source(TORSEN_FROM_START % case, dict(StopTime=1.5, Interval=0.01, Tolerance=1e-8))
-    sv = dict(ratio=4.0, eta_WG=0.75, eta_GW=case["eta_GW"], J_C=0.1, J_L=1.2, J_R=1.2)
-    inputs = {k: case[k] for k in ("tau_case", "tau_left", "tau_right")}
-    f = co_simulate(str(native_fmu_dir / "TorsenT1.fmu"), sv, inputs, 1.5, 0.01, ["w_d", "locked"])
-    assert bool(r["differential.locked"][-1]) == bool(f["locked"][-1])
-    assert bool(r["differential.locked"][1]) == bool(f["locked"][1])
-    assert r["differential.w_d"][-1] == pytest.approx(f["w_d"][-1], rel=1e-6, abs=1e-9)
+@pytest.mark.parametrize("shape", sorted(torsen_from_start.SHAPES))
+@pytest.mark.parametrize("case", sorted(torsen_from_start.CASES))
+def test_torsen_loaded_from_the_start_agrees_with_the_fmu(case, shape, native_fmu_dir):
+    """Loads applied from t = 0 (most vehicle models), as steps and as ramps: a lock whose
+    reserve is already used up at the start slips at once, as the FMU's does; one that holds
+    stays locked until its reserve is used up."""
+    _, r = wm.run_source(torsen_from_start.source(case, shape, "{name}"),
+                         dict(StopTime=torsen_from_start.STOP_TIME, Interval=0.01, Tolerance=1e-8))
+    f = torsen_from_start.fmu_reference(str(native_fmu_dir / "TorsenT1.fmu"), case, shape)
+    torsen_from_start.compare(r, f)
 
 
 NO_THERMAL_MASS_GEAR = """

@@ -19,9 +19,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
 import make_reference_results  # noqa: E402
 import docs_models  # noqa: E402
 import omc_helpers as omc  # noqa: E402
+import torsen_from_start  # noqa: E402
 from test_modelica_physics import (FIXED_TEMPERATURE_GEAR, HEAT_PORT_CHOICE,  # noqa: E402
-                                   RAMPED_NEAR_LOCKING_TORSEN, TORSEN_FROM_START,
-                                   ramped_near_locking_w_L)
+                                   RAMPED_NEAR_LOCKING_TORSEN, ramped_near_locking_w_L)
 
 from wormgear import fmubuild, modelica  # noqa: E402
 
@@ -125,21 +125,16 @@ def test_a_lock_that_must_fail_from_a_zero_reserve_slips_in_omc(tmp_path, native
     assert r["leftAxle.w"][-1] == pytest.approx(reference, rel=1e-3)
 
 
-@pytest.mark.parametrize("case", [
-    dict(eta_GW=0.15, tau_case=160.0, tau_left=-10.0, tau_right=-150.0),
-    dict(eta_GW=0.15, tau_case=160.0, tau_left=-70.0, tau_right=-90.0),
-], ids=["slips", "locked"])
-def test_a_torsen_loaded_from_the_start_agrees_with_the_fmu_in_omc(case, tmp_path, native_fmu_dir):
-    """Loads from t = 0: a lock that cannot hold at the start slips at once in omc too."""
-    from fmu_helpers import co_simulate
-    out, result = omc.simulate("FromStart", tmp_path, source=TORSEN_FROM_START.replace(
-        "{name}", "FromStart") % case, stopTime=1.5, numberOfIntervals=150, tolerance=1e-8)
+@pytest.mark.parametrize("shape", sorted(torsen_from_start.SHAPES))
+@pytest.mark.parametrize("case", sorted(torsen_from_start.CASES))
+def test_a_torsen_loaded_from_the_start_agrees_with_the_fmu_in_omc(case, shape, tmp_path, native_fmu_dir):
+    """Loads from t = 0, steps and ramps: a lock that cannot hold at the start slips at once
+    in omc too, and one that holds stays locked, as the FMU's."""
+    out, result = omc.simulate("FromStart", tmp_path, source=torsen_from_start.source(case, shape, "FromStart"),
+                               stopTime=torsen_from_start.STOP_TIME, numberOfIntervals=150, tolerance=1e-8)
     assert result is not None, out
-    r = omc.read_result(result)
-    sv = dict(ratio=4.0, eta_WG=0.75, eta_GW=case["eta_GW"], J_C=0.1, J_L=1.2, J_R=1.2)
-    f = co_simulate(str(native_fmu_dir / "TorsenT1.fmu"), sv,
-                    {k: case[k] for k in ("tau_case", "tau_left", "tau_right")}, 1.5, 0.01, ["w_d"])
-    assert r["differential.w_d"][-1] == pytest.approx(f["w_d"][-1], rel=1e-6, abs=1e-9)
+    f = torsen_from_start.fmu_reference(str(native_fmu_dir / "TorsenT1.fmu"), case, shape)
+    torsen_from_start.compare(omc.read_result(result), f)
 
 
 @pytest.mark.parametrize("use,friction", [("true", "ConstantEfficiency"),
