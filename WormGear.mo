@@ -633,6 +633,7 @@ tool, linearize the twin <code>WormGear.FMU.WormDrive</code>, whose inputs are
 top-level.</p>
 </html>"));
     end LinearizeWormDrive;
+    annotation (Documentation(info="<html><p>Complete models that show the gear and the differential at work. Each has an experiment annotation, a reference result in <code>Resources/Reference</code> and an energy or law check; simulate them as they are.</p></html>"));
   end Examples;
 
   package Components "The gear, a Torsen T-1 differential, and the few mechanical parts the examples need"
@@ -660,7 +661,7 @@ top-level.</p>
         + "rigid gear must stop them at once, which a gear cannot do to inertias it does not own. "
         + "Keep the worm driving while the load moves, or stop the inertias in the enclosing model "
         + "(reinit their speeds where held becomes true, as Examples.HeavySelfLockingHoist does) and set jamHandled = true.");
-      annotation (Icon(graphics={Text(extent={{-150,-110},{150,-140}}, textString="ratio=%ratio")}),
+      annotation (defaultComponentName="gear", Icon(graphics={Text(extent={{-150,-110},{150,-140}}, textString="ratio=%ratio")}),
         Documentation(info="<html>
 <p>A two-degree-of-freedom planetary set of carrier <code>C</code>, worm <code>P</code> (the
 planet) and sun <code>S</code>, the sun and the worm meshing as a worm drive. It is the
@@ -728,6 +729,13 @@ makes the gear creep at the mesh power <code>p*</code> where <code>f(p*) = 0</co
 <code>p_th</code>. <code>|eta_GW|</code> is the ratio at which a worm torque releases the
 train. Choose <code>p_th</code> small compared with the powers of interest but not so small
 that the mesh law becomes stiff.</p>
+<p><b>A qualitative switch to know.</b> Under the smooth law (the default) a self-locking
+gear under a sun torque creeps: about -0.0145 rad/s of sun speed at <code>p_th = 1</code> W for
+the example <a href=\"modelica://WormGear.Examples.SelfLockingCreep\">SelfLockingCreep</a>,
+where the MSL's <code>LossyGear</code> holds the load at rest. With
+<code>meshLaw = Limit</code> the gear holds it at zero speed, as a real self-locking worm
+does, and turns only where the worm torque leaves the friction band; heavy loads need that
+law anyway (<a href=\"modelica://WormGear.UsersGuide.WellPosedness\">Well-posedness</a>).</p>
 
 <h4>Heat port</h4>
 <p>With <code>useHeatPort = true</code> (the default with
@@ -755,16 +763,7 @@ temperature stays <code>T_start</code> (temperature-dependent efficiencies then 
 
     model TorsenT1 "Torsen T-1 differential: two sun-planet worm gears on one case, worms coupled 1:1 reversing"
       extends WormGear.Interfaces.PartialTorsenT1(final nTable=size(T_table, 1));
-      annotation (Icon(graphics={
-            Rectangle(extent={{-70,70},{70,-70}}, lineColor={64,64,64}, fillColor={215,215,215}, fillPattern=FillPattern.Solid),
-            Rectangle(extent={{-100,8},{-70,-8}}, fillColor={160,160,164}, fillPattern=FillPattern.Solid),
-            Rectangle(extent={{70,8},{100,-8}}, fillColor={160,160,164}, fillPattern=FillPattern.Solid),
-            Rectangle(extent={{-8,100},{8,70}}, fillColor={160,160,164}, fillPattern=FillPattern.Solid),
-            Ellipse(extent={{-60,30},{-20,-30}}, fillColor={255,255,255}, fillPattern=FillPattern.Solid),
-            Ellipse(extent={{20,30},{60,-30}}, fillColor={255,255,255}, fillPattern=FillPattern.Solid),
-            Line(points={{-40,40},{40,40}}, thickness=1),
-            Text(extent={{-150,150},{150,110}}, textString="%name", textColor={0,0,255})}),
-        Documentation(info="<html>
+      annotation (defaultComponentName="differential", Documentation(info="<html>
 <p>Two <a href=\"modelica://WormGear.Components.SunPlanetWormGear\">sun-planet worm gears</a>
 share the case as their carrier. The sun of the left gear drives the left axle, that of the
 right gear the right axle. The worms are coupled 1:1 reversing (massless and lossless), so
@@ -786,6 +785,14 @@ uses the limit <code>p_th -&gt; 0</code> of the law: slipping, each gear's facto
 <code>lockReserve &gt;= 0</code>: for torques of equal sign, while the traction ratio stays
 below the bias ratio; with <code>eta_GW &lt;= 0</code> always, in drive and in coast. Events
 switch the modes. <code>p_th</code> has no effect in this formulation.</p>
+<p><b>A qualitative switch to know.</b> The formulation follows from the efficiencies,
+where <code>slopeMin</code> crosses 0: at <code>eta_WG = 0.75</code> that is at
+<code>eta_GW</code> = 0.189. A sweep of <code>eta_GW</code> (or of the temperature tables)
+across it changes the behaviour, not only the numbers: above it the axles creep apart at
+low slip powers and nothing locks; below it the differential locks and unlocks by events.
+The flag <code>stickSlip</code> says which one a parameter set runs. With the default
+<code>mu_WC = 0</code>, <code>ratio</code> and <code>threadType</code> have no effect on the
+differential: only the efficiencies set its bias.</p>
 <p><code>bias_ratio</code> is the slower axle's torque over the faster one's while slipping,
 and the larger over the smaller torque while locked (negative for torques of opposite
 signs, 0 if the divisor is 0).</p>
@@ -809,7 +816,7 @@ and one thermal mass <code>C_th</code>.</p>
       w = der(phi);
       a = der(w);
       J*a = flange_a.tau + flange_b.tau;
-      annotation (Icon(graphics={
+      annotation (defaultComponentName="inertia", Icon(graphics={
             Rectangle(extent={{-100,10},{-50,-10}}, fillColor={192,192,192}, fillPattern=FillPattern.Solid),
             Rectangle(extent={{50,10},{100,-10}}, fillColor={192,192,192}, fillPattern=FillPattern.Solid),
             Rectangle(extent={{-50,50},{50,-50}}, fillColor={128,128,128}, fillPattern=FillPattern.Solid),
@@ -823,13 +830,15 @@ and one thermal mass <code>C_th</code>.</p>
       Interfaces.Flange_b flange annotation (Placement(transformation(extent={{-10,-10},{10,10}})));
     equation
       flange.phi = phi0;
-      annotation (Icon(graphics={
+      annotation (defaultComponentName="fixed", Documentation(info="<html><p>Holds its flange at the angle <code>phi0</code>: the mount of a carrier or a housing. Plug-compatible with <code>Modelica.Mechanics.Rotational.Components.Fixed</code>.</p></html>"),
+        Icon(graphics={
             Line(points={{-80,-40},{80,-40}}),
             Line(points={{0,-40},{0,-10}}),
             Line(points={{-80,-40},{-60,-60}}), Line(points={{-40,-40},{-20,-60}}),
             Line(points={{0,-40},{20,-60}}), Line(points={{40,-40},{60,-60}}),
             Text(extent={{-150,-70},{150,-100}}, textString="%name", textColor={0,0,255})}));
     end Fixed;
+    annotation (Documentation(info="<html><p>The sun-planet worm gear, the Torsen T-1 differential, and the inertia and mount the examples need. The flanges and heat ports connect to those of the Modelica Standard Library.</p></html>"));
   end Components;
 
   package Sources "Torque and speed sources"
@@ -841,7 +850,8 @@ and one thermal mass <code>C_th</code>.</p>
       Types.Torque tau = tau_constant "Torque applied to the connected flange";
     equation
       flange.tau = -tau;
-      annotation (Icon(graphics={Line(points={{-80,-40},{80,-40}}), Line(points={{0,-40},{0,40}}, arrow={Arrow.None,Arrow.Filled}),
+      annotation (defaultComponentName="constantTorque", Documentation(info="<html><p>Applies the torque <code>tau_constant</code> to its flange (a load: negative against the motion).</p></html>"),
+        Icon(graphics={Line(points={{-80,-40},{80,-40}}), Line(points={{0,-40},{0,40}}, arrow={Arrow.None,Arrow.Filled}),
             Text(extent={{-150,90},{150,50}}, textString="%name", textColor={0,0,255}),
             Text(extent={{-150,-50},{150,-80}}, textString="%tau_constant")}));
     end ConstantTorque;
@@ -852,7 +862,8 @@ and one thermal mass <code>C_th</code>.</p>
       Interfaces.Flange_b flange annotation (Placement(transformation(extent={{90,-10},{110,10}})));
     equation
       flange.tau = -tau;
-      annotation (Icon(graphics={Line(points={{-80,-40},{80,-40}}), Line(points={{0,-40},{0,40}}, arrow={Arrow.None,Arrow.Filled}),
+      annotation (defaultComponentName="torque", Documentation(info="<html><p>Applies the torque of its input <code>tau</code> to its flange. Plug-compatible with <code>Modelica.Mechanics.Rotational.Sources.Torque</code> without support.</p></html>"),
+        Icon(graphics={Line(points={{-80,-40},{80,-40}}), Line(points={{0,-40},{0,40}}, arrow={Arrow.None,Arrow.Filled}),
             Text(extent={{-150,90},{150,50}}, textString="%name", textColor={0,0,255})}));
     end Torque;
 
@@ -864,7 +875,8 @@ and one thermal mass <code>C_th</code>.</p>
     equation
       phi = flange.phi;
       der(phi) = w;
-      annotation (Icon(graphics={Ellipse(extent={{-60,60},{60,-60}}),
+      annotation (defaultComponentName="constantSpeed", Documentation(info="<html><p>Turns its flange at <code>w_fixed</code> from angle 0. The flange may drive massless parts only (its speed is not differentiated).</p></html>"),
+        Icon(graphics={Ellipse(extent={{-60,60},{60,-60}}),
             Text(extent={{-150,100},{150,70}}, textString="%name", textColor={0,0,255}),
             Text(extent={{-150,-70},{150,-100}}, textString="w=%w_fixed")}));
     end ConstantSpeed;
@@ -879,9 +891,11 @@ and one thermal mass <code>C_th</code>.</p>
       phi = flange.phi;
       der(phi) = w;
       w = w_ref;
-      annotation (Icon(graphics={Ellipse(extent={{-60,60},{60,-60}}),
+      annotation (defaultComponentName="speed", Documentation(info="<html><p>Turns its flange at the speed of its input <code>w_ref</code> from angle 0. With inertias attached the tool differentiates the input, so it must be smooth.</p></html>"),
+        Icon(graphics={Ellipse(extent={{-60,60},{60,-60}}),
             Text(extent={{-150,100},{150,70}}, textString="%name", textColor={0,0,255})}));
     end Speed;
+    annotation (Documentation(info="<html><p>Torque and speed sources that act on a flange. Sources with an input take a <code>RealInput</code> connector: connect a <code>Modelica.Blocks</code> signal in a diagram, or bind it with a modifier.</p></html>"));
   end Sources;
 
   package Thermal "Thermal parts for the heat port"
@@ -892,7 +906,8 @@ and one thermal mass <code>C_th</code>.</p>
       Interfaces.HeatPort_b port annotation (Placement(transformation(extent={{90,-10},{110,10}})));
     equation
       port.T = T;
-      annotation (Icon(graphics={Rectangle(extent={{-80,60},{60,-60}}, fillColor={159,159,223}, fillPattern=FillPattern.Solid),
+      annotation (defaultComponentName="fixedTemperature", Documentation(info="<html><p>Holds its port at the temperature <code>T</code>; any heat flows.</p></html>"),
+        Icon(graphics={Rectangle(extent={{-80,60},{60,-60}}, fillColor={159,159,223}, fillPattern=FillPattern.Solid),
             Text(extent={{-150,100},{150,70}}, textString="%name", textColor={0,0,255}),
             Text(extent={{-150,-70},{150,-100}}, textString="T=%T")}));
     end FixedTemperature;
@@ -906,7 +921,8 @@ and one thermal mass <code>C_th</code>.</p>
       Q_flow = G*(port_a.T - port_b.T);
       port_a.Q_flow = Q_flow;
       port_b.Q_flow = -Q_flow;
-      annotation (Icon(graphics={Rectangle(extent={{-90,40},{90,-40}}, fillColor={192,192,192}, fillPattern=FillPattern.Backward),
+      annotation (defaultComponentName="thermalConductor", Documentation(info="<html><p>Lumped conduction or convection between two ports with conductance <code>G</code>: <code>Q_flow = G*(port_a.T - port_b.T)</code>.</p></html>"),
+        Icon(graphics={Rectangle(extent={{-90,40},{90,-40}}, fillColor={192,192,192}, fillPattern=FillPattern.Backward),
             Text(extent={{-150,90},{150,50}}, textString="%name", textColor={0,0,255}),
             Text(extent={{-150,-50},{150,-80}}, textString="G=%G")}));
     end ThermalConductor;
@@ -936,9 +952,11 @@ the default). Fix its start with <code>T(start=..., fixed=true)</code>.</p></htm
       Interfaces.HeatPort_b port annotation (Placement(transformation(extent={{90,-10},{110,10}})));
     equation
       port.Q_flow = -Q_flow;
-      annotation (Icon(graphics={Line(points={{-80,0},{80,0}}, color={191,0,0}, arrow={Arrow.None,Arrow.Filled}),
+      annotation (defaultComponentName="prescribedHeatFlow", Documentation(info="<html><p>Sends the heat flow of its input <code>Q_flow</code> into the component connected to its port, at whatever temperature that has.</p></html>"),
+        Icon(graphics={Line(points={{-80,0},{80,0}}, color={191,0,0}, arrow={Arrow.None,Arrow.Filled}),
             Text(extent={{-150,60},{150,30}}, textString="%name", textColor={0,0,255})}));
     end PrescribedHeatFlow;
+    annotation (Documentation(info="<html><p>The few thermal parts the examples and the FMU twins need, plug-compatible with <code>Modelica.Thermal.HeatTransfer</code>: use the MSL's in your own models.</p></html>"));
   end Thermal;
 
   package FMU "Twins of the FMUs: the same variable names, units, parameters and defaults"
@@ -951,6 +969,7 @@ the default). Fix its start with <code>T(start=..., fixed=true)</code>.</p></htm
         eta_GW_table={0.6, 0.75, 0.8, 0.8, 0.8, 0.8, 0.8, 0.8}, nTable=3,
         final useHeatPort=true, final useThermalMass=true, final fixedStartTemperature=true);
       extends BaseClasses.NativeSolverParameters;
+      extends WormGear.Icons.FMUTwin;
       input Types.AngularVelocity w_P "Worm speed relative to the carrier";
       input Types.AngularVelocity w_C "Carrier speed";
       input Types.Torque tau_S "Torque acting on the gear at the sun flange";
@@ -989,7 +1008,7 @@ the default). Fix its start with <code>T(start=..., fixed=true)</code>.</p></htm
       connect(carrierSpeed.flange, gear.carrier) annotation (Line(points={{-30,0},{-10,0}}));
       connect(sunTorque.flange, gear.sun) annotation (Line(points={{30,0},{10,0}}));
       // the native FMU's DefaultExperiment, so that an exported twin declares the same
-      annotation (experiment(StartTime=0, StopTime=1, Interval=0.001, Tolerance=1e-10),
+      annotation (defaultComponentName="gearTwin", experiment(StartTime=0, StopTime=1, Interval=0.001, Tolerance=1e-10),
         Documentation(info="<html><p>Interface twin of the FMU
 <code>SunPlanetWormGear</code>. The temperature tables hold 8 points of which the first
 <code>nTable</code> are used.</p></html>"));
@@ -1002,6 +1021,7 @@ the default). Fix its start with <code>T(start=..., fixed=true)</code>.</p></htm
         eta_GW_table={0.6, 0.75, 0.8, 0.8, 0.8, 0.8, 0.8, 0.8}, nTable=3,
         final useHeatPort=true, final useThermalMass=true, final fixedStartTemperature=true);
       extends BaseClasses.NativeSolverParameters;
+      extends WormGear.Icons.FMUTwin;
       parameter Types.Inertia J_P = 0.001 "Worm inertia (J_P > 0)" annotation (Dialog(group="Bench"));
       parameter Types.Inertia J_S = 0.5 "Sun (output shaft) inertia (J_S > 0)" annotation (Dialog(group="Bench"));
       parameter Types.Angle phi_S_start = 0 "Initial sun angle" annotation (Dialog(group="Initialization"));
@@ -1071,7 +1091,7 @@ the default). Fix its start with <code>T(start=..., fixed=true)</code>.</p></htm
       connect(gear.sun, sunInertia.flange_a) annotation (Line(points={{10,0},{30,0}}));
       connect(sunTorque.flange, sunInertia.flange_b) annotation (Line(points={{60,0},{50,0}}));
       // the native FMU's DefaultExperiment, so that an exported twin declares the same
-      annotation (experiment(StartTime=0, StopTime=1, Interval=0.01, Tolerance=1e-10),
+      annotation (defaultComponentName="wormDriveTwin", experiment(StartTime=0, StopTime=1, Interval=0.01, Tolerance=1e-10),
         Documentation(info="<html><p>Interface twin of the FMU <code>WormDrive</code>.</p></html>"));
     end WormDrive;
 
@@ -1082,6 +1102,7 @@ the default). Fix its start with <code>T(start=..., fixed=true)</code>.</p></htm
         eta_GW_table={0.6, 0.75, 0.8, 0.8, 0.8, 0.8, 0.8, 0.8}, nTable=3,
         final useHeatPort=true, final useThermalMass=true, final fixedStartTemperature=true);
       extends BaseClasses.NativeSolverParameters;
+      extends WormGear.Icons.FMUTwin;
       parameter Types.CaseDrive caseDrive = Types.CaseDrive.Torque "How the differential case is driven"
         annotation (Dialog(group="Bench"));
       parameter Types.Inertia J_C = 0.05 "Case inertia, ring gear included (J_C > 0; torque drive)" annotation (Dialog(group="Bench"));
@@ -1182,7 +1203,7 @@ the default). Fix its start with <code>T(start=..., fixed=true)</code>.</p></htm
       connect(differential.right, rightAxle.flange_a) annotation (Line(points={{10,0},{30,0}}));
       connect(rightLoad.flange, rightAxle.flange_b) annotation (Line(points={{70,0},{50,0}}));
       // the native FMU's DefaultExperiment, so that an exported twin declares the same
-      annotation (experiment(StartTime=0, StopTime=1, Interval=0.01, Tolerance=1e-10),
+      annotation (defaultComponentName="torsenTwin", experiment(StartTime=0, StopTime=1, Interval=0.01, Tolerance=1e-10),
         Documentation(info="<html><p>Interface twin of the FMU <code>TorsenT1</code>.
 In speed drive the case follows <code>w_case</code> and uses <code>a_case</code> as its
 derivative; <code>tau_case_drive</code> is then <code>J_C*a_case</code> plus the reaction of
@@ -1217,7 +1238,9 @@ friction model and its parameterization stay settable parameters of an exported 
 <a href=\"modelica://WormGear.Components.TorsenT1\">Components.TorsenT1</a> with the heat
 port and a temperature state in every friction model, as the gear twin's.</p></html>"));
       end TorsenT1;
+      annotation (Documentation(info="<html><p>The gear and the differential as the twins use them: every choice stays a parameter (no structural parameter), so that an FMU exported from a twin keeps the friction model and its parameterization settable.</p></html>"));
     end BaseClasses;
+    annotation (Documentation(info="<html><p>Modelica twins of the native FMUs: the same variable names, causalities, units, parameters and defaults, with the inputs top-level. They let a Modelica tool export its own FMU of the same interface, and they are the reference the cross-check tests compare the native FMUs with.</p></html>"));
   end FMU;
 
   package Interfaces "Connectors and partial classes"
@@ -1226,13 +1249,15 @@ port and a temperature state in every friction model, as the gear twin's.</p></h
     connector Flange_a "Rotational flange (filled), plug-compatible with Modelica.Mechanics.Rotational.Interfaces.Flange_a"
       Types.Angle phi "Absolute rotation angle of the flange";
       flow Types.Torque tau "Cut torque in the flange, acting on the component";
-      annotation (Icon(graphics={Ellipse(extent={{-100,100},{100,-100}}, lineColor={0,0,0}, fillColor={95,95,95}, fillPattern=FillPattern.Solid)}));
+      annotation (Documentation(info="<html><p>Rotational flange with the absolute angle <code>phi</code> and the cut torque <code>tau</code> (flow, positive into the component). Drawn filled; the same variables as <code>Modelica.Mechanics.Rotational.Interfaces.Flange_a</code>.</p></html>"),
+        Icon(graphics={Ellipse(extent={{-100,100},{100,-100}}, lineColor={0,0,0}, fillColor={95,95,95}, fillPattern=FillPattern.Solid)}));
     end Flange_a;
 
     connector Flange_b "Rotational flange (open), plug-compatible with Modelica.Mechanics.Rotational.Interfaces.Flange_b"
       Types.Angle phi "Absolute rotation angle of the flange";
       flow Types.Torque tau "Cut torque in the flange, acting on the component";
-      annotation (Icon(graphics={Ellipse(extent={{-98,100},{102,-100}}, lineColor={0,0,0}, fillColor={255,255,255}, fillPattern=FillPattern.Solid)}));
+      annotation (Documentation(info="<html><p>Rotational flange with the absolute angle <code>phi</code> and the cut torque <code>tau</code> (flow, positive into the component). Drawn open; the same variables as <code>Modelica.Mechanics.Rotational.Interfaces.Flange_b</code>.</p></html>"),
+        Icon(graphics={Ellipse(extent={{-98,100},{102,-100}}, lineColor={0,0,0}, fillColor={255,255,255}, fillPattern=FillPattern.Solid)}));
     end Flange_b;
 
     connector RealInput = input Real "Real input signal, plug-compatible with Modelica.Blocks.Interfaces.RealInput"
@@ -1245,20 +1270,23 @@ diagram, or a modifier binds it to an expression.</p></html>"));
     connector HeatPort_a "Thermal port (filled), plug-compatible with Modelica.Thermal.HeatTransfer.Interfaces.HeatPort_a"
       Types.Temperature T "Port temperature";
       flow Types.HeatFlowRate Q_flow "Heat flow rate, positive into the component";
-      annotation (Icon(graphics={Rectangle(extent={{-100,100},{100,-100}}, lineColor={191,0,0}, fillColor={191,0,0}, fillPattern=FillPattern.Solid)}));
+      annotation (Documentation(info="<html><p>Thermal port with the temperature <code>T</code> and the heat flow rate <code>Q_flow</code> (flow, positive into the component). Drawn filled; the same variables as <code>Modelica.Thermal.HeatTransfer.Interfaces.HeatPort_a</code>.</p></html>"),
+        Icon(graphics={Rectangle(extent={{-100,100},{100,-100}}, lineColor={191,0,0}, fillColor={191,0,0}, fillPattern=FillPattern.Solid)}));
     end HeatPort_a;
 
     connector HeatPort_b "Thermal port (open), plug-compatible with Modelica.Thermal.HeatTransfer.Interfaces.HeatPort_b"
       Types.Temperature T "Port temperature";
       flow Types.HeatFlowRate Q_flow "Heat flow rate, positive into the component";
-      annotation (Icon(graphics={Rectangle(extent={{-100,100},{100,-100}}, lineColor={191,0,0}, fillColor={255,255,255}, fillPattern=FillPattern.Solid)}));
+      annotation (Documentation(info="<html><p>Thermal port with the temperature <code>T</code> and the heat flow rate <code>Q_flow</code> (flow, positive into the component). Drawn open; the same variables as <code>Modelica.Thermal.HeatTransfer.Interfaces.HeatPort_b</code>.</p></html>"),
+        Icon(graphics={Rectangle(extent={{-100,100},{100,-100}}, lineColor={191,0,0}, fillColor={255,255,255}, fillPattern=FillPattern.Solid)}));
     end HeatPort_b;
 
     partial model PartialSunPlanetGear "Icon and the three flanges of a sun-planet gear"
       Flange_a carrier "Carrier" annotation (Placement(transformation(extent={{-110,-10},{-90,10}})));
       Flange_a worm "Worm (planet), angle relative to the carrier" annotation (Placement(transformation(extent={{-10,90},{10,110}})));
       Flange_b sun "Sun" annotation (Placement(transformation(extent={{90,-10},{110,10}})));
-      annotation (Icon(graphics={
+      annotation (Documentation(info="<html><p>The icon and the three flanges of a sun-planet gear: <code>carrier</code>, <code>worm</code> (its angle measured relative to the carrier) and <code>sun</code>.</p></html>"),
+        Icon(graphics={
             Rectangle(extent={{-90,8},{-40,-8}}, fillColor={160,160,164}, fillPattern=FillPattern.Solid),
             Rectangle(extent={{40,8},{90,-8}}, fillColor={160,160,164}, fillPattern=FillPattern.Solid),
             Ellipse(extent={{-40,60},{80,-60}}, lineColor={64,64,64}, fillColor={215,215,215}, fillPattern=FillPattern.Solid),
@@ -1340,6 +1368,7 @@ diagram, or a modifier binds it to an expression.</p></html>"));
         "Signed gear ratio: +ratio for a right-hand worm, -ratio for a left-hand one";
       final parameter Boolean temperatureDependent = frictionModel == Types.FrictionModel.TemperatureDependentEfficiency
         "= true, if the efficiencies follow the gear temperature through the tables";
+      annotation (Documentation(info="<html><p>The parameters of one sun-planet worm gear, shared by the components and the FMU twins, with their dialog tabs and groups: main data, meshing losses (friction model, geometry or efficiencies, temperature tables, power threshold), viscous losses and the thermal choices.</p></html>"));
     end PartialGearParameters;
 
     partial model PartialMeshEfficiency "Gear parameters, their checks, and the efficiencies in effect at the gear temperature T"
@@ -1440,6 +1469,7 @@ diagram, or a modifier binds it to an expression.</p></html>"));
         elseif frictionModel == Types.FrictionModel.ConstantEfficiency then (if fromGeometry then eta_GW_geometry else eta_GW)
         else Functions.interpolateHeld(T, T_table, eta_GW_table, nTable);
 
+      annotation (Documentation(info="<html><p>The parameter checks (each assert names the instance, the parameter and its range) and the efficiencies in effect at the gear temperature <code>T</code> for every friction model. It also declares the loss <code>P_loss</code> and the heat flow <code>Q_flow</code> that the thermal model balances.</p></html>"));
     end PartialMeshEfficiency;
     partial model PartialThermalModel "The efficiencies and the conditional heat port, with or without a thermal mass of the gear's own"
       extends PartialMeshEfficiency;
@@ -1583,6 +1613,7 @@ one temperature (put a conductor between them).</li>
           elseif jammed or w_rel*pre(moveDir) < 0 and a_rel*pre(moveDir) < 0 then 0
           else pre(moveDir);
       end when;
+      annotation (Documentation(info="<html><p>The kinematics, the mesh and viscous torques, the loss and the thermal model of one sun-planet worm gear, under the smooth mesh law or its limit law (<code>limitLaw</code>). <a href=\"modelica://WormGear.Components.SunPlanetWormGear\">Components.SunPlanetWormGear</a> documents the equations.</p></html>"));
     end PartialSunPlanetWormGear;
 
     partial model PartialTorsenT1 "Kinematics, mesh torques, stick/slip, losses and thermal model of the Torsen T-1"
@@ -1685,7 +1716,18 @@ one temperature (put a conductor between them).</li>
       elsewhen pre(slipDirection) <> 0 and w_d*pre(slipDirection) < 0 and a_d*pre(slipDirection) < 0 then
         slipDirection = 0;
       end when;
+      annotation (Icon(graphics={
+            Rectangle(extent={{-70,70},{70,-70}}, lineColor={64,64,64}, fillColor={215,215,215}, fillPattern=FillPattern.Solid),
+            Rectangle(extent={{-100,8},{-70,-8}}, fillColor={160,160,164}, fillPattern=FillPattern.Solid),
+            Rectangle(extent={{70,8},{100,-8}}, fillColor={160,160,164}, fillPattern=FillPattern.Solid),
+            Rectangle(extent={{-8,100},{8,70}}, fillColor={160,160,164}, fillPattern=FillPattern.Solid),
+            Ellipse(extent={{-60,30},{-20,-30}}, fillColor={255,255,255}, fillPattern=FillPattern.Solid),
+            Ellipse(extent={{20,30},{60,-30}}, fillColor={255,255,255}, fillPattern=FillPattern.Solid),
+            Line(points={{-40,40},{40,40}}, thickness=1),
+            Text(extent={{-150,150},{150,110}}, textString="%name", textColor={0,0,255})}),
+        Documentation(info="<html><p>The kinematics, mesh torques, stick/slip modes, loss and thermal model of the Torsen T-1 differential. <a href=\"modelica://WormGear.Components.TorsenT1\">Components.TorsenT1</a> documents the two formulations.</p></html>"));
     end PartialTorsenT1;
+    annotation (Documentation(info="<html><p>Connectors plug-compatible with the Modelica Standard Library's, and the partial classes that hold each equation of the gear and the differential once.</p></html>"));
   end Interfaces;
 
   package Functions "Efficiencies, the smooth mesh law, table interpolation and checks"
@@ -1723,6 +1765,7 @@ one temperature (put a conductor between them).</li>
     algorithm
       eta_WG := wormToSunEfficiency(alpha, lambda, k);
       eta_GW := sunToWormEfficiency(alpha, lambda, k);
+      annotation (Documentation(info="<html><p>Both efficiencies of a thread with friction coefficient <code>k</code>, normal pressure angle <code>alpha</code> and lead angle <code>lambda</code>: <code>eta_WG</code> from <a href=\"modelica://WormGear.Functions.wormToSunEfficiency\">wormToSunEfficiency</a> and <code>eta_GW</code> from <a href=\"modelica://WormGear.Functions.sunToWormEfficiency\">sunToWormEfficiency</a>.</p></html>"));
     end geometryEfficiencies;
 
     function meshFactor "Smooth efficiency factor f(p) of the mesh law R_WG*tau_Pm = -tau_Sm*f"
@@ -1758,6 +1801,7 @@ one temperature (put a conductor between them).</li>
     algorithm
       // finite outside the domain (eta_WG <= 0, which the asserts reject), as meshFactor
       f := if eta_WG > 0 then 1/eta_WG else 1;
+      annotation (Documentation(info="<html><p>The mesh factor of a worm-driven mesh in the limit <code>p_th -&gt; 0</code>: <code>1/eta_WG</code>.</p></html>"));
     end drivenFactor;
 
     function efficiencies "Worm-to-sun (or sun-to-worm) efficiency in effect at temperature T, by friction model"
@@ -1789,6 +1833,7 @@ one temperature (put a conductor between them).</li>
         eta := if gearToWorm then interpolateHeld(T, T_table, eta_GW_table, nTable)
           else interpolateHeld(T, T_table, eta_WG_table, nTable);
       end if;
+      annotation (Documentation(info="<html><p>The worm-to-sun efficiency (the sun-to-worm one with <code>gearToWorm = true</code>) a friction model gives at the temperature <code>T</code>: 1 without meshing losses, the constant value (from geometry or given), or the table interpolated at <code>T</code>.</p></html>"));
     end efficiencies;
 
     function meshSlope "Slope d(p*f)/dp of the smooth mesh law at u = 4*p/p_th"
@@ -1803,6 +1848,7 @@ one temperature (put a conductor between them).</li>
       Real h = tanh(u);
     algorithm
       g := 1 + ((A + B)*h + (A - B)*h^2)/2 + u*((A + B)/2 + (A - B)*h)*(1 - h^2);
+      annotation (Documentation(info="<html><p>The slope <code>d(p*f)/dp</code> of the smooth mesh law at the scaled power <code>u = 4*p/p_th</code>. Where it is negative the law is not monotonic and connected inertias may leave the mesh torque not unique.</p></html>"));
     end meshSlope;
 
     function meshSlopeMin "Least slope d(p*f)/dp of the smooth mesh law over all mesh powers"
@@ -1875,6 +1921,7 @@ both sides of the mesh then have unique mesh torques (see the User's Guide,
         elseif frictionParameterization == Types.FrictionParameterization.FrictionCoefficientAndGeometry then
           geometry
         else meshSlopeMin(eta_WG, eta_GW);
+      annotation (Documentation(info="<html><p>The least slope of the smooth mesh law over every efficiency pair the friction model can reach: the constant pair, or every pair of the temperature tables. The uniqueness conditions of the package compare it with zero.</p></html>"));
     end reachableSlopeMin;
 
     function tableSlopeMin "Least mesh-law slope over efficiency tables, linear between their points"
@@ -1894,6 +1941,7 @@ both sides of the mesh then have unique mesh torques (see the User's Guide,
             (1 - w)*eta_GW_table[i] + w*eta_GW_table[i + 1]));
         end for;
       end for;
+      annotation (Documentation(info="<html><p>The least slope of the smooth mesh law over efficiency tables that are linear between their points, held beyond their ends.</p></html>"));
     end tableSlopeMin;
 
     function lockReserve "Friction torque a locked Torsen holds in reserve (>= 0: the lock holds)"
@@ -1906,6 +1954,7 @@ both sides of the mesh then have unique mesh torques (see the User's Guide,
     algorithm
       reserve := min(max(tau_SL*f_lo, tau_SL*f_hi), max(tau_SR*f_lo, tau_SR*f_hi))
         - max(min(tau_SL*f_lo, tau_SL*f_hi), min(tau_SR*f_lo, tau_SR*f_hi));
+      annotation (Documentation(info="<html><p>The friction torque a locked Torsen still holds in reserve for its sun torques: the distance of the worm-torque balance to the nearer end of the band the efficiencies allow. The lock holds while it is &gt;= 0.</p></html>"));
     end lockReserve;
 
     function unlockDirection "Direction in which a Torsen whose lock no longer holds starts to slip"
@@ -1918,6 +1967,7 @@ both sides of the mesh then have unique mesh torques (see the User's Guide,
     algorithm
       // even the most resisting factors leave the worms a net torque: they turn with it
       direction := if min(tau_SL*f_lo, tau_SL*f_hi) > max(tau_SR*f_lo, tau_SR*f_hi) then 1 else -1;
+      annotation (Documentation(info="<html><p>The direction (+1 or -1) in which a Torsen whose lock reserve is used up starts to slip: the side of the band the worm-torque balance left.</p></html>"));
     end unlockDirection;
 
     function holdReserve "Worm torque a held sun-planet worm gear has in reserve (>= 0: the hold holds)"
@@ -1929,6 +1979,7 @@ both sides of the mesh then have unique mesh torques (see the User's Guide,
       output Types.Torque reserve "Distance of y inside the band -tau_Sm*[f_lo, f_hi] the mesh holds";
     algorithm
       reserve := min(y - min(-tau_Sm*f_lo, -tau_Sm*f_hi), max(-tau_Sm*f_lo, -tau_Sm*f_hi) - y);
+      annotation (Documentation(info="<html><p>The worm torque a held sun-planet worm gear (limit law, at rest) still has in reserve: the distance of <code>R_WG*tau_worm</code> to the nearer end of the band <code>-tau_sun*[eta_GW, 1/eta_WG]</code>. The hold holds while it is &gt;= 0.</p></html>"));
     end holdReserve;
 
     function releaseDirection "Direction in which a held sun-planet worm gear whose hold no longer holds starts to turn"
@@ -1941,6 +1992,7 @@ both sides of the mesh then have unique mesh torques (see the User's Guide,
     algorithm
       // the way the worm torque leaves the band
       direction := if y - min(-tau_Sm*f_lo, -tau_Sm*f_hi) > max(-tau_Sm*f_lo, -tau_Sm*f_hi) - y then 1 else -1;
+      annotation (Documentation(info="<html><p>The direction (+1 or -1) in which a held sun-planet worm gear whose reserve is used up starts to turn: the side of the friction band the worm torque left.</p></html>"));
     end releaseDirection;
 
     function lockingPower "Mesh power p* < 0 at which the mesh factor of a self-locking gear vanishes"
@@ -1990,6 +2042,7 @@ torque <code>tau_0</code> is <code>|p*|/|tau_0|</code>.</p></html>"));
       for i in 1:min(n, size(x, 1)) - 1 loop
         result := result and x[i + 1] > x[i];
       end for;
+      annotation (Documentation(info="<html><p>True if the first <code>n</code> values strictly increase and <code>n</code> is a valid count; the check of <code>T_table</code>.</p></html>"));
     end strictlyIncreasing;
 
     function firstOutside "Index of the first of the first n values outside (lower, upper], 0 if none"
@@ -2006,6 +2059,7 @@ torque <code>tau_0</code> is <code>|p*|/|tau_0|</code>.</p></html>"));
           index := i;
         end if;
       end for;
+      annotation (Documentation(info="<html><p>The index of the first of the first <code>n</code> values outside <code>(lower, upper]</code>, or 0 if there is none, so that an assert can name the bad table entry.</p></html>"));
     end firstOutside;
 
     function allPositive "True if each of the first n values is > 0"
@@ -2018,6 +2072,7 @@ torque <code>tau_0</code> is <code>|p*|/|tau_0|</code>.</p></html>"));
       for i in 1:min(n, size(x, 1)) loop
         result := result and x[i] > 0;
       end for;
+      annotation (Documentation(info="<html><p>True if each of the first <code>n</code> values is &gt; 0; the check that table temperatures are absolute.</p></html>"));
     end allPositive;
 
 
@@ -2036,6 +2091,7 @@ torque <code>tau_0</code> is <code>|p*|/|tau_0|</code>.</p></html>"));
       den := if w_d > 0 then tau_L elseif w_d < 0 then tau_R
         elseif abs(tau_L) >= abs(tau_R) then tau_R else tau_L;
       ratio := if den == 0 then 0 else num/den;
+      annotation (Documentation(info="<html><p>The torque bias ratio of a differential: while slipping, the slower axle's torque over the faster one's; while locked, the larger torque over the smaller one (negative for torques of opposite signs, 0 where the divisor is 0).</p></html>"));
     end biasRatio;
 
     function followSpeed "Returns the speed; its derivative is the given acceleration"
@@ -2046,7 +2102,8 @@ torque <code>tau_0</code> is <code>|p*|/|tau_0|</code>.</p></html>"));
       output Types.AngularVelocity y "Speed";
     algorithm
       y := w;
-      annotation (derivative(noDerivative=w, noDerivative=a) = followSpeed_der,
+      annotation (Documentation(info="<html><p>Returns the speed <code>w</code> and declares <code>a</code> its derivative, so that a prescribed speed with a known acceleration is never differentiated numerically.</p></html>"),
+        derivative(noDerivative=w, noDerivative=a) = followSpeed_der,
         InlineAfterIndexReduction=true);
     end followSpeed;
 
@@ -2059,7 +2116,9 @@ torque <code>tau_0</code> is <code>|p*|/|tau_0|</code>.</p></html>"));
       output Types.AngularAcceleration dy "Derivative of the speed";
     algorithm
       dy := a*dt;
+      annotation (Documentation(info="<html><p>The derivative of <a href=\"modelica://WormGear.Functions.followSpeed\">followSpeed</a>: the given acceleration.</p></html>"));
     end followSpeed_der;
+    annotation (Documentation(info="<html><p>The efficiencies of a thread with friction, the smooth mesh law and its slopes, the reserves and directions of the limit law's modes, table interpolation and the range checks the asserts use.</p></html>"));
   end Functions;
 
   package Constants "Mathematical constants"
@@ -2071,45 +2130,65 @@ depends on no other library.</p></html>"));
 
   package Types "SI types and enumerations"
     extends WormGear.Icons.TypesPackage;
-    type Angle = Real(final quantity="Angle", final unit="rad", displayUnit="deg");
-    type AngularVelocity = Real(final quantity="AngularVelocity", final unit="rad/s");
-    type AngularAcceleration = Real(final quantity="AngularAcceleration", final unit="rad/s2");
-    type Torque = Real(final quantity="Torque", final unit="N.m");
-    type Inertia = Real(final quantity="MomentOfInertia", final unit="kg.m2");
-    type RotationalDampingConstant = Real(final quantity="RotationalDampingConstant", final unit="N.m.s/rad");
-    type Power = Real(final quantity="Power", final unit="W");
-    type Energy = Real(final quantity="Energy", final unit="J");
+    type Angle = Real(final quantity="Angle", final unit="rad", displayUnit="deg")
+      annotation (Documentation(info="<html><p>Angle in rad, displayed in deg.</p></html>"));
+    type AngularVelocity = Real(final quantity="AngularVelocity", final unit="rad/s")
+      annotation (Documentation(info="<html><p>Angular velocity in rad/s.</p></html>"));
+    type AngularAcceleration = Real(final quantity="AngularAcceleration", final unit="rad/s2")
+      annotation (Documentation(info="<html><p>Angular acceleration in rad/s2.</p></html>"));
+    type Torque = Real(final quantity="Torque", final unit="N.m")
+      annotation (Documentation(info="<html><p>Torque in N.m.</p></html>"));
+    type Inertia = Real(final quantity="MomentOfInertia", final unit="kg.m2")
+      annotation (Documentation(info="<html><p>Moment of inertia in kg.m2.</p></html>"));
+    type RotationalDampingConstant = Real(final quantity="RotationalDampingConstant", final unit="N.m.s/rad")
+      annotation (Documentation(info="<html><p>Viscous coefficient of a bearing in N.m.s/rad: the torque per speed.</p></html>"));
+    type Power = Real(final quantity="Power", final unit="W")
+      annotation (Documentation(info="<html><p>Power in W.</p></html>"));
+    type Energy = Real(final quantity="Energy", final unit="J")
+      annotation (Documentation(info="<html><p>Energy in J.</p></html>"));
     type Temperature = Real(final quantity="ThermodynamicTemperature", final unit="K", min=0.0, start=288.15,
-      nominal=300, displayUnit="degC") "Absolute temperature";
-    type HeatFlowRate = Real(final quantity="Power", final unit="W");
-    type HeatCapacity = Real(final quantity="HeatCapacity", final unit="J/K");
-    type ThermalConductance = Real(final quantity="ThermalConductance", final unit="W/K");
-    type Efficiency = Real(final quantity="Efficiency", final unit="1");
+      nominal=300, displayUnit="degC") "Absolute temperature"
+      annotation (Documentation(info="<html><p>Absolute temperature in K, displayed in degC.</p></html>"));
+    type HeatFlowRate = Real(final quantity="Power", final unit="W")
+      annotation (Documentation(info="<html><p>Heat flow rate in W.</p></html>"));
+    type HeatCapacity = Real(final quantity="HeatCapacity", final unit="J/K")
+      annotation (Documentation(info="<html><p>Heat capacity of a thermal mass in J/K.</p></html>"));
+    type ThermalConductance = Real(final quantity="ThermalConductance", final unit="W/K")
+      annotation (Documentation(info="<html><p>Thermal conductance in W/K.</p></html>"));
+    type Efficiency = Real(final quantity="Efficiency", final unit="1")
+      annotation (Documentation(info="<html><p>Efficiency, dimensionless; a negative sun-to-worm efficiency marks a self-locking gear.</p></html>"));
     type ThreadType = enumeration(
         RightHand "Right-hand worm: positive worm rotation turns the sun positive",
-        LeftHand "Left-hand worm: positive worm rotation turns the sun negative") "Worm thread hand";
+        LeftHand "Left-hand worm: positive worm rotation turns the sun negative") "Worm thread hand"
+      annotation (Documentation(info="<html><p>The hand of the worm thread: it sets the sign of the signed ratio <code>R_WG</code>.</p></html>"));
     type FrictionModel = enumeration(
         NoMeshingLosses "Ideal meshing (viscous bearing losses still apply)",
         ConstantEfficiency "Constant efficiencies, from geometry or given directly",
         TemperatureDependentEfficiency "Efficiencies from temperature tables; enables the thermal model")
-      "Meshing friction model";
+      "Meshing friction model"
+      annotation (Documentation(info="<html><p>How the meshing friction is modelled: none, constant efficiencies, or efficiencies that follow the gear temperature.</p></html>"));
     type FrictionParameterization = enumeration(
         FrictionCoefficientAndGeometry "Efficiencies from friction coefficient, pressure angle and lead angle",
-        Efficiencies "Efficiencies eta_WG and eta_GW given directly") "How constant efficiencies are given";
+        Efficiencies "Efficiencies eta_WG and eta_GW given directly") "How constant efficiencies are given"
+      annotation (Documentation(info="<html><p>How constant efficiencies are given: from the friction coefficient and the thread geometry, or directly.</p></html>"));
     type MeshLaw = enumeration(
         Smooth "Smooth, event-free law (efficiency regularized to unity below p_th); unique for the connected inertias while J_S*g_min + J_P*R^2 > 0",
         Limit "Its limit p_th -> 0 with modes: held at rest within the friction band, worm drives, sun drives; for heavy loads and self-locking")
-      "Mesh law of a sun-planet worm gear";
+      "Mesh law of a sun-planet worm gear"
+      annotation (Documentation(info="<html><p>The mesh law of a sun-planet worm gear. Smooth: event-free, exact for light loads, but the mesh torque is not unique for heavy inertias on a gear with a low back-driving efficiency. Limit: its limit <code>p_th -&gt; 0</code> with modes and events, unique for every physical load. See <a href=\"modelica://WormGear.UsersGuide.WellPosedness\">Well-posedness</a>.</p></html>"));
     type CaseDrive = enumeration(
         Torque "The case has inertia J_C and is driven by the input tau_case",
-        Speed "The case follows the input speed w_case (and acceleration a_case)") "How a differential case is driven";
+        Speed "The case follows the input speed w_case (and acceleration a_case)") "How a differential case is driven"
+      annotation (Documentation(info="<html><p>How the case of a Torsen twin is driven: by a torque on its inertia, or by a prescribed speed.</p></html>"));
+    annotation (Documentation(info="<html><p>The SI types of the package (the same quantities and units as the MSL's <code>Modelica.Units.SI</code>) and its enumerations.</p></html>"));
   end Types;
 
   package Icons "Icons"
     extends WormGear.Icons.IconsPackage;
 
     partial package Package "Icon of a package"
-      annotation (Icon(coordinateSystem(preserveAspectRatio=false), graphics={
+      annotation (Documentation(info="<html><p>The icon every package of WormGear extends.</p></html>"),
+        Icon(coordinateSystem(preserveAspectRatio=false), graphics={
             Rectangle(extent={{-100,-100},{100,100}}, lineColor={200,200,200}, fillColor={248,248,248},
               fillPattern=FillPattern.HorizontalCylinder, radius=25),
             Rectangle(extent={{-100,-100},{100,100}}, lineColor={128,128,128}, radius=25)}));
@@ -2117,49 +2196,66 @@ depends on no other library.</p></html>"));
 
     partial package ExamplesPackage "Icon of a package of examples"
       extends Package;
-      annotation (Icon(graphics={Polygon(points={{-36,60},{64,0},{-36,-60},{-36,60}}, lineColor={75,138,73},
+      annotation (Documentation(info="<html><p>The icon of a package of examples.</p></html>"),
+        Icon(graphics={Polygon(points={{-36,60},{64,0},{-36,-60},{-36,60}}, lineColor={75,138,73},
               fillColor={75,138,73}, fillPattern=FillPattern.Solid)}));
     end ExamplesPackage;
 
     partial package InterfacesPackage "Icon of a package of interfaces"
       extends Package;
-      annotation (Icon(graphics={Ellipse(extent={{-60,30},{0,-30}}, fillColor={95,95,95}, fillPattern=FillPattern.Solid),
+      annotation (Documentation(info="<html><p>The icon of a package of connectors and partial classes.</p></html>"),
+        Icon(graphics={Ellipse(extent={{-60,30},{0,-30}}, fillColor={95,95,95}, fillPattern=FillPattern.Solid),
             Ellipse(extent={{10,30},{70,-30}}, fillColor={255,255,255}, fillPattern=FillPattern.Solid)}));
     end InterfacesPackage;
 
     partial package FunctionsPackage "Icon of a package of functions"
       extends Package;
-      annotation (Icon(graphics={Text(extent={{-80,60},{80,-60}}, textString="f")}));
+      annotation (Documentation(info="<html><p>The icon of a package of functions.</p></html>"),
+        Icon(graphics={Text(extent={{-80,60},{80,-60}}, textString="f")}));
     end FunctionsPackage;
 
     partial package TypesPackage "Icon of a package of types"
       extends Package;
-      annotation (Icon(graphics={Text(extent={{-80,60},{80,-60}}, textString="T")}));
+      annotation (Documentation(info="<html><p>The icon of a package of types.</p></html>"),
+        Icon(graphics={Text(extent={{-80,60},{80,-60}}, textString="T")}));
     end TypesPackage;
 
     partial package IconsPackage "Icon of the package of icons"
       extends Package;
-      annotation (Icon(graphics={Ellipse(extent={{-50,50},{50,-50}}, lineColor={128,128,128})}));
+      annotation (Documentation(info="<html><p>The icon of the package of icons.</p></html>"),
+        Icon(graphics={Ellipse(extent={{-50,50},{50,-50}}, lineColor={128,128,128})}));
     end IconsPackage;
 
     partial class Information "Icon of documentation"
-      annotation (Icon(graphics={Ellipse(extent={{-100,100},{100,-100}}, lineColor={75,138,73},
+      annotation (Documentation(info="<html><p>The icon of a documentation class (the User's Guide).</p></html>"),
+        Icon(graphics={Ellipse(extent={{-100,100},{100,-100}}, lineColor={75,138,73},
               fillColor={75,138,73}, fillPattern=FillPattern.Solid),
             Text(extent={{-60,80},{60,-80}}, textString="i", textColor={255,255,255})}));
     end Information;
 
     partial model Example "Icon of an example"
-      annotation (Icon(graphics={Ellipse(extent={{-100,100},{100,-100}}, lineColor={75,138,73},
+      annotation (Documentation(info="<html><p>The icon of an example model.</p></html>"),
+        Icon(graphics={Ellipse(extent={{-100,100},{100,-100}}, lineColor={75,138,73},
               fillColor={255,255,255}, fillPattern=FillPattern.Solid),
             Polygon(points={{-36,60},{64,0},{-36,-60},{-36,60}}, lineColor={75,138,73},
               fillColor={75,138,73}, fillPattern=FillPattern.Solid)}));
     end Example;
 
+    partial model FMUTwin "Icon of an FMU twin"
+      annotation (Icon(graphics={Rectangle(extent={{-100,100},{100,-100}}, lineColor={0,0,127}, fillColor={235,240,255},
+              fillPattern=FillPattern.Solid),
+            Text(extent={{-90,40},{90,-40}}, textString="FMU", textColor={0,0,127}),
+            Text(extent={{-150,150},{150,110}}, textString="%name", textColor={0,0,255})}),
+        Documentation(info="<html><p>The icon of a Modelica twin of a native FMU.</p></html>"));
+    end FMUTwin;
+
     partial function Function "Icon of a function"
-      annotation (Icon(graphics={Ellipse(extent={{-100,100},{100,-100}}, lineColor={108,88,49},
+      annotation (Documentation(info="<html><p>The icon of a function.</p></html>"),
+        Icon(graphics={Ellipse(extent={{-100,100},{100,-100}}, lineColor={108,88,49},
               fillColor={255,215,136}, fillPattern=FillPattern.Solid),
             Text(extent={{-80,60},{80,-60}}, textString="f")}));
     end Function;
+    annotation (Documentation(info="<html><p>Icons of the package's classes; no equations.</p></html>"));
   end Icons;
 
   annotation (version="1.0.0", versionDate="2026-12-18",
@@ -2192,6 +2288,19 @@ it can be redistributed and/or modified under the terms of the BSD 3-Clause lice
 (SPDX: BSD-3-Clause). For the license text, see
 <a href=\"modelica://WormGear.UsersGuide.License\">WormGear.UsersGuide.License</a> or the
 file LICENSE shipped with the package.</i></p>
+</html>", revisions="<html>
+<ul>
+<li><i>Unreleased</i>: the heat port without a thermal mass of the gear's own by default
+(the MSL's pattern; <code>useThermalMass</code>), <code>Thermal.HeatCapacitor</code>;
+<code>TorsenT1</code>'s case flange renamed <code>carrier</code>; sources with
+<code>RealInput</code> connectors; <code>IdealGear</code> and
+<code>SpeedAndAcceleration</code> removed; the limit law of the mesh
+(<code>meshLaw</code>) for heavy loads; a Torsen whose lock cannot hold at the start slips
+at once. Models of 1.0.0 are converted by
+<code>Resources/Scripts/ConvertWormGear_from_1.0.0.mos</code>.</li>
+<li><i>1.0.0, 2026-12-18</i>: first release.</li>
+</ul>
+<p>CHANGELOG.md, shipped with the package, has the full history.</p>
 </html>"),
     conversion(from(version="1.0.0", script="modelica://WormGear/Resources/Scripts/ConvertWormGear_from_1.0.0.mos")));
 end WormGear;

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import pathlib
+import re
 import sys
 
 import numpy as np
@@ -219,3 +220,25 @@ def test_check_functions(functions_result):
     r = functions_result
     assert r["increasing_ok"][0] == 1 and r["increasing_bad"][0] == 0 and r["increasing_short"][0] == 0
     assert r["within_ok"][0] == 0 and r["within_bad"][0] == 5 and r["within_first"][0] == 1
+
+
+def test_every_class_has_a_documentation_annotation():
+    """A user browsing the package in OMEdit or Dymola finds a page on every class."""
+    undocumented = [c.name for c in wm.list_classes() if not c.documented]
+    assert not undocumented, undocumented
+
+
+def test_the_conversion_script_covers_what_changed_since_1_0_0():
+    """Models built with 1.0.0 keep working: the package names its conversion script, and
+    the script renames the Torsen's flange, keeps the gears' own thermal mass and maps the
+    removed parts to the MSL's."""
+    text = wm.PACKAGE_FILE.read_text()
+    script = re.search(r'conversion\(from\(version="1.0.0", script="modelica://WormGear/([^"]+)"', text)
+    assert script, "no conversion annotation from 1.0.0"
+    body = (wm.PACKAGE_FILE.parent / script.group(1)).read_text()
+    assert 'convertElement("WormGear.Components.TorsenT1", "housing", "carrier")' in body
+    for cls in ("SunPlanetWormGear", "TorsenT1"):
+        assert f'convertModifiers("WormGear.Components.{cls}", fill("", 0), {{"useThermalMass=true"}})' in body
+    known = {c.name for c in wm.list_classes()}
+    for old, new in re.findall(r'convertClass\("([^"]+)", "([^"]+)"\)', body):
+        assert old not in known and new.startswith("Modelica."), (old, new)

@@ -43,7 +43,9 @@ def test_example_checks_simulates_and_matches_its_reference_in_omc(cls, tmp_path
     out, result = omc.simulate(cls.name, tmp_path)
     assert f"Check of {cls.name} completed successfully" in out, out
     assert result is not None, out
+    # checkModel and simulate give no message from the library: no error, no warning
     assert "Error" not in out.split("r.resultFile")[0].split("completed successfully")[-1], out
+    assert "warning" not in out.lower(), out
     r = omc.read_result(result)
     ref = make_reference_results.read_reference(
         make_reference_results.REFERENCE_DIR / f"{short(cls)}.csv")

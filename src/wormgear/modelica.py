@@ -42,6 +42,7 @@ class ModelicaClass:
     short: bool               # short class definition (type X = ...)
     experiment: dict          # StopTime, Interval, Tolerance, StartTime if annotated
     line: int
+    documented: bool = False  # has a Documentation annotation of its own
 
 
 def tokenize(source: str):
@@ -90,8 +91,19 @@ def list_classes(path: pathlib.Path | str = PACKAGE_FILE) -> list[ModelicaClass]
                 classes.append(cls)
                 if not short:
                     stack.append(cls)
+                else:   # a short class ends at the first ';' outside parentheses
+                    depth, m = 0, k + 2
+                    while m < len(tokens) and not (depth == 0 and tokens[m][1] == ";"):
+                        depth += {"(": 1, ")": -1}.get(tokens[m][1], 0)
+                        cls.documented = cls.documented or tokens[m][1] == "Documentation"
+                        m += 1
+                    i = m
+                    continue
                 i = k + 1
                 continue
+        if kind == "ident" and text == "Documentation" and stack and i + 1 < len(tokens) \
+                and tokens[i + 1][1] == "(":
+            stack[-1].documented = True
         if kind == "ident" and text == "experiment" and stack and i + 1 < len(tokens) \
                 and tokens[i + 1][1] == "(":
             k, depth = i + 2, 1
