@@ -18,7 +18,7 @@ cut torque <code>tau</code> [N.m] declared as a flow variable, exactly as in
 <tr><td><code>carrier</code></td><td>phi_C</td><td>planet carrier; in a differential, the case</td></tr>
 <tr><td><code>worm</code></td><td>phi_P</td><td>worm (planet) shaft, measured <em>relative to the carrier</em> it is mounted on</td></tr>
 <tr><td><code>sun</code></td><td>phi_S</td><td>sun (worm wheel) shaft</td></tr>
-<tr><td><code>heatPort</code></td><td>T</td><td>gear temperature; <code>Q_flow</code> &gt; 0 flows into the gear (temperature-dependent efficiency only)</td></tr>
+<tr><td><code>heatPort</code></td><td>T</td><td>gear temperature; <code>Q_flow</code> &gt; 0 flows into the gear (<code>useHeatPort = true</code>: the default with temperature-dependent efficiency)</td></tr>
 </table>
 <p>With a right-hand worm (<code>R_WG = +ratio</code>) a positive worm rotation turns the sun
 positive; a left-hand worm (<code>R_WG = -ratio</code>) turns it negative. Sun and carrier
@@ -717,8 +717,9 @@ A geometry with <code>eta_WG &lt;= 0</code> is rejected (the worm could not driv
 <li><code>TemperatureDependentEfficiency</code>: <code>eta_WG(T)</code> and
 <code>eta_GW(T)</code> interpolated linearly in the tables over <code>T_table</code>
 (strictly increasing, the first <code>nTable</code> points used), held constant beyond the
-ends. By default this enables the heat port and the thermal mass <code>C_th</code>
-(<code>useHeatPort</code>).</li>
+ends. By default this enables the heat port (<code>useHeatPort</code>); connect it to the
+parts that set the temperature, or give the gear a thermal mass of its own
+(<code>useThermalMass</code>).</li>
 </ul>
 <p><img src=\"modelica://WormGear/Resources/Images/efficiency.png\" alt=\"Mesh factor and efficiencies\"/></p>
 
@@ -738,19 +739,18 @@ does, and turns only where the worm torque leaves the friction band; heavy loads
 law anyway (<a href=\"modelica://WormGear.UsersGuide.WellPosedness\">Well-posedness</a>).</p>
 
 <h4>Heat port</h4>
-<p>With <code>useHeatPort = true</code> (the default with
-<code>TemperatureDependentEfficiency</code>, settable for every friction model, as in the
-MSL) the gear has the heat port and the thermal mass <code>C_th</code>:
-<code>C_th*der(T) = P_loss + Q_flow</code>. The port's temperature is the gear temperature
-<code>T</code>; <code>Q_flow &gt; 0</code> flows into the gear; an unconnected port is
-adiabatic. Connected to a fixed or prescribed temperature, set
-<code>fixedStartTemperature = false</code>. With <code>useThermalMass = false</code> the gear
-has no thermal mass of its own, as the MSL's conditional heat ports: all the loss leaves
-through the port, whose connected parts (an MSL <code>HeatCapacitor</code> with a fixed start,
-a fixed temperature, convection) hold the energy and set <code>T</code>; the port must then
-be connected. With <code>useHeatPort = false</code> the
-temperature stays <code>T_start</code> (temperature-dependent efficiencies then act at
-<code>T_start</code>) and the loss leaves the model.</p>
+<p>As the MSL's conditional heat ports: <code>useHeatPort = true</code> (the default with
+<code>TemperatureDependentEfficiency</code>, settable for every friction model) gives the gear
+the port at its temperature <code>T</code>, <code>Q_flow &gt; 0</code> flowing into the gear.
+By default the gear has no thermal mass of its own: all the loss leaves through the port,
+and the connected parts (an MSL <code>FixedTemperature</code>, a <code>HeatCapacitor</code>
+with a fixed start, convection to an ambient) hold the energy and set <code>T</code>; connect
+the port. <code>useThermalMass = true</code> gives the gear the thermal mass
+<code>C_th*der(T) = P_loss + Q_flow</code>, starting at <code>T_start</code>; an unconnected
+port is then adiabatic, and a part that fixes a temperature needs a conductor between it and
+the port. With <code>useHeatPort = false</code> the temperature stays <code>T_start</code>
+(temperature-dependent efficiencies act there) and the loss leaves the model. See
+<a href=\"modelica://WormGear.Interfaces.PartialThermalModel\">PartialThermalModel</a>.</p>
 
 <h4>Literature</h4>
 <ul>
@@ -796,8 +796,9 @@ differential: only the efficiencies set its bias.</p>
 <p><code>bias_ratio</code> is the slower axle's torque over the faster one's while slipping,
 and the larger over the smaller torque while locked (negative for torques of opposite
 signs, 0 if the divisor is 0).</p>
-<p>With <code>useHeatPort = true</code> (as for the gear) the differential has one temperature <code>T</code>
-and one thermal mass <code>C_th</code>.</p>
+<p>The heat port and the thermal choices are those of the gear, with one temperature
+<code>T</code> for the whole differential (and one thermal mass <code>C_th</code> with
+<code>useThermalMass = true</code>).</p>
 </html>"));
     end TorsenT1;
 
@@ -2164,7 +2165,7 @@ depends on no other library.</p></html>"));
     type FrictionModel = enumeration(
         NoMeshingLosses "Ideal meshing (viscous bearing losses still apply)",
         ConstantEfficiency "Constant efficiencies, from geometry or given directly",
-        TemperatureDependentEfficiency "Efficiencies from temperature tables; enables the thermal model")
+        TemperatureDependentEfficiency "Efficiencies from temperature tables at the gear temperature; enables the heat port by default")
       "Meshing friction model"
       annotation (Documentation(info="<html><p>How the meshing friction is modelled: none, constant efficiencies, or efficiencies that follow the gear temperature.</p></html>"));
     type FrictionParameterization = enumeration(
