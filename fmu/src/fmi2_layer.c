@@ -1296,7 +1296,7 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo)
     {
         /* the modes follow from the states and inputs at once: one update settles them */
         double before[NX > 0 ? NX : 1], after[NX > 0 ? NX : 1];
-        int changed, mode_changed, i;
+        int changed, mode_changed, jumped, i;
         fmi2Status status = wgl_update(inst, "fmi2NewDiscreteStates");   /* model.h */
         if (status != fmi2OK) return status;
         model_get_states(&inst->v.data, before);
@@ -1307,10 +1307,10 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo)
         model_get_states(&inst->v.data, after);
         changed = 0;
         for (i = 0; i < NX; i++) changed |= (before[i] != after[i]);
-        /* The right-hand side jumped (a new mode, inputs that changed since the integrator
-         * step began): say so as changed state values, the signal on which every host
-         * reinitializes its integrator (some restart on nothing else). */
-        if (mode_changed || inst->v.restart_due || wgl_inputs_moved(&inst->v)) changed = 1;
+        /* FMI 2.0.4 3.2.2 (FMI 3.0 3.2.3 the same): valuesOfContinuousStatesChanged must be
+         * false where no state value changed, even where the right-hand side jumped (a new
+         * mode, inputs moved since the integrator step began); the log says so instead. */
+        jumped = mode_changed || inst->v.restart_due || wgl_inputs_moved(&inst->v);
         inst->v.restart_due = 0;
         inst->v.dirty = 1;
         eventInfo->newDiscreteStatesNeeded = fmi2False;
@@ -1319,9 +1319,10 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo)
         eventInfo->valuesOfContinuousStatesChanged = changed ? fmi2True : fmi2False;
         eventInfo->nextEventTimeDefined = fmi2False;
         eventInfo->nextEventTime = 0.0;
-        if (changed) {
-            wgl_log(inst, fmi2OK, WGL_LOG_EVENTS, "fmi2NewDiscreteStates: the states, the mode "
-                    "or the inputs changed at t = %.17g: restart the integrator.", inst->v.time);
+        if (changed || jumped) {
+            wgl_log(inst, fmi2OK, WGL_LOG_EVENTS, "fmi2NewDiscreteStates: %s at t = %.17g: "
+                    "restart the integrator.", changed ? "the states changed"
+                    : "the mode or the inputs changed (no state did)", inst->v.time);
         }
     }
     return fmi2OK;

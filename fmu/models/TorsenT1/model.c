@@ -267,6 +267,10 @@ int model_event_update(ModelEnv *env, ModelData *m)
     double tau_SL, tau_SR;
     int changed = 0, dir;
     (void)env;
+    /* Model Exchange, speed drive: the case state integrates a_case between events and takes
+     * the input's value at events only (the host owns the states in Continuous-Time Mode;
+     * w_C is declared reinit) */
+    if (speed_drive(m) && !m->follow_case_state) m->w_C = m->w_case;
     if (!m->stick_slip) {
         /* the slipping flag follows the mesh power of the evaluation at this point
          * (model.h: m is evaluated when the update is called), switched at the
@@ -374,7 +378,6 @@ static int evaluate(ModelEnv *env, ModelData *m, int warm)
         a_C = (m->tau_case + tau_SL + tau_SR) / m->J_C;
         m->tau_case_drive = m->tau_case;
     }
-    if (speed_drive(m) && !m->follow_case_state) m->w_C = w_C;  /* the state mirrors the input */
     m->w_L = w_C + d;
     m->w_R = w_C - d;
     m->w_P = mesh.R_WG * d;
