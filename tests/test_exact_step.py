@@ -128,7 +128,7 @@ def drive(tmp_path_factory):
     (src / "harness.c").write_text(HARNESS_C)
     lib = src / "harness.so"
     subprocess.run([cc, "-std=c99", "-O2", "-fPIC", "-shared", "-I", str(src),
-                    str(src / "harness.c"), "-o", str(lib), "-lm"], check=True)
+                    "-I", str(fmubuild.fmi_headers_dir()), str(src / "harness.c"), "-o", str(lib), "-lm"], check=True)
     h = ctypes.CDLL(str(lib))
     h.h_set.argtypes = [ctypes.c_char_p, ctypes.c_double]
     h.h_get.argtypes = [ctypes.c_char_p]

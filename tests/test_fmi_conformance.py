@@ -79,3 +79,23 @@ def test_an_event_that_changes_no_state_says_so(fmu_paths, name):
         before = states(inst, n)
         changed = event_update(inst)
         assert bool(changed) == (states(inst, n) != before)
+
+
+def test_a_discarded_co_simulation_step_leaves_the_fmu_as_before(fmu3_paths):
+    """FMI 3.0 2.2.3: "fmi3Discard: [...] the FMU is in the same state as before the call
+    [...] the computation can continue": after a discarded fmi3DoStep the importer may set
+    inputs and retry (FMI 2.0's state stepFailed has no FMI 3.0 counterpart). A heat flow
+    that overflows the heat integral within the step is discarded; the same instance then
+    steps on with a sound input."""
+    from fmpy.fmi1 import FMICallException
+    with Instance(fmu3_paths["WormDrive"], "CS", {"frictionModel": 3, "Q_flow": -1.7976931348623157e308}) as inst:
+        inst.initialize()
+        reals = [v.name for v in inst.md.modelVariables if v.type == "Float64" and v.causality != "parameter"]
+        before = inst.get(*reals)
+        with pytest.raises(FMICallException) as err:
+            inst.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=2.0)
+        assert err.value.status == 2                          # fmi3Discard
+        assert inst.get(*reals) == before                     # nothing of the step is left
+        inst.set({"Q_flow": 0.0, "tau_worm": 1.0})            # setters are allowed again
+        inst.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.1)
+        assert inst.get("w_S") > 0.0

@@ -27,8 +27,10 @@ def test_archive_holds_binary_sources_and_description(fmu_paths, name):
     assert f"binaries/linux64/{name}.so" in files
     require_native(fmu_paths[name], "Our source layout (sources/all.c and the physics module)")
     for src in ("all.c", "model.c", "model_data.c", "model_data.h", "model.h",
-                "wormgear_physics.c", "wormgear_physics.h", "fmi2Functions.h"):
+                "wormgear_physics.c", "wormgear_physics.h"):
         assert f"sources/{src}" in files
+    # FMI 3.0 2.5.1.3: the standard's headers are the importer's, not the FMU's
+    assert not {f for f in files if re.match(r"sources/fmi[23]\w*\.h$", f)}
 
 
 @pytest.mark.parametrize("name", fmubuild.MODEL_NAMES)

@@ -269,7 +269,7 @@ def planted_fault(unzipped, dest, fault: str):
                   "    return r;", "}"]
     (src / "mutant.c").write_text("\n".join(lines) + "\n")
     cmd = [rel.compiler(), "-std=c99", "-shared", "-fPIC", "-O1", "-I", str(src),
-           str(src / "mutant.c"), "-o", str(rel.binary_path(dest)), "-lm"]
+           "-I", rel.fmi_headers(), str(src / "mutant.c"), "-o", str(rel.binary_path(dest)), "-lm"]
     r = subprocess.run(cmd, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     return dest

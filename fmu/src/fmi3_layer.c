@@ -28,6 +28,7 @@ typedef struct {
     fmi3LogMessageCallback log;
     const char *call;                 /* the fmi3 function in progress, for the log */
     char name[128];
+    WglValues before_step;            /* Co-Simulation: the values a discarded step restores */
 } Wg3Instance;
 
 /* FMI 2.0 words in the FMI 2.0 layer's messages and what an FMI 3.0 user knows them as.
@@ -877,12 +878,21 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
                       fmi3Boolean *earlyReturn, fmi3Float64 *lastSuccessfulTime)
 {
     fmi2Status s;
+    ModelEnv *env;
     WG3_BEGIN("fmi3DoStep");
+    env = (ModelEnv *)w->c2;
+    w->before_step = env->v;
     s = wg2_fmi2DoStep(w->c2, currentCommunicationPoint, communicationStepSize,
                        noSetFMUStatePriorToCurrentPoint ? fmi2True : fmi2False);
+    if (s == fmi2Discard) {
+        /* FMI 3.0 2.2.3: after fmi3Discard the FMU is in the same state as before the call,
+         * and the importer may retry (FMI 2.0 instead keeps the part of the step it reached,
+         * in its state stepFailed) */
+        env->v = w->before_step;
+    }
     if (eventHandlingNeeded) *eventHandlingNeeded = fmi3False;
     if (terminateSimulation) *terminateSimulation = fmi3False;
     if (earlyReturn) *earlyReturn = fmi3False;
-    if (lastSuccessfulTime) *lastSuccessfulTime = ((ModelEnv *)w->c2)->v.last_successful_time;
+    if (lastSuccessfulTime) *lastSuccessfulTime = env->v.last_successful_time;
     return wg3_status(s);
 }

@@ -59,7 +59,7 @@ def compile_drivers(work: Path, unzipped: dict) -> dict:
     for name, d in unzipped.items():
         exe[name] = out / f"bench_floor_{name}"
         cmds.append([cc, *CFLAGS, "-I", str(BENCH_SRC), "-I", str(d / "sources"),
-                     str(BENCH_SRC / "bench_floor.c"), "-o", str(exe[name]), "-lm"])
+                     "-I", str(fmubuild.fmi_headers_dir()), str(BENCH_SRC / "bench_floor.c"), "-o", str(exe[name]), "-lm"])
     for cmd in cmds:
         r = subprocess.run(cmd, capture_output=True, text=True)
         if r.returncode != 0:

@@ -682,6 +682,8 @@ def all3_c(d: Declaration) -> str:
 # --------------------------------------------------------------------------- build
 
 def fmi_headers_dir() -> Path:
+    """The FMI 2.0 and 3.0 headers the build compiles against, an importer's: those fmpy
+    ships (fmpy's version is pinned, so they are too)."""
     import fmpy
     return Path(fmpy.__file__).parent / "c-code"
 
@@ -798,8 +800,8 @@ def write_sources(d: Declaration, src_dir: Path) -> None:
         shutil.copy(FMU_ROOT / "src" / c, src_dir / c)
     for extra in sorted((FMU_ROOT / "src").glob("*.h")):
         shutil.copy(extra, src_dir / extra.name)
-    for h in ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"):
-        shutil.copy(fmi_headers_dir() / h, src_dir / h)
+    # the standard's headers are not part of the FMU: the importer supplies them (FMI 3.0
+    # 2.5.1.3; FMI 2.0 the same in practice), so that they never shadow the importer's own
 
 
 def write_sources3(d: Declaration, src_dir: Path) -> None:
@@ -808,8 +810,6 @@ def write_sources3(d: Declaration, src_dir: Path) -> None:
     (src_dir / "all3.c").write_text(all3_c(d))
     (src_dir / "buildDescription.xml").write_text(build_description_xml3(d))
     shutil.copy(FMU_ROOT / "src" / "fmi3_layer.c", src_dir / "fmi3_layer.c")
-    for h in ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h"):
-        shutil.copy(fmi_headers_dir() / h, src_dir / h)
 
 
 def compile_binary(src_dir: Path, output: Path, variant: str = "release",
@@ -821,7 +821,7 @@ def compile_binary(src_dir: Path, output: Path, variant: str = "release",
     output.parent.mkdir(parents=True, exist_ok=True)
     cmd = [cc, "-std=c99", "-shared", *platform.flags,
            "-Wall", "-Wextra", "-Wpedantic", "-Werror", *VARIANT_FLAGS[variant],
-           "-I", str(src_dir), str(src_dir / unit), "-o", str(output), "-lm"]
+           "-I", str(src_dir), "-I", str(fmi_headers_dir()), str(src_dir / unit), "-o", str(output), "-lm"]
     result = subprocess.run(cmd, capture_output=True, text=True)
     if result.returncode != 0:
         raise RuntimeError(f"compiling {src_dir.parent.name} failed:\n{' '.join(cmd)}\n"

@@ -177,7 +177,7 @@ def rebuild_fmu_binary(unzipped: Path, dest: Path, flags=(), mutation: str | Non
         entry = write_mutant_source(src, mutation, unit) if mutation else src / unit
     out = binary_path(dest)
     cmd = [cc or compiler(), "-std=c99", "-shared", "-fPIC", "-fvisibility=hidden", "-O1", "-g",
-           *flags, "-I", src, entry, "-o", out, "-lm"]
+           *flags, "-I", src, "-I", fmi_headers(), entry, "-o", out, "-lm"]
     r = run(cmd, timeout=300)
     if r.returncode != 0:
         raise RuntimeError(f"rebuilding {dest.name} failed:\n{' '.join(map(str, cmd))}\n{r.stderr}")
@@ -215,6 +215,7 @@ def compile_fuzzer(src_dir: Path, out: Path, mutant: bool = False, cc: str | Non
         include = ["-I", shim, "-I", src_dir]
     else:
         include = ["-I", src_dir]
+    include += ["-I", fmi_headers()]
     if fmi3:
         include += ["-DFUZZ_FMI3", "-I", HOST_DIR]
     cmd = [cc, "-g", "-O1", "-fsanitize=fuzzer,address,undefined,float-cast-overflow",

@@ -533,7 +533,8 @@ int model_tangent(ModelEnv *env, const ModelData *m, ModelData *dm)
         dm->der_w_C = (dm->tau_case + dtau_SL + dtau_SR) / m->J_C;
         dm->tau_case_drive = dm->tau_case;
     }
-    dm->w_C = dw_C;
+    /* dm->w_C stays the seed: the output w_C is the state (Model Exchange, speed drive: the
+     * state the host set; the case itself turns at w_case) */
     dm->w_L = dw_C + dd;
     dm->w_R = dw_C - dd;
     dm->w_P = mesh.R_WG * dd;
