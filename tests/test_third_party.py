@@ -122,14 +122,32 @@ def read_csv_columns(path) -> dict:
     return {n: data[:, i] for i, n in enumerate(rows[0])}
 
 
+# fmusim 0.0.39 restarts CVODE after an event only where the FMU reports changed state
+# values. FMI 2.0.4 3.2.2 forbids reporting them where no state changed, so where an input
+# jump or a mode change makes the right-hand side jump without a state change, fmusim
+# carries CVODE's history across it: it fails or drifts there (docs/fmi-hosts.md has the
+# measured figures, scripts/fmusim_model_exchange.py measures them).
+FMUSIM_SMOOTH_SCENARIOS = {"gear-thermal-warmup"}   # no jump of the right-hand side
+
+
+def fmusim_scenarios():
+    for s in sc.list_scenarios():
+        if s.name in FMUSIM_SMOOTH_SCENARIOS:
+            yield s.name
+        else:
+            yield pytest.param(s.name, marks=pytest.mark.xfail(strict=True, reason=(
+                "fmusim does not restart CVODE where the right-hand side jumps without a state "
+                "change (a host weakness, docs/fmi-hosts.md)")))
+
+
 @needs_fmusim
 @pytest.mark.parametrize("version", ["2.0", "3.0"])
-@pytest.mark.parametrize("name", [s.name for s in sc.list_scenarios()])
+@pytest.mark.parametrize("name", list(fmusim_scenarios()))
 def test_fmusim_model_exchange_gives_the_co_simulation_answer(fmu_paths, fmu3_paths, name,
                                                               version, tmp_path):
     """fmusim's ME (CVODE at the declared tolerance, inputs from the scenario's table) holds
     the inputs over each output interval and restarts CVODE only where the FMU reports
-    changed states: every scenario agrees with fmpy's CS at the scenario step."""
+    changed states: a scenario without jumps agrees with fmpy's CS at the scenario step."""
     s = sc.load_scenario(name)
     model = sc.FmuModel.open(fmu_paths[s.fmu])
     start_values, signals, _ = sc.prepare(model, s)
