@@ -35,28 +35,41 @@ VERSION = fmubuild.VERSION
 TOOL = "WormGear"
 CROSS_CHECK_PLATFORMS = ("linux64", "win64")   # the FMI 2.0 platforms the Cross-Check lists
 REL_TOL = 1e-6
-REFINE = 20   # the references are computed at 1/REFINE of the output step (see simulate)
 
-# The Cross-Check experiments: default parameters (an importing tool sets none), inputs
-# given at the rows' times and linear between them; an input not named keeps its start.
+# The Cross-Check experiments: default parameters (an importing tool sets none). The inputs
+# are piecewise constant and jump only on the output grid (a repeated row time), so that an
+# importer that holds them between communication points and one that interpolates the rows
+# linearly apply the same inputs, and the reference, computed at the stated step, is what
+# either gets. An input not named keeps its start value. At most 10 reference signals (the
+# rules' recommendation).
 EXPERIMENTS = {
     "SunPlanetWormGear": dict(
-        stop=1.0, step=0.01, times=[0.0, 0.5, 1.0],
-        inputs={"w_P": [0.0, 50.0, 100.0], "w_C": [5.0, 5.0, 5.0], "tau_S": [-1.0, -1.0, 1.0]},
-        story="The worm speeds up from rest to 100 rad/s with the carrier turning at 5 rad/s; "
-              "the sun torque reverses from -1 to 1 N.m in the second half, so the mesh power "
-              "changes sign and the efficiency in effect switches from eta_WG to eta_GW."),
+        stop=1.0, step=0.01, times=[0.0, 0.2, 0.2, 0.5, 0.5, 0.7, 0.7, 1.0],
+        inputs={"w_P": [0.0, 0.0, 50.0, 50.0, 100.0, 100.0, 100.0, 100.0],
+                "w_C": [5.0] * 8, "tau_S": [-1.0] * 6 + [1.0, 1.0]},
+        outputs=["w_S", "tau_P", "tau_C", "P_loss", "p_mesh", "f_mesh", "eta_WG_eff",
+                 "eta_GW_eff", "T", "E_loss"],
+        story="The worm steps from rest to 50 rad/s at 0.2 s and to 100 rad/s at 0.5 s with the "
+              "carrier turning at 5 rad/s; the sun torque reverses from -1 to 1 N.m at 0.7 s, so "
+              "the mesh power changes sign and the efficiency in effect switches from eta_WG to "
+              "eta_GW."),
     "WormDrive": dict(
-        stop=1.0, step=0.01, times=[0.0, 0.1, 1.0],
-        inputs={"tau_worm": [0.0, 2.0, 2.0], "tau_sun": [-20.0, -20.0, -20.0]},
-        story="A 20 N.m load on the sun first back-drives the worm; the worm torque ramps to "
-              "2 N.m in 0.1 s, stops the gear and drives the load up (worm drives: eta_WG)."),
+        stop=1.0, step=0.01, times=[0.0, 0.1, 0.1, 1.0],
+        inputs={"tau_worm": [0.0, 0.0, 2.0, 2.0], "tau_sun": [-20.0] * 4},
+        outputs=["phi_S", "w_S", "w_P", "a_S", "tau_P", "P_loss", "p_mesh", "f_mesh", "E_kin",
+                 "E_loss"],
+        story="A 20 N.m load on the sun first back-drives the worm; at 0.1 s a worm torque of "
+              "2 N.m stops the gear and drives the load up (worm drives: eta_WG)."),
     "TorsenT1": dict(
-        stop=1.0, step=0.01, times=[0.0, 0.5, 1.0],
-        inputs={"tau_case": [0.0, 500.0, 500.0], "tau_left": [0.0, -60.0, -60.0],
-                "tau_right": [0.0, -50.0, -50.0]},
-        story="Split traction: the case torque ramps to 500 N.m in 0.5 s against road torques "
-              "of 60 and 50 N.m; the differential biases the torque between the axles."),
+        stop=1.0, step=0.01, times=[0.0, 0.2, 0.2, 0.4, 0.4, 1.0],
+        inputs={"tau_case": [0.0, 0.0, 250.0, 250.0, 500.0, 500.0],
+                "tau_left": [0.0, 0.0, -60.0, -60.0, -60.0, -60.0],
+                "tau_right": [0.0, 0.0, -50.0, -50.0, -50.0, -50.0]},
+        outputs=["w_C", "w_d", "w_L", "w_R", "tau_axle_L", "tau_axle_R", "bias_ratio", "P_loss",
+                 "E_loss", "W_in"],
+        story="Split traction: the case torque steps to 250 N.m at 0.2 s and to 500 N.m at "
+              "0.4 s against road torques of 60 and 50 N.m from 0.2 s; the differential biases "
+              "the torque between the axles."),
 }
 
 
@@ -142,31 +155,26 @@ def input_table(name: str) -> tuple[list[str], np.ndarray]:
 
 
 def simulate(fmu: Path, name: str, fmi_type: str) -> np.ndarray:
-    """The reference: the FMU's result on its cross-check experiment (fmi_type "cs" or "me"),
-    every output, at the experiment's output times. It is computed REFINE times finer and
-    sampled: fmpy holds the inputs between communication (CS) or output (ME) points, so at
-    the output step itself a ramp would enter as a staircase, not the linear input the
-    experiment states."""
+    """The reference: the FMU's result on its cross-check experiment (fmi_type "cs" or "me")
+    through fmpy at exactly the options _ref.opt states (the step, the tolerance), the
+    experiment's outputs at its output times (the last row where an event repeats one)."""
     import fmpy
     exp = EXPERIMENTS[name]
-    outputs = [s.name for s in fmubuild.load_declaration(name).scalars if s.causality == "output"]
-    fine = fmpy.simulate_fmu(
+    declared = {s.name for s in fmubuild.load_declaration(name).scalars if s.causality == "output"}
+    if not set(exp["outputs"]) <= declared or len(exp["outputs"]) > 10:
+        raise ValueError(f"{name}: the reference signals must be at most 10 of its outputs")
+    result = fmpy.simulate_fmu(
         str(fmu), fmi_type="CoSimulation" if fmi_type == "cs" else "ModelExchange",
-        start_time=0.0, stop_time=exp["stop"], output_interval=exp["step"] / REFINE,
-        relative_tolerance=REL_TOL, input=input_table(name)[1], output=outputs)
-    samples = np.round(fine["time"] / exp["step"])
-    on_grid = np.isclose(fine["time"], samples * exp["step"], rtol=0, atol=1e-9 * exp["step"])
-    result, samples = fine[on_grid], samples[on_grid]
-    # one row per output time: the last (after any event at that instant)
-    last = np.append(samples[1:] != samples[:-1], True)
-    result = result[last]
-    result["time"] = samples[last] * exp["step"]
-    return result
+        start_time=0.0, stop_time=exp["stop"], output_interval=exp["step"],
+        relative_tolerance=REL_TOL, input=input_table(name)[1], output=exp["outputs"])
+    last = np.append(np.diff(result["time"]) > 0, True)
+    return result[last]
 
 
 def write_csv(path: Path, data: np.ndarray) -> None:
+    """A CSV as the Cross-Check rules ask: the header's names in double quotes."""
     names = data.dtype.names
-    lines = [",".join(names)]
+    lines = [",".join(f'"{n}"' for n in names)]
     lines += [",".join(f"{float(row[n]):.17g}" for n in names) for row in data]
     path.write_text("\n".join(lines) + "\n")
 
@@ -185,17 +193,16 @@ generated from its declaration; Model Exchange and Co-Simulation in one file, bi
 From 0 to {stop:g} s, output every {step:g} s, relative tolerance {tol:g}, all parameters at
 their defaults. {story}
 
-Inputs ({name}_in.csv, linear between rows): {inputs}.
+Inputs ({name}_in.csv): {inputs}; piecewise constant, jumping only at output times (a
+repeated row time), so that holding them between communication points and interpolating
+the rows give the same inputs.
 
 ## Reference
 
-{name}_ref.csv holds every output of the FMU: its own {kind} result through fmpy
-{fmpy_version} ({solver}), computed with a {refine} times finer communication or output step
-(so the inputs act as the linear ramps of {name}_in.csv) and sampled at the output step.
-The project's tests check that the FMU run on these inputs reproduces it within the
-Cross-Check's band (Co-Simulation at the output step; Model Exchange with outputs ten
-times as often, as a host that holds inputs between output points needs for the ramps),
-and that the Co-Simulation and Model Exchange references agree.
+{name}_ref.csv holds {count} outputs of the FMU: its own {kind} result through fmpy
+{fmpy_version} ({solver}) at exactly the options of {name}_ref.opt. The project's tests
+check that the FMU run on these inputs at those options reproduces it within the
+Cross-Check's band, and that the Co-Simulation and Model Exchange references agree.
 """
 
 
@@ -224,7 +231,7 @@ def cross_check_tree(fmus2: dict, out: Path) -> list[Path]:
                     kind="Co-Simulation" if kind == "cs" else "Model Exchange",
                     binaries=", ".join(binaries(fmu)), description=d.description,
                     stop=exp["stop"], step=exp["step"], tol=REL_TOL, story=exp["story"],
-                    inputs=", ".join(columns), fmpy_version=fmpy.__version__, refine=REFINE,
+                    inputs=", ".join(columns), fmpy_version=fmpy.__version__, count=len(exp["outputs"]),
                     solver="the FMU's own error-controlled solver" if kind == "cs"
                     else "CVode"))
                 made.append(folder)

@@ -197,29 +197,32 @@ def test_the_cross_check_tree_passes_fmpys_validator(release_dist):
 
 
 def read_csv(path: Path) -> np.ndarray:
-    return np.genfromtxt(path, delimiter=",", names=True, deletechars="")
+    from fmpy.util import read_csv as read_cross_check_csv
+    return read_cross_check_csv(str(path))
 
 
 @pytest.mark.parametrize("name", fmubuild.MODEL_NAMES)
 def test_each_fmu_run_on_its_inputs_reproduces_its_reference(release_dist, name):
-    """As an importing tool runs it: the _in.csv inputs, the _ref.opt settings; the result
-    is within the Cross-Check's band of _ref.csv. Co-Simulation communicates at the step
-    size; Model Exchange outputs ten times as often, because fmpy holds the inputs between
-    output points and at the step size itself TorsenT1's losses would see the case torque
-    ramp as a staircase. The Co-Simulation and Model Exchange references of a model agree
-    too (the same physics, two solvers)."""
+    """As an importing tool runs it: the _in.csv inputs, exactly the _ref.opt settings, in
+    Co-Simulation and in Model Exchange; the result is within the Cross-Check's band of
+    _ref.csv (fmpy's validation). The files keep the rules: a quoted CSV header, at most 10
+    reference signals. The Co-Simulation and Model Exchange references of a model agree too
+    (the same physics, two solvers)."""
     refs = {}
-    for kind, fmi_type, per_step in (("cs", "CoSimulation", 1), ("me", "ModelExchange", 10)):
+    for kind, fmi_type in (("cs", "CoSimulation"), ("me", "ModelExchange")):
         folder = release_dist / "cross-check" / "fmus" / "2.0" / kind / "linux64" / "WormGear" \
             / VERSION / name
         opt = read_ref_opt_file(str(folder / f"{name}_ref.opt"))
         reference = read_csv(folder / f"{name}_ref.csv")
         result = fmpy.simulate_fmu(
             str(folder / f"{name}.fmu"), fmi_type=fmi_type, start_time=opt["StartTime"],
-            stop_time=opt["StopTime"], output_interval=opt["StepSize"] / per_step,
+            stop_time=opt["StopTime"], output_interval=opt["StepSize"],
             relative_tolerance=opt["RelTol"], input=read_csv(folder / f"{name}_in.csv"),
             output=list(reference.dtype.names[1:]))
         assert validate_result(result, reference, opt["StartTime"], opt["StopTime"]) is None, kind
+        header = (folder / f"{name}_ref.csv").read_text().splitlines()[0].split(",")
+        assert all(h.startswith('"') and h.endswith('"') for h in header), header
+        assert len(header) - 1 <= 10
         moving = [n for n in reference.dtype.names[1:] if np.ptp(reference[n]) > 0]
         assert len(moving) >= 3, f"{name} {kind}: the experiment hardly moves the model"
         refs[kind] = reference
