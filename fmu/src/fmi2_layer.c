@@ -43,16 +43,14 @@ enum {
     WGL_STEP_FAILED        = 1 << 7,   /* Co-Simulation, after fmi2DoStep returned fmi2Discard */
     WGL_STEP_CANCELED      = 1 << 8,   /* Co-Simulation (never entered) */
     WGL_TERMINATED         = 1 << 9,
-    WGL_ERROR              = 1 << 10,
-    WGL_FATAL              = 1 << 11
+    WGL_ERROR              = 1 << 10
 };
 
-#define WGL_N_STATE_BITS 12
+#define WGL_N_STATE_BITS 11
 
 static const char *const wgl_state_names[WGL_N_STATE_BITS] = {
     "StartAndEnd", "Instantiated", "InitializationMode", "EventMode", "ContinuousTimeMode",
-    "StepComplete", "StepInProgress", "StepFailed", "StepCanceled", "Terminated", "Error",
-    "Fatal"
+    "StepComplete", "StepInProgress", "StepFailed", "StepCanceled", "Terminated", "Error"
 };
 
 /* every state in which an instance exists and is usable */

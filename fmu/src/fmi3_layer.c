@@ -27,7 +27,6 @@ typedef struct {
     fmi3InstanceEnvironment env;
     fmi3LogMessageCallback log;
     const char *call;                 /* the fmi3 function in progress, for the log */
-    char name[128];
     WglValues before_step;            /* Co-Simulation: the values a discarded step restores */
 } Wg3Instance;
 
@@ -177,7 +176,6 @@ static fmi3Instance wg3_instantiate(const char *fn, fmi2Type type, fmi3String in
     w->env = env;
     w->log = logMessage;
     w->call = fn;
-    snprintf(w->name, sizeof(w->name), "%s", instanceName ? instanceName : "?");
     cb.logger = wg3_logger;
     cb.allocateMemory = wg3_calloc;
     cb.freeMemory = free;
