@@ -207,7 +207,7 @@ and thermal components of <code>Modelica.Mechanics.Rotational</code> and
       der(E_loss) = P_loss;
       connect(fixed.flange, gear.carrier) annotation (Line(points={{-40,-20},{-40,0},{-10,0}}));
       connect(wormTorque.flange, wormInertia.flange_a) annotation (Line(points={{-30,40},{-10,40}}));
-      connect(wormInertia.flange_b, gear.worm) annotation (Line(points={{10,40},{0,40},{0,10}}));
+      connect(wormInertia.flange_b, gear.worm) annotation (Line(points={{10,40},{20,40},{20,20},{0,20},{0,10}}));
       connect(gear.sun, sunInertia.flange_a) annotation (Line(points={{10,0},{30,0}}));
       annotation (experiment(StopTime=1, Interval=0.002, Tolerance=1e-8), Documentation(info="<html>
 <p>The worm drives: once the mesh power exceeds a few <code>p_th</code>, the sun accelerates
@@ -241,7 +241,7 @@ plus dissipated energy.</p>
       der(W_in) = tau_0*sunInertia.w;
       der(E_loss) = P_loss;
       connect(fixed.flange, gear.carrier) annotation (Line(points={{-40,-20},{-40,0},{-10,0}}));
-      connect(wormInertia.flange_b, gear.worm) annotation (Line(points={{10,40},{0,40},{0,10}}));
+      connect(wormInertia.flange_b, gear.worm) annotation (Line(points={{10,40},{20,40},{20,20},{0,20},{0,10}}));
       connect(gear.sun, sunInertia.flange_a) annotation (Line(points={{10,0},{30,0}}));
       connect(sunTorque.flange, sunInertia.flange_b) annotation (Line(points={{60,0},{50,0}}));
       annotation (experiment(StopTime=1, Interval=0.002, Tolerance=1e-8), Documentation(info="<html>
@@ -272,7 +272,7 @@ plus dissipated energy.</p>
       Real f_mesh = gear.f_mesh "Mesh factor (tends to 0)";
     equation
       connect(fixed.flange, gear.carrier) annotation (Line(points={{-40,-20},{-40,0},{-10,0}}));
-      connect(wormInertia.flange_b, gear.worm) annotation (Line(points={{10,40},{0,40},{0,10}}));
+      connect(wormInertia.flange_b, gear.worm) annotation (Line(points={{10,40},{20,40},{20,20},{0,20},{0,10}}));
       connect(gear.sun, sunInertia.flange_a) annotation (Line(points={{10,0},{30,0}}));
       connect(sunTorque.flange, sunInertia.flange_b) annotation (Line(points={{60,0},{50,0}}));
       annotation (experiment(StopTime=2, Interval=0.004, Tolerance=1e-8), Documentation(info="<html>
@@ -302,7 +302,7 @@ at the creep speed <code>|w_S| = |p*|/|tau_0|</code>, where <code>p*</code>
     equation
       connect(fixed.flange, gear.carrier) annotation (Line(points={{-40,-20},{-40,0},{-10,0}}));
       connect(wormTorque.flange, wormInertia.flange_a) annotation (Line(points={{-30,40},{-10,40}}));
-      connect(wormInertia.flange_b, gear.worm) annotation (Line(points={{10,40},{0,40},{0,10}}));
+      connect(wormInertia.flange_b, gear.worm) annotation (Line(points={{10,40},{20,40},{20,20},{0,20},{0,10}}));
       connect(gear.sun, sunInertia.flange_a) annotation (Line(points={{10,0},{30,0}}));
       annotation (experiment(StopTime=1, Interval=0.002, Tolerance=1e-8), Documentation(info="<html>
 <p>Mirror image of <a href=\"modelica://WormGear.Examples.WormDrivesSun\">WormDrivesSun</a>:
@@ -329,7 +329,7 @@ driven by <code>+tau_0</code>, with worm speed and worm torque negated.</p>
     equation
       der(E_loss) = P_loss;
       connect(fixed.flange, gear.carrier) annotation (Line(points={{-40,-20},{-40,0},{-10,0}}));
-      connect(wormInertia.flange_b, gear.worm) annotation (Line(points={{10,40},{0,40},{0,10}}));
+      connect(wormInertia.flange_b, gear.worm) annotation (Line(points={{10,40},{20,40},{20,20},{0,20},{0,10}}));
       connect(gear.sun, sunInertia.flange_a) annotation (Line(points={{10,0},{30,0}}));
       annotation (experiment(StopTime=10, Interval=0.02, Tolerance=1e-8), Documentation(info="<html>
 <p>No meshing losses, only the viscous bearing terms: the speeds decay exponentially,</p>
@@ -410,7 +410,7 @@ and the convective link returns heat to ambient:</p>
       der(W_in) = tau_case*caseInertia.w + tau_left*leftAxle.w + tau_right*rightAxle.w;
       der(E_loss) = P_loss;
       connect(caseTorque.flange, caseInertia.flange_a) annotation (Line(points={{-30,40},{-10,40}}));
-      connect(caseInertia.flange_b, differential.carrier) annotation (Line(points={{10,40},{0,40},{0,10}}));
+      connect(caseInertia.flange_b, differential.carrier) annotation (Line(points={{10,40},{20,40},{20,20},{0,20},{0,10}}));
       connect(leftLoad.flange, leftAxle.flange_a) annotation (Line(points={{-70,0},{-50,0}}));
       connect(leftAxle.flange_b, differential.left) annotation (Line(points={{-30,0},{-10,0}}));
       connect(differential.right, rightAxle.flange_a) annotation (Line(points={{10,0},{30,0}}));
@@ -558,7 +558,7 @@ differential locks again, now with the larger torque on the left axle.</p>
       end when;
       connect(fixed.flange, gear.carrier) annotation (Line(points={{-40,-20},{-40,0},{-10,0}}));
       connect(motor.flange, wormInertia.flange_a) annotation (Line(points={{-30,40},{-10,40}}));
-      connect(wormInertia.flange_b, gear.worm) annotation (Line(points={{10,40},{0,40},{0,10}}));
+      connect(wormInertia.flange_b, gear.worm) annotation (Line(points={{10,40},{20,40},{20,20},{0,20},{0,10}}));
       connect(gear.sun, drum.flange_a) annotation (Line(points={{10,0},{30,0}}));
       connect(load.flange, drum.flange_b) annotation (Line(points={{60,0},{50,0}}));
       annotation (experiment(StopTime=4, Interval=0.01, Tolerance=1e-8), Documentation(info="<html>
@@ -1088,7 +1088,7 @@ the default). Fix its start with <code>T(start=..., fixed=true)</code>.</p></htm
       der(W_in) = tau_worm*w_P + tau_sun*w_S;
       connect(fixed.flange, gear.carrier) annotation (Line(points={{-40,-20},{-40,0},{-10,0}}));
       connect(wormTorque.flange, wormInertia.flange_a) annotation (Line(points={{-30,40},{-10,40}}));
-      connect(wormInertia.flange_b, gear.worm) annotation (Line(points={{10,40},{0,40},{0,10}}));
+      connect(wormInertia.flange_b, gear.worm) annotation (Line(points={{10,40},{20,40},{20,20},{0,20},{0,10}}));
       connect(gear.sun, sunInertia.flange_a) annotation (Line(points={{10,0},{30,0}}));
       connect(sunTorque.flange, sunInertia.flange_b) annotation (Line(points={{60,0},{50,0}}));
       // the native FMU's DefaultExperiment, so that an exported twin declares the same
@@ -1198,7 +1198,7 @@ the default). Fix its start with <code>T(start=..., fixed=true)</code>.</p></htm
       der(E_heat) = if temperatureDependent then Q_flow else 0;
       der(W_in) = tau_case_drive*w_C + tau_left*w_L + tau_right*w_R;
       connect(caseTorque.flange, caseInertia.flange_a) annotation (Line(points={{-30,40},{-10,40}}));
-      connect(caseInertia.flange_b, differential.carrier) annotation (Line(points={{10,40},{0,40},{0,10}}));
+      connect(caseInertia.flange_b, differential.carrier) annotation (Line(points={{10,40},{20,40},{20,20},{0,20},{0,10}}));
       connect(leftLoad.flange, leftAxle.flange_a) annotation (Line(points={{-70,0},{-50,0}}));
       connect(leftAxle.flange_b, differential.left) annotation (Line(points={{-30,0},{-10,0}}));
       connect(differential.right, rightAxle.flange_a) annotation (Line(points={{10,0},{30,0}}));
