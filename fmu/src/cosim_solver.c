@@ -62,6 +62,8 @@ static const double sdirk_e[5] = {
 #ifndef COSIM_STIFF_STEPS
 #define COSIM_STIFF_STEPS 15
 #endif
+#define COSIM_CALM_STEPS  6       /* non-stiff explicit steps in a row that clear the count */
+#define COSIM_CALM_BASE   100     /* the stiff count and the calm run share one int */
 #define COSIM_EASY_HJ     2.0     /* h*|J| below which the explicit method would do */
 #define COSIM_EASY_STEPS  20
 #define COSIM_NEWTON_MAX  10
@@ -479,14 +481,18 @@ static CosimResult cosim_fixed(ModelEnv *env, ModelData *m, double t0, double sp
 
 static CosimResult cosim_run(ModelEnv *env, ModelData *m, double t0, double span,
                              const CosimConfig *config, double *h_hint, int *stiff,
-                             CosimWork *w, CosimReport *report, int *consistent)
+                             int *streak_carried, CosimWork *w, CosimReport *report,
+                             int *consistent)
 {
     /* tau: the time elapsed in this call. The model is autonomous over the step, so the
      * states are integrated in tau, whose resolution is the span's, not the absolute time's:
      * a step far below one ulp of t0 is taken like any other. */
     double tau = 0.0, h, h_asked, err_prev = COSIM_ERR_FLOOR;
     int rejected_before = 0, model_failed_last = 0, have_jacobian = 0, i;
-    int implicit = (*stiff != 0), streak = 0;
+    /* the method and the run of steps that argue for a switch carry over from the last
+     * call: a steady stiff motion over short communication steps (fewer internal steps per
+     * call than a switch needs) would otherwise stay on the explicit method for ever */
+    int implicit = (*stiff != 0), streak = *streak_carried;
     long n_steps = 0;
     CosimResult result = COSIM_OK;
 
@@ -663,8 +669,15 @@ static CosimResult cosim_run(ModelEnv *env, ModelData *m, double t0, double span
 
         /* which method for the next step */
         if (!implicit) {
-            streak = dp5_stiffness(h, w) > COSIM_STIFF_HL ? streak + 1 : 0;
-            if (streak >= COSIM_STIFF_STEPS) implicit = 1, streak = 0, err_prev = COSIM_ERR_FLOOR;
+            /* Hairer's test (DOPRI5): the stiff steps need not follow each other; six calm
+             * ones in a row clear the count (carried in its tens digit) */
+            if (dp5_stiffness(h, w) > COSIM_STIFF_HL) {
+                streak = streak % COSIM_CALM_BASE + 1;
+            } else {
+                streak += COSIM_CALM_BASE;
+                if (streak / COSIM_CALM_BASE >= COSIM_CALM_STEPS) streak = 0;
+            }
+            if (streak % COSIM_CALM_BASE >= COSIM_STIFF_STEPS) implicit = 1, streak = 0, err_prev = COSIM_ERR_FLOOR;
         } else {
             streak = h * cosim_jacobian_norm(w) < COSIM_EASY_HJ ? streak + 1 : 0;
             if (streak >= COSIM_EASY_STEPS) implicit = 0, streak = 0, err_prev = COSIM_ERR_FLOOR;
@@ -687,6 +700,7 @@ static CosimResult cosim_run(ModelEnv *env, ModelData *m, double t0, double span
             /* a step cut short to land on the end says little about the next one */
             *h_hint = fmax(h * fac, h_asked);
             *stiff = implicit;
+            *streak_carried = streak;
             return COSIM_OK;
         }
         h *= fac;
@@ -695,20 +709,21 @@ static CosimResult cosim_run(ModelEnv *env, ModelData *m, double t0, double span
     /* failure: go back to the last accepted point and make m consistent there */
     *h_hint = 0.0;
     *stiff = implicit;
+    *streak_carried = 0;
     model_set_states(m, w->y0);
     *consistent = (cosim_evaluate(env, m, w) == 0);
     return result;
 }
 
 CosimResult cosim_integrate(ModelEnv *env, ModelData *m, double t0, double span,
-                            const CosimConfig *config, double *h_hint, int *stiff, CosimWork *w,
-                            CosimReport *report, int *consistent)
+                            const CosimConfig *config, double *h_hint, int *stiff, int *streak,
+                            CosimWork *w, CosimReport *report, int *consistent)
 {
     CosimResult result;
     w->rtol = w->atol = config->tolerance;
     w->n_evaluations = 0;
     w->n_tangents = 0;
-    result = cosim_run(env, m, t0, span, config, h_hint, stiff, w, report, consistent);
+    result = cosim_run(env, m, t0, span, config, h_hint, stiff, streak, w, report, consistent);
     report->n_evaluations = w->n_evaluations;
     report->n_tangents = w->n_tangents;
     return result;

@@ -116,7 +116,7 @@ typedef struct {
  * in use at the end. Both belong to the FMU state, so a step depends on nothing else.
  */
 CosimResult cosim_integrate(ModelEnv *env, ModelData *m, double t0, double span,
-                            const CosimConfig *config, double *h_hint, int *stiff, CosimWork *w,
-                            CosimReport *report, int *consistent);
+                            const CosimConfig *config, double *h_hint, int *stiff, int *streak,
+                            CosimWork *w, CosimReport *report, int *consistent);
 
 #endif

@@ -109,7 +109,7 @@ static const char *const wgl_category_names[WGL_N_CATEGORIES] = {
 
 #define WGL_INSTANCE_MAGIC 0x57474931u   /* "WGI1" */
 #define WGL_STATE_MAGIC    0x57475331u   /* "WGS1" */
-#define WGL_SERIAL_VERSION 4u
+#define WGL_SERIAL_VERSION 5u
 
 /* The value part of an instance: everything that determines its future, and nothing else.
  * An FMU state is a copy of exactly this. */
@@ -131,6 +131,8 @@ typedef struct {
     double step_inputs[N_REAL_INPUTS > 0 ? N_REAL_INPUTS : 1];
     int inputs_varied;
     int restart_due;              /* a step event for an input jump awaits its event update */
+    int stiff_streak;             /* Co-Simulation: the integrator's count of steps towards a
+                                     change of method, carried across calls */
 } WglValues;
 
 struct ModelEnv {
@@ -1094,6 +1096,7 @@ static const char *wgl_values_problem(const ModelEnv *inst, const WglValues *v)
         return "its time is not finite";
     }
     if (v->stiff != 0 && v->stiff != 1) return "its integrator method is invalid";
+    if (v->stiff_streak < 0 || v->stiff_streak > 1000) return "its integrator method is invalid";
     if (!(v->tolerance >= COSIM_TOLERANCE_FLOOR && v->tolerance < COSIM_TOLERANCE_MAX)) {
         return "its integrator tolerance is out of range";
     }
@@ -1592,7 +1595,8 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
         config.tolerance = inst->v.tolerance;
         config.fixed_steps = inst->v.data.fixedSteps;
         result = cosim_integrate(inst, &inst->v.data, tc, h, &config, &inst->v.h_hint,
-                                 &inst->v.stiff, &inst->work, &report, &consistent);
+                                 &inst->v.stiff, &inst->v.stiff_streak, &inst->work, &report,
+                                 &consistent);
         inst->capture = 0;
         wgl_step_statistics(inst, fn, tc, &report, begin_evaluations);
 
