@@ -75,6 +75,8 @@ def reader(tmp_path_factory):
     assert p.returncode == 0, p.stdout + p.stderr
     folder = tmp_path_factory.mktemp("reader")
     shutil.copy(REPO / "scenarios" / "worm-drive-startup.toml", folder / "my_run.toml")
+    # the calibration example's data, where a checkout has them
+    (folder / "examples").symlink_to(REPO / "examples", target_is_directory=True)
     return folder, env
 
 

@@ -343,8 +343,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, default=Path("out") / "overlay.png", metavar="FILE.png",
                    help="the PNG to write (default: out/overlay.png)")
     p.set_defaults(func=cmd_plot)
-    from . import linearize_cli
+    from . import fit_cli, linearize_cli
     linearize_cli.add_command(sub, _add_fmu_dir, _add_set)
+    fit_cli.add_command(sub, _add_fmu_dir)
     return parser
 
 
