@@ -66,6 +66,21 @@ def test_fit_recovers_known_parameters_from_noisy_data(model, fmu_paths, tmp_pat
     assert r.residual_stats[0]["rms"] == pytest.approx(NOISE, rel=0.25)
 
 
+def test_the_fit_simulates_a_run_as_wormgear_simulate_does(model, fmu_paths, tmp_path):
+    """Its kept-instance stepper gives the answer of scenarios.simulate (fmpy's loop)."""
+    runs, _, _ = setup_fit(model, tmp_path, seed=2)
+    run = runs[0]
+    values = dict(eta_WG=0.77, mu_SC=0.04)
+    fast = fit.simulate_run(fmu_paths["WormDrive"], run.scenario, run.time, ["w_S"], values)
+    again = fit.simulate_run(fmu_paths["WormDrive"], run.scenario, run.time, ["w_S"], values)
+    r = sc.simulate(model, run.scenario, values)
+    keep = np.r_[np.diff(r.data["time"]) > 0, True]
+    slow = np.interp(run.time, r.data["time"][keep], r.data["w_S"][keep])
+    assert fit.Stepper.applies(run.scenario, model)
+    np.testing.assert_allclose(fast["w_S"], slow, rtol=1e-12, atol=1e-12)
+    np.testing.assert_array_equal(fast["w_S"], again["w_S"])     # the reset leaves nothing behind
+
+
 def test_intervals_cover_the_truth_at_their_nominal_rate(model, fmu_paths, tmp_path):
     """50 seeded noise draws: each 95 % interval holds the truth in about 95 % of them (a
     binomial count of 50 at p = 0.95 is below 43 with probability 0.4 %)."""

@@ -15,6 +15,7 @@ identifiable from the data.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import math
 import os
 from concurrent.futures import ProcessPoolExecutor
@@ -183,6 +184,80 @@ def _without_collinear_rows(spec: dict) -> dict:
 # ------------------------------------------------------------------------ simulation
 
 _MODELS: dict = {}
+_STEPPERS: dict = {}
+
+
+class Stepper:
+    """One run's Co-Simulation as `wormgear simulate` runs it through fmpy (its call
+    sequence, start values, tolerance, regular steps of the scenario's step, inputs set at
+    the start of each step, linear between the table's rows), with the instance kept and
+    reset between simulations and the inputs interpolated once. Only for inputs without
+    steps (no repeated row time), which is what a measured run gives; anything else takes
+    scenarios.simulate."""
+
+    def __init__(self, model: sc.FmuModel, scenario: sc.Scenario, channels: list[str]):
+        from fmpy.fmi2 import FMU2Slave
+        self.model, self.scenario, self.channels = model, scenario, channels
+        self.base_start, signals, _ = sc.prepare(model, scenario)
+        md = model.md
+        self.steps = int(round(scenario.stop_time / scenario.step))
+        self.grid = np.arange(self.steps + 1) * scenario.step
+        names = [n for n in signals.dtype.names if n != "time"]
+        self.input_vrs = [model.variables[n].valueReference for n in names]
+        self.inputs = np.column_stack([np.interp(self.grid, signals["time"], signals[n]) for n in names]) \
+            if names else np.zeros((len(self.grid), 0))
+        self.output_vrs = [model.variables[c].valueReference for c in channels]
+        self.tolerance = scenario.rtol if scenario.rtol is not None else (
+            float(md.defaultExperiment.tolerance) if md.defaultExperiment and md.defaultExperiment.tolerance else None)
+        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=model.unzipdir,
+                             modelIdentifier=md.coSimulation.modelIdentifier, instanceName="fit")
+        self.fmu.instantiate()
+        self.fresh = True
+
+    @staticmethod
+    def applies(scenario: sc.Scenario, model: sc.FmuModel) -> bool:
+        if scenario.fmi_type != "CoSimulation" or not model.md.fmiVersion.startswith("2"):
+            return False
+        signals = sc.prepare(model, scenario)[1]
+        return signals is None or bool(np.all(np.diff(signals["time"]) > 0))
+
+    def run(self, values: dict) -> np.ndarray:
+        from fmpy.fmi1 import FMICallException
+        from fmpy.simulation import (apply_start_values, settable_in_initialization_mode,
+                                     settable_in_instantiated)
+        f, md = self.fmu, self.model.md
+        if not self.fresh:
+            f.reset()
+        self.fresh = False
+        start = {**self.base_start, **self.model.start_values(dict(values))}
+        try:
+            f.setupExperiment(tolerance=self.tolerance, startTime=0.0, stopTime=self.scenario.stop_time)
+            rest = apply_start_values(f, md, start, settable=settable_in_instantiated)
+            f.enterInitializationMode()
+            apply_start_values(f, md, rest, settable=settable_in_initialization_mode)
+            if self.input_vrs:
+                f.setReal(self.input_vrs, self.inputs[0].tolist())
+            f.exitInitializationMode()
+            # the raw calls with arrays made once: the step loop is the fit's cost
+            from ctypes import c_double, c_int, c_uint
+            n_in, n_out = len(self.input_vrs), len(self.output_vrs)
+            vr_in, vr_out = (c_uint * max(n_in, 1))(*self.input_vrs), (c_uint * n_out)(*self.output_vrs)
+            u, y = (c_double * max(n_in, 1))(), (c_double * n_out)()
+            set_real, get_real, do_step, c = f.fmi2SetReal, f.fmi2GetReal, f.fmi2DoStep, f.component
+            out = np.empty((self.steps + 1, n_out))
+            get_real(c, vr_out, n_out, y)
+            out[0] = y[:]
+            grid, inputs, true = self.grid.tolist(), self.inputs.tolist(), c_int(1)
+            for k in range(self.steps):
+                if n_in:
+                    u[:n_in] = inputs[k]
+                    set_real(c, vr_in, n_in, u)
+                do_step(c, grid[k], grid[k + 1] - grid[k], true)
+                get_real(c, vr_out, n_out, y)
+                out[k + 1] = y[:]
+        except FMICallException as e:
+            raise UserError(f"{self.model.name} refused the run: {e}") from None
+        return out
 
 
 def simulate_run(fmu: str, scenario: sc.Scenario, times: np.ndarray, channels: list[str],
@@ -194,6 +269,14 @@ def simulate_run(fmu: str, scenario: sc.Scenario, times: np.ndarray, channels: l
         if model is None:
             model = _MODELS[fmu] = (sc.FmuModel.from_bytes(fmu) if isinstance(fmu, bytes)
                                     else sc.FmuModel.open(fmu))
+        key = hashlib.sha1(repr((fmu if isinstance(fmu, str) else len(fmu), scenario,
+                                 channels)).encode()).hexdigest()
+        stepper = _STEPPERS.get(key)
+        if stepper is None and Stepper.applies(scenario, model):
+            stepper = _STEPPERS[key] = Stepper(model, scenario, channels)
+        if stepper is not None:
+            table = stepper.run(values)
+            return {c: np.interp(times, stepper.grid, table[:, i]) for i, c in enumerate(channels)}
         result = sc.simulate(model, scenario, dict(values))
     except UserError as e:
         return str(e)
