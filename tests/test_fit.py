@@ -120,6 +120,13 @@ def test_a_bad_measured_run_gets_a_one_line_error(model, tmp_path, edit, message
         fit.load_run(path, BENCH, model, channels)
 
 
+def test_default_start_and_bounds_are_the_scenarios_value_and_the_valid_range(model):
+    q = fit.parse_parameter("eta_GW", model, BENCH)
+    assert (q.start, q.lower, q.upper) == (0.5, -1.0, 1.0)
+    q = fit.parse_parameter("mu_SC=0.1", model, BENCH)
+    assert (q.start, q.lower) == (0.1, 0.0) and q.upper == float("inf")
+
+
 @pytest.mark.parametrize("text, message", [
     ("fixedSteps=1", "not a parameter the fit can tune"),
     ("tau_worm=1", "not a parameter the fit can tune"),

@@ -32,6 +32,16 @@ LOSSES = ("linear", "soft_l1", "huber", "cauchy", "arctan")
 FD_STEP = 1e-6
 
 
+# the parameters' valid ranges (docs/physics.md) where the FMU declares none: the default
+# bounds of a fit, so that it never steps where the FMU would refuse the run
+RANGES = {"eta_WG": (1e-6, 1.0), "eta_GW": (-1.0, 1.0), "k": (1e-9, math.inf),
+          "mu_SC": (0.0, math.inf), "mu_WC": (0.0, math.inf), "p_th": (1e-12, math.inf),
+          "C_th": (1e-9, math.inf), "ratio": (1e-9, math.inf), "J_P": (1e-12, math.inf),
+          "J_S": (1e-12, math.inf), "J_C": (1e-12, math.inf), "J_L": (1e-12, math.inf),
+          "J_R": (1e-12, math.inf), "alpha": (1e-9, math.pi / 2 - 1e-9),
+          "lambda": (1e-9, math.pi / 2 - 1e-9), "T_start": (1e-9, math.inf)}
+
+
 @dataclasses.dataclass
 class FitParameter:
     name: str
@@ -79,7 +89,7 @@ class FitResult:
 
 def parse_parameter(text: str, model: sc.FmuModel, scenario: sc.Scenario) -> FitParameter:
     """NAME, NAME=START or NAME=START:LOWER:UPPER (SI units); the start defaults to the
-    scenario's value or the FMU's, the bounds to the FMU's declared range."""
+    scenario's value or the FMU's, the bounds to the parameter's valid range."""
     name, _, spec = text.partition("=")
     name = name.strip()
     v = model.variables.get(name)
@@ -88,8 +98,11 @@ def parse_parameter(text: str, model: sc.FmuModel, scenario: sc.Scenario) -> Fit
     if v.causality != "parameter" or v.type not in ("Real", "Float64"):
         raise UserError(f"--fit {name}: not a parameter the fit can tune (it must be a Real "
                         f"parameter of {model.name}; {name} is a {v.type} {v.causality})")
-    lower = float(v.min) if getattr(v, "min", None) is not None else -math.inf
-    upper = float(v.max) if getattr(v, "max", None) is not None else math.inf
+    lower, upper = RANGES.get(name.split("[")[0], (-math.inf, math.inf))
+    if getattr(v, "min", None) is not None:
+        lower = float(v.min)
+    if getattr(v, "max", None) is not None:
+        upper = float(v.max)
     parts = [s.strip() for s in spec.split(":")] if spec else []
     if len(parts) not in (0, 1, 3):
         raise UserError(f"--fit {text}: expected NAME, NAME=START or NAME=START:LOWER:UPPER")

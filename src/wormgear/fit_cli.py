@@ -17,7 +17,8 @@ FILE.csv@SCENARIO ties a run to another scenario of the same FMU (e.g. another o
 temperature in its [parameters]); the others use SCENARIO.
 
 --fit NAME[=START[:LOWER:UPPER]]  a Real parameter to fit, SI units (default start: the
-    scenario's value or the FMU's default; default bounds: the FMU's declared range)
+    scenario's value or the FMU's default; default bounds: the parameter's valid range,
+    e.g. eta_GW in [-1, 1], mu_SC >= 0)
 --channel NAME[:SIGMA]           a measured output and its noise (standard deviation, its
     unit); without SIGMA the noise is estimated from the residuals
 
