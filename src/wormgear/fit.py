@@ -226,6 +226,7 @@ class Stepper:
                              modelIdentifier=md.coSimulation.modelIdentifier, instanceName="fit")
         self.fmu.instantiate()
         self.fresh = True
+        self._input_rows = None
 
     @staticmethod
     def applies(scenario: sc.Scenario, model: sc.FmuModel) -> bool:
@@ -251,26 +252,46 @@ class Stepper:
             if self.input_vrs:
                 f.setReal(self.input_vrs, self.inputs[0].tolist())
             f.exitInitializationMode()
-            # the raw calls with arrays made once: the step loop is the fit's cost
-            from ctypes import c_double, c_int, c_uint
-            n_in, n_out = len(self.input_vrs), len(self.output_vrs)
-            vr_in, vr_out = (c_uint * max(n_in, 1))(*self.input_vrs), (c_uint * n_out)(*self.output_vrs)
-            u, y = (c_double * max(n_in, 1))(), (c_double * n_out)()
-            set_real, get_real, do_step, c = f.fmi2SetReal, f.fmi2GetReal, f.fmi2DoStep, f.component
-            out = np.empty((self.steps + 1, n_out))
-            get_real(c, vr_out, n_out, y)
-            out[0] = y[:]
-            grid, inputs, true = self.grid.tolist(), self.inputs.tolist(), c_int(1)
-            for k in range(self.steps):
-                if n_in:
-                    u[:n_in] = inputs[k]
-                    set_real(c, vr_in, n_in, u)
-                do_step(c, grid[k], grid[k + 1] - grid[k], true)
-                get_real(c, vr_out, n_out, y)
-                out[k + 1] = y[:]
+            out = self._steps()
         except FMICallException as e:
             raise UserError(f"{self.model.name} refused the run: {e}") from None
+        if out is None:      # a step refused: the run again through fmpy, for the FMU's words
+            self.fresh = True
+            self.fmu.reset()
+            sc.simulate(self.model, self.scenario, dict(values))
+            raise UserError(f"{self.model.name} refused a step of the run")
         return out
+
+    def _steps(self) -> np.ndarray | None:
+        """The step loop on the library's own functions, arrays made once (this loop is the
+        fit's cost: fmpy's checked wrappers would double it); None where a call fails."""
+        from ctypes import POINTER, c_double, c_int, c_size_t, c_uint, c_void_p
+        lib, c = self.fmu.dll, self.fmu.component
+        set_real, get_real, do_step = lib.fmi2SetReal, lib.fmi2GetReal, lib.fmi2DoStep
+        for fn in (set_real, get_real):
+            fn.argtypes, fn.restype = [c_void_p, POINTER(c_uint), c_size_t, POINTER(c_double)], c_int
+        do_step.argtypes, do_step.restype = [c_void_p, c_double, c_double, c_int], c_int
+        n_in, n_out = len(self.input_vrs), len(self.output_vrs)
+        vr_in, vr_out = (c_uint * max(n_in, 1))(*self.input_vrs), (c_uint * n_out)(*self.output_vrs)
+        if self._input_rows is None:        # pointers to every row, made once per run
+            self._inputs_c = np.ascontiguousarray(self.inputs, dtype=float)
+            self._input_rows = [self._inputs_c[k].ctypes.data_as(POINTER(c_double))
+                                for k in range(len(self._inputs_c))]
+            self._out = np.empty((self.steps + 1, n_out))
+            self._out_rows = [self._out[k].ctypes.data_as(POINTER(c_double))
+                              for k in range(self.steps + 1)]
+        out, rows = self._out, self._out_rows
+        grid = self.grid.tolist()
+        if get_real(c, vr_out, n_out, rows[0]) > 1:
+            return None
+        for k in range(self.steps):
+            if n_in and set_real(c, vr_in, n_in, self._input_rows[k]) > 1:
+                return None
+            if do_step(c, grid[k], grid[k + 1] - grid[k], 1) > 1:
+                return None
+            if get_real(c, vr_out, n_out, rows[k + 1]) > 1:
+                return None
+        return out.copy()
 
 
 def simulate_run(fmu: str, scenario: sc.Scenario, times: np.ndarray, channels: list[str],
@@ -397,17 +418,21 @@ def fit(fmu_path: Path, runs: list[Run], parameters: list[FitParameter], channel
     upper = np.array([p.upper for p in parameters])
     sigma = _scales(runs, channels)
     evaluator = Evaluator(fmu_path, runs, channels, names, jobs, scheduler)
-    cache: dict = {}
+    cache: dict = {}      # the last point's residuals, simulated runs and Jacobian
 
     def residuals(x):
         key = tuple(x)
-        if key not in cache:
+        if cache.get("x") != key:
             cache.clear()
-            cache[key] = _residual_vector(runs, evaluator.simulate([x])[0], channels, sigma)
-        return cache[key]
+            cache["x"] = key
+            cache["simulated"] = evaluator.simulate([x])[0]
+            cache["f"] = _residual_vector(runs, cache["simulated"], channels, sigma)
+        return cache["f"]
 
     def jacobian(x):
         f0 = residuals(x)
+        if "J" in cache:
+            return cache["J"]
         steps = []
         for j in range(len(x)):
             span = upper[j] - lower[j]
@@ -417,8 +442,9 @@ def fit(fmu_path: Path, runs: list[Run], parameters: list[FitParameter], channel
             steps.append(h)
         shifted = [x + np.eye(len(x))[j] * steps[j] for j in range(len(x))]
         columns = evaluator.simulate(shifted)
-        return np.column_stack([(_residual_vector(runs, sim, channels, sigma) - f0) / steps[j]
-                                for j, sim in enumerate(columns)])
+        cache["J"] = np.column_stack([(_residual_vector(runs, sim, channels, sigma) - f0) / steps[j]
+                                      for j, sim in enumerate(columns)])
+        return cache["J"]
 
     rng = np.random.default_rng(seed)
     x0s = [np.array([p.start for p in parameters])]
@@ -435,8 +461,8 @@ def fit(fmu_path: Path, runs: list[Run], parameters: list[FitParameter], channel
                 best = sol
         x = best.x
         f = residuals(x)
-        J = jacobian(x)
-        simulated = evaluator.simulate([x])[0]
+        J = jacobian(x)                  # at the optimum, computed already where it stopped
+        simulated = cache["simulated"]
     finally:
         evaluator.close()
     return _summarize(parameters, runs, channels, sigma, x, f, J, simulated, best,
