@@ -162,3 +162,13 @@ def test_the_documented_calibration_runs_as_typed(tmp_path, native_fmu_dir):
     result = sc.read_csv(out / "rig-bench-fitted.csv")
     measured = sc.read_csv(REPO / "examples/calibration/rig_40C_drive.csv")
     assert np.abs(result["w_S"][-1] - measured["w_S"][-1]) < 0.3
+
+
+def test_the_fit_runs_on_a_dask_scheduler_too(model, fmu_paths, tmp_path):
+    """--scheduler local: the simulations go to a Dask LocalCluster (the FMU is sent to the
+    workers as bytes) and the fit gives the estimates of the local processes."""
+    pytest.importorskip("distributed", reason="Dask distributed is not installed (wormgear[dask])")
+    runs, params, channels = setup_fit(model, tmp_path, seed=4)
+    local = fit.fit(fmu_paths["WormDrive"], runs, params, channels, jobs=1)
+    dask = fit.fit(fmu_paths["WormDrive"], runs, params, channels, jobs=2, scheduler="local")
+    np.testing.assert_allclose(dask.estimate, local.estimate, rtol=1e-9)
