@@ -35,7 +35,7 @@ def read_columns(path: Path) -> dict:
     with open(path, newline="") as f:
         rows = [r for r in csv.reader(f) if r]
     words = {"true": 1.0, "false": 0.0}
-    data = np.array([[words.get(x, None) if x in words else float(x) for x in r] for r in rows[1:]])
+    data = np.array([[words[x] if x in words else float(x) for x in r] for r in rows[1:]])
     return {n: data[:, i] for i, n in enumerate(rows[0])}
 
 

@@ -514,25 +514,10 @@ def test_the_heat_port_is_a_choice_for_every_friction_model():
 # A near-locking Torsen (bias 1/(0.5*0.15) = 13.3) from rest, all torques ramping from 0 in
 # 0.5 s to a split the lock cannot hold (19.6): the lock reserve starts at exactly zero and
 # falls at once. The FMU's Model Exchange must slip like this (tests/test_model_exchange.py).
-RAMPED_NEAR_LOCKING_TORSEN = """
-model {name} "A lock that must fail from a zero reserve"
-  WormGear.Components.TorsenT1 differential(ratio=4, eta_WG=0.5, eta_GW=0.15, mu_WC=0.002,
-    mu_SC=0.01);
-  WormGear.Components.Inertia caseInertia(J=0.05, phi(start=0, fixed=true), w(start=0, fixed=true));
-  WormGear.Components.Inertia leftAxle(J=1.2, phi(start=0, fixed=true), w(start=0, fixed=true));
-  WormGear.Components.Inertia rightAxle(J=60);
-  WormGear.Sources.Torque caseTorque(tau=2000*min(time/0.5, 1));
-  WormGear.Sources.Torque leftLoad(tau=-60*min(time/0.5, 1));
-  WormGear.Sources.Torque rightLoad(tau=-50*min(time/0.5, 1));
-equation
-  connect(caseTorque.flange, caseInertia.flange_a);
-  connect(caseInertia.flange_b, differential.carrier);
-  connect(leftLoad.flange, leftAxle.flange_a);
-  connect(leftAxle.flange_b, differential.left);
-  connect(differential.right, rightAxle.flange_a);
-  connect(rightLoad.flange, rightAxle.flange_b);
-end {name};
-"""
+RAMPED_NEAR_LOCKING_TORSEN = torsen_from_start.torsen_bench(
+    "{name}", "ratio=4, eta_WG=0.5, eta_GW=0.15, mu_WC=0.002, mu_SC=0.01", 0.05, 60,
+    "2000*min(time/0.5, 1)", "-60*min(time/0.5, 1)", "-50*min(time/0.5, 1)",
+    "A lock that must fail from a zero reserve")
 
 
 def ramped_near_locking_w_L(fmu_path: str) -> float:

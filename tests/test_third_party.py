@@ -8,7 +8,6 @@ the direct WormDrive run and whose gear reproduces the drive's worm torque and s
 """
 from __future__ import annotations
 
-import csv
 import os
 import shutil
 import subprocess
@@ -20,6 +19,9 @@ import numpy as np
 import pytest
 
 from wormgear import scenarios as sc
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
+import fmusim_model_exchange  # noqa: E402
 
 BIN = Path(sys.executable).parent
 
@@ -108,20 +110,6 @@ needs_fmusim = pytest.mark.skipif(
     "registries): build it from its sources and put it on PATH or set WORMGEAR_FMUSIM")
 
 
-def fmusim_value(v) -> str:
-    if isinstance(v, (bool, np.bool_)):
-        return "true" if v else "false"
-    return str(int(v)) if isinstance(v, (int, np.integer)) else repr(float(v))
-
-
-def read_csv_columns(path) -> dict:
-    with open(path, newline="") as f:
-        rows = [r for r in csv.reader(f) if r]
-    booleans = {"true": 1.0, "false": 0.0}
-    data = np.array([[booleans[x] if x in booleans else float(x) for x in r] for r in rows[1:]])
-    return {n: data[:, i] for i, n in enumerate(rows[0])}
-
-
 # fmusim 0.0.39 restarts CVODE after an event only where the FMU reports changed state
 # values. FMI 2.0.4 3.2.2 forbids reporting them where no state changed, so where an input
 # jump or a mode change makes the right-hand side jump without a state change, fmusim
@@ -149,32 +137,7 @@ def test_fmusim_model_exchange_gives_the_co_simulation_answer(fmu_paths, fmu3_pa
     the inputs over each output interval and restarts CVODE only where the FMU reports
     changed states: a scenario without jumps agrees with fmpy's CS at the scenario step."""
     s = sc.load_scenario(name)
-    model = sc.FmuModel.open(fmu_paths[s.fmu])
-    start_values, signals, _ = sc.prepare(model, s)
-    states = [d.variable.derivative.name for d in model.md.derivatives]
     path = (fmu_paths if version == "2.0" else fmu3_paths)[s.fmu]
-    inputs = tmp_path / "inputs.csv"
-    with open(inputs, "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(signals.dtype.names)
-        w.writerows([[repr(float(x)) for x in row] for row in signals])
-    out = tmp_path / "result.csv"
-    cmd = [FMUSIM, "--interface-type", "me", "--solver", "cvode",
-           "--tolerance", repr(float(model.md.defaultExperiment.tolerance)),
-           "--stop-time", repr(float(s.stop_time)), "--output-interval", repr(float(s.step)),
-           "--input-file", str(inputs), "--output-file", str(out)]
-    for n, v in start_values.items():
-        cmd += ["--start-value", n, fmusim_value(v)]
-    for n in states:
-        cmd += ["--output-variable", n]
-    r = subprocess.run(cmd + [path], capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stdout + r.stderr
-    me = read_csv_columns(out)
-    keep = np.r_[np.diff(me["time"]) > 0, True]          # the row after an event
-    cs = fmpy.simulate_fmu(path, fmi_type="CoSimulation", stop_time=s.stop_time,
-                           output_interval=s.step, start_values=start_values, input=signals,
-                           output=states)
-    for n in states:
-        got = np.interp(cs["time"], me["time"][keep], me[n][keep])
-        dev = np.abs(got - cs[n]).max() / max(1.0, np.abs(cs[n]).max())
-        assert dev < 1e-4, (n, dev)
+    dev, _, which = fmusim_model_exchange.run_scenario(FMUSIM, s, Path(fmu_paths[s.fmu]), Path(path),
+                                                       tmp_path)
+    assert dev < 1e-4, (which, dev)

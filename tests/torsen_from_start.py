@@ -6,15 +6,20 @@ from __future__ import annotations
 RAMP_TIME = 0.2   # s
 STOP_TIME = 1.5   # s
 
-SOURCE = """
-model {name}
-  WormGear.Components.TorsenT1 differential(ratio=4, eta_WG=0.75, eta_GW=%(eta_GW)r);
-  WormGear.Components.Inertia caseInertia(J=0.1, phi(start=0, fixed=true), w(start=0, fixed=true));
+def torsen_bench(name: str, differential: str, J_C: float, J_R: float, tau_case: str,
+                 tau_left: str, tau_right: str, description: str = "") -> str:
+    """A Modelica bench of the TorsenT1 component: a driven case inertia, a left axle of
+    1.2 kg.m2 (its angle and speed fixed at 0) and a right one, torques given as expressions."""
+    comment = f' "{description}"' if description else ""
+    return f"""
+model {name}{comment}
+  WormGear.Components.TorsenT1 differential({differential});
+  WormGear.Components.Inertia caseInertia(J={J_C}, phi(start=0, fixed=true), w(start=0, fixed=true));
   WormGear.Components.Inertia leftAxle(J=1.2, phi(start=0, fixed=true), w(start=0, fixed=true));
-  WormGear.Components.Inertia rightAxle(J=1.2);
-  WormGear.Sources.Torque caseTorque(tau=%(tau_case)r*%(shape)s);
-  WormGear.Sources.Torque leftLoad(tau=%(tau_left)r*%(shape)s);
-  WormGear.Sources.Torque rightLoad(tau=%(tau_right)r*%(shape)s);
+  WormGear.Components.Inertia rightAxle(J={J_R});
+  WormGear.Sources.Torque caseTorque(tau={tau_case});
+  WormGear.Sources.Torque leftLoad(tau={tau_left});
+  WormGear.Sources.Torque rightLoad(tau={tau_right});
 equation
   connect(caseTorque.flange, caseInertia.flange_a);
   connect(caseInertia.flange_b, differential.carrier);
@@ -42,7 +47,10 @@ CASES = {
 
 
 def source(case: str, shape: str, name: str) -> str:
-    return SOURCE.replace("{name}", name) % dict(CASES[case], shape=SHAPES[shape])
+    c, ramp = CASES[case], SHAPES[shape]
+    return torsen_bench(name, f"ratio=4, eta_WG=0.75, eta_GW={c['eta_GW']!r}", 0.1, 1.2,
+                        f"{c['tau_case']!r}*{ramp}", f"{c['tau_left']!r}*{ramp}",
+                        f"{c['tau_right']!r}*{ramp}")
 
 
 def fmu_reference(fmu_path: str, case: str, shape: str, step: float = 1e-3) -> dict:

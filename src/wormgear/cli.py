@@ -345,7 +345,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_plot)
     from . import fit_cli, linearize_cli
     linearize_cli.add_command(sub, _add_fmu_dir, _add_set)
-    fit_cli.add_command(sub, _add_fmu_dir)
+    fit_cli.add_command(sub, _add_fmu_dir, _fmu_dir, _writable_dir)
     return parser
 
 

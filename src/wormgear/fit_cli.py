@@ -36,7 +36,9 @@ and the residuals).
 """
 
 
-def add_command(sub, add_fmu_dir) -> None:
+def add_command(sub, add_fmu_dir, fmu_dir, writable_dir) -> None:
+    """The `fit` parser; cli.py hands in its shared option (--fmu-dir) and the helpers that
+    resolve it and prove the output folder writable."""
     p = sub.add_parser("fit", help="fit parameters to measured runs (calibration)",
                        description="Fit chosen parameters of an FMU to measured runs by bounded "
                        "nonlinear least squares, with standard errors and identifiability "
@@ -69,7 +71,7 @@ def add_command(sub, add_fmu_dir) -> None:
                    help="output folder (default: out)")
     g.add_argument("--no-plot", action="store_true", help="write no PNG")
     add_fmu_dir(g)
-    p.set_defaults(func=cmd_fit)
+    p.set_defaults(func=cmd_fit, fmu_dir_of=fmu_dir, writable_dir=writable_dir)
 
 
 def _run_reference(text: str, default: str) -> tuple[Path, str]:
@@ -79,13 +81,12 @@ def _run_reference(text: str, default: str) -> tuple[Path, str]:
 
 def cmd_fit(args) -> int:
     from . import fit, scenarios
-    from .cli import _fmu_dir, _say, _writable_dir   # noqa: the shared option helpers
     if args.starts < 1:
         raise UserError(f"--starts {args.starts}: give 1 or more")
     if args.jobs is not None and args.jobs < 1:
         raise UserError(f"--jobs {args.jobs}: give 1 or more")
     base = scenarios.load_scenario(args.scenario)
-    fmu_path = scenarios.resolve_fmu(base.fmu, _fmu_dir(args))
+    fmu_path = scenarios.resolve_fmu(base.fmu, args.fmu_dir_of(args))
     model = scenarios.FmuModel.open(fmu_path)
     parameters = [fit.parse_parameter(t, model, base) for t in args.fit_parameters]
     names = [q.name for q in parameters]
@@ -99,7 +100,7 @@ def cmd_fit(args) -> int:
         if Path(s.fmu).stem != Path(base.fmu).stem:
             raise UserError(f"--data {text}: its scenario runs {s.fmu}, the fit {base.fmu}")
         runs.append(fit.load_run(path, s, model, channels))
-    out = _writable_dir(args.out)
+    out = args.writable_dir(args.out)
     t0 = time.perf_counter()
     result = fit.fit(fmu_path, runs, parameters, channels, loss=args.loss, starts=args.starts,
                      jobs=args.jobs, scheduler=args.scheduler,
@@ -123,5 +124,5 @@ def cmd_fit(args) -> int:
     for r in result.residual_stats:
         lines.append(f"  residual {r['channel']} in {r['run']}: rms {r['rms']:.4g}, max {r['max_abs']:.4g}")
     lines += [f"  warning: {w}" for w in result.warnings]
-    _say(*lines, f"  wrote {' and '.join(written)}")
+    print("\n".join([*lines, f"  wrote {' and '.join(written)}"]), flush=True)
     return 0
